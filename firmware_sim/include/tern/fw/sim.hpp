@@ -1,0 +1,169 @@
+// tern firmware_sim, host side: the plant, its sensors and actuator, and the Monte
+// Carlo protocol of the report, around the firmware's Controller and scheduler.
+//
+// One trial: the true state is integrated by RK4 in double through Plant::deriv with
+// a fixed step of at most `plant_step` (chosen to divide the control period), the
+// torque held between control ticks. At each release of the FixedRateScheduler the
+// sensors are read (angles wrapped to [0, 2pi), Gaussian noise added, angles then
+// quantised by an encoder of N counts per turn: reading floor(angle / res) * res),
+// the Controller looks the action up, and the command enters an actuation delay
+// line of `delay_ticks` ticks (0 before the first command arrives).
+//
+// Metrics, all on the TRUE state, tested at t = 0 and after every plant step up to
+// `duration`:
+//   success      Plant::in_goal (the goal set of the report's tables), at any step;
+//                t_goal is the first such time.
+//   height_only  (plants with a "height" goal parameter: the acrobot) tip height >= h
+//                at any step, velocities ignored; t_height the first such time.
+//   hold         (the pendulum) reach and hold: success, and from t_goal to the end
+//                of the trial |wrap(theta - pi)| <= hold_angle (10 deg) at every step.
+//   time to goal: median and 90th percentile over the successful trials (linear
+//                interpolation between order statistics, as numpy's default).
+// Reproducible: trial i draws its start from a generator seeded by (seed, i, 0) and
+// its sensor noise from (seed, i, 1), so results depend neither on the thread count
+// nor on the noise settings' effect on the other stream.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tern/fw/controller.hpp"
+#include "tern/gen/plant.hpp"
+#include "tern/gen/spec.hpp"
+
+namespace tern::fw {
+
+struct SimSettings {
+  uint32_t trials = 400;
+  uint64_t seed = 1;
+  double duration = 10.0;  // [s]
+  double rate_hz = 5.0;    // control rate
+  LookupMode lookup = LookupMode::nearest;
+  double plant_step = 1.0e-3;     // largest RK4 step [s]; the step used divides the period
+  double noise_angle = 0.0;       // measurement noise, standard deviation [rad]
+  double noise_velocity = 0.0;    // [rad/s]
+  uint32_t encoder_counts = 0;    // angle quantisation, counts per revolution (0: ideal)
+  uint32_t delay_ticks = 0;       // actuation delay [control ticks]
+  double budget = 100.0e-6;       // deadline for one control step's wall time [s]
+  double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
+  int threads = 0;                // 0: OpenMP's default
+  // Initial state: axis d uniform in [init_lo[d], init_hi[d]) (constant when equal).
+  double init_lo[kMaxAxes] = {0, 0, 0, 0};
+  double init_hi[kMaxAxes] = {0, 0, 0, 0};
+};
+
+inline constexpr uint32_t kMaxDelayTicks = 64;
+
+// The report's protocol for the spec's plant, at the policy's own rate (1 / dt):
+//   pendulum: 400 trials, theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] rad/s, 10 s
+//             (pendulum-4d: x2 ~ U[0, 2pi), x4 = 0);
+//   acrobot:  400 trials, theta1, theta2 ~ U[0, 2pi), zero velocities, 20 s;
+//   others:   400 trials, uniform over the grid's range, 10 s.
+SimSettings default_settings(const gen::ProblemSpec& spec);
+
+// Throws std::invalid_argument naming the bad setting.
+void check_settings(const SimSettings& s, const gen::ProblemSpec& spec);
+
+struct TrialResult {
+  uint32_t trial = 0;
+  double x0[kMaxAxes] = {0, 0, 0, 0};
+  double x_end[kMaxAxes] = {0, 0, 0, 0};
+  bool start_in_goal = false;
+  bool success = false;
+  double t_goal = -1;  // first time in the goal set [s]; -1 when never
+  bool height_only = false;
+  double t_height = -1;
+  bool hold = false;
+  // Controller counters (deterministic).
+  uint32_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
+  // Scheduler timing (wall clock: varies from run to run).
+  uint32_t missed_releases = 0, overruns = 0;
+  double max_step_s = 0, total_step_s = 0;
+};
+
+// Deterministic fields equal (initial and final state bit for bit, outcomes, times).
+bool same_outcome(const TrialResult& a, const TrialResult& b);
+
+struct TrajectorySample {
+  double t;
+  double x[kMaxAxes];
+  float measured[kMaxAxes];  // the last reading the controller got
+  float torque;              // applied from t until the next sample
+  bool in_goal;
+  double tip_height;
+};
+
+struct Summary {
+  uint32_t trials = 0, successes = 0, start_in_goal = 0;
+  bool has_height = false, has_hold = false;
+  uint32_t height_only = 0, hold = 0;
+  double t_goal_median = -1, t_goal_p90 = -1;      // over successes; -1 when none
+  double t_height_median = -1, t_height_p90 = -1;
+  uint64_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
+  uint64_t missed_releases = 0, overruns = 0;
+  double max_step_s = 0, mean_step_s = 0;
+  double success_rate() const { return trials ? static_cast<double>(successes) / trials : 0.0; }
+};
+
+struct RunResult {
+  SimSettings settings;
+  double plant_step_used = 0;  // [s]
+  std::vector<TrialResult> trials;
+  Summary summary;
+};
+
+// The plant and what the metrics need of the spec, made once per spec.
+class Simulator {
+ public:
+  explicit Simulator(const gen::ProblemSpec& spec);
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  const gen::ProblemSpec& spec() const { return spec_; }
+  const gen::Plant& plant() const { return *plant_; }
+  bool has_height() const { return has_height_; }
+  bool has_hold() const { return has_hold_; }
+
+  // Plant step actually used for the settings: period / ceil(period / plant_step).
+  double plant_step_for(const SimSettings& s) const;
+
+  // One trial; when `trajectory` is given, every plant step is recorded in it.
+  TrialResult trial(const PolicyView& policy, const SimSettings& s, uint32_t index,
+                    std::vector<TrajectorySample>* trajectory = nullptr) const;
+  // All trials (OpenMP over trials; results in trial order whatever the threads).
+  RunResult run(const PolicyView& policy, const SimSettings& s) const;
+
+ private:
+  gen::ProblemSpec spec_;
+  std::unique_ptr<gen::Plant> plant_;
+  bool has_height_ = false, has_hold_ = false;
+  double height_ = 0;
+};
+
+Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold);
+
+// A policy held in memory: the same packed bytes a generated header carries
+// (gen::encode_packed2), viewed by the runtime. view() points into this object.
+struct PolicyImage {
+  GridSpec grid{};
+  float torque = 0;
+  std::vector<uint8_t> table;
+  PolicyView view() const;
+};
+PolicyImage make_policy_image(const gen::ProblemSpec& spec, const std::vector<int8_t>& policy);
+
+// Text outputs. Axis names come from the spec. Numbers are printed with enough
+// digits to round-trip, so equal results give byte-identical text.
+std::string trials_csv(const gen::ProblemSpec& spec, const std::vector<const RunResult*>& runs);
+std::string trajectory_csv(const gen::ProblemSpec& spec, const std::vector<TrajectorySample>& samples);
+std::string summary_json(const gen::ProblemSpec& spec, const std::string& source,
+                         const std::vector<const RunResult*>& runs);
+std::string summary_table(const gen::ProblemSpec& spec, const std::vector<const RunResult*>& runs);
+std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, double plant_step_used);
+
+const char* lookup_name(LookupMode m);
+
+}  // namespace tern::fw

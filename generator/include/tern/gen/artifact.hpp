@@ -1,0 +1,61 @@
+// The .tern artifact: everything a solve produced, in one versioned, checksummed,
+// zstd-compressed container. Written atomically (temporary file, then rename).
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tern/gen/spec.hpp"
+
+namespace tern::gen {
+
+inline constexpr uint32_t kArtifactVersion = 1;
+
+// A file that is not a valid artifact: the message says which file, what is wrong
+// (truncated, checksum mismatch in section X, version N not supported, ...) and what to do.
+class ArtifactError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One record per value-iteration sweep. Deterministic fields only: timings are
+// written to a separate log so that artifacts stay byte-identical across runs.
+struct SweepRecord {
+  uint32_t sweep = 0;
+  float max_delta = 0;       // max |V_{k+1} - V_k|
+  uint32_t changed = 0;      // nodes whose greedy action changed in this sweep
+};
+
+// Per-node admissible-action bits (issue: compression by determinisation).
+inline constexpr uint8_t kAdmitNeg = 1, kAdmitZero = 2, kAdmitPos = 4;
+
+struct Artifact {
+  std::string generator_version;  // e.g. "0.1.0"
+  ProblemSpec spec;               // parsed from the stored canonical TOML
+  std::string spec_toml;          // canonical TOML text (to_toml(spec))
+  uint64_t spec_hash = 0;         // spec_hash(spec)
+  uint32_t sweeps = 0;
+  bool converged = false;
+  std::vector<float> values;      // one per node of the stored half, last axis fastest
+  std::vector<int8_t> policy;     // one per node: -1, 0, +1 (times spec.torque)
+  std::vector<uint8_t> admissible;  // optional, one per node: kAdmit* bits
+  std::vector<SweepRecord> log;
+};
+
+// Writes atomically; throws std::runtime_error naming the path on I/O failure.
+void write_artifact(const Artifact& a, const std::string& path);
+// Reads and verifies every section; throws ArtifactError on anything wrong.
+Artifact read_artifact(const std::string& path);
+Artifact parse_artifact(const std::vector<uint8_t>& bytes, const std::string& origin);
+std::vector<uint8_t> serialize_artifact(const Artifact& a);
+
+// numpy .npy export (float32, C order) of the value function.
+void write_npy(const std::string& path, const std::vector<float>& data,
+               const std::vector<uint32_t>& shape);
+
+// Writes bytes to path atomically (path.tmp.<pid>, fsync, rename).
+void write_file_atomic(const std::string& path, const void* data, size_t size);
+
+}  // namespace tern::gen

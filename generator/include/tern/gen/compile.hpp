@@ -1,0 +1,85 @@
+// The policy compiler: artifact -> packed table -> C++ header for firmware.
+//
+// The header defines, in namespace tern_policy_<name>, constexpr data for
+// tern/policy.hpp: kGrid, kTorque, kEncoding, kNodes, kTableBytes, kTable, kSpecHash
+// and kView (a tern::PolicyView), plus a banner, a format-version static_assert
+// and compile-time checks of its own consistency. Same artifact and options ->
+// byte-identical output (no timestamps, no paths, floats as exact hex literals).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "tern/gen/artifact.hpp"
+#include "tern/policy.hpp"
+
+namespace tern::gen {
+
+// An artifact or option that cannot be compiled: the message says what and what to do.
+class CompileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// How the table is written out.
+enum class TableForm : uint8_t {
+  automatic = 0,  // array up to kArrayFormMaxBytes, string above
+  array = 1,      // alignas(16) constexpr uint8_t kTable[] = {0x.., ...}: readable, slow to compile when big
+  string = 2,     // the same bytes as one string literal of \xNN escapes: ~10x faster to compile
+  incbin = 3,     // the bytes in a .bin beside the header, pulled into .rodata by a .S (.incbin)
+};
+inline constexpr size_t kArrayFormMaxBytes = 64 * 1024;
+
+const char* table_form_name(TableForm f);
+std::optional<TableForm> parse_table_form(std::string_view text);  // "auto", "array", "string", "incbin"
+TableForm resolve_table_form(TableForm requested, size_t table_bytes);  // automatic -> array or string
+
+struct CompileOptions {
+  // C identifier naming namespace tern_policy_<name>: a letter, then letters, digits
+  // and single underscores, at most 48 characters. Empty: derived from spec.name.
+  std::string name;
+  TableForm table_form = TableForm::automatic;
+  // incbin only: the .bin file name the .S refers to (looked up on the assembler's
+  // include path). Empty: "policy_<name>.bin".
+  std::string incbin_file;
+};
+
+// The name `tern compile` uses when --name is not given: spec.name with every
+// character outside [A-Za-z0-9_] turned into '_' (runs collapsed), "p_" before a
+// leading digit or underscore, "policy" when nothing is left.
+std::string default_policy_name(const ProblemSpec& spec);
+// Throws CompileError naming the rule broken and a valid alternative.
+void validate_policy_name(const std::string& name);
+
+// packed2: node i at byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.
+// Throws std::invalid_argument for a value other than -1, 0, +1.
+std::vector<uint8_t> encode_packed2(const std::vector<int8_t>& policy);
+// The inverse, by the runtime's decoder (reserved code 11 -> 0).
+std::vector<int8_t> decode_packed2(const std::vector<uint8_t>& table, size_t nodes);
+
+struct CompiledPolicy {
+  std::string name;            // validated identifier
+  TableForm form = TableForm::array;  // resolved, never automatic
+  uint32_t nodes = 0;
+  std::vector<uint8_t> table;  // the encoded table (the .bin content for incbin)
+  std::string header;          // the C++ header
+  std::string assembly;        // incbin only: the .S that defines the table symbol
+  std::string incbin_file;     // incbin only: the .bin name the .S refers to
+};
+
+// Verifies the artifact (policy size equals the grid's node count, every action is
+// -1/0/+1, the torque is finite and positive, the grid passes tern::check_view) and
+// generates the header (and, for incbin, the assembly). Throws CompileError.
+CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options);
+std::string generate_header(const Artifact& a, const CompileOptions& options);
+
+// A float as an exact C++ hex-float literal with the f suffix, e.g. 0x1.921fb6p+1f.
+// Throws std::invalid_argument for NaN or infinity.
+std::string hex_float_literal(float f);
+
+}  // namespace tern::gen

@@ -1,0 +1,104 @@
+// Value iteration: precomputed transitions, Jacobi sweeps over float32 values.
+//
+// Deterministic by construction: every node's backup reads only the previous
+// sweep's values and is computed by the same code whatever the thread count; the
+// reductions are max and integer sums. Same spec -> bit-identical values and policy.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/plant.hpp"
+#include "tern/gen/spec.hpp"
+
+namespace tern::gen {
+
+inline constexpr int kActions = 3;  // index 0: -torque, 1: 0, 2: +torque
+inline constexpr int8_t action_sign(int a) { return static_cast<int8_t>(a - 1); }
+
+// The value array carries ghost layers so that every interpolation is a fixed
+// stencil of 2^D corners at base + offsets: one layer each side of the mirror axis
+// (holding the mirrored images of the first and last nodes) and one at the top of
+// each periodic axis (a copy of node 0).
+struct ExtendedLayout {
+  uint32_t dims = 0;
+  uint32_t count[kMaxAxes] = {1, 1, 1, 1};   // extended counts
+  uint32_t offset[kMaxAxes] = {0, 0, 0, 0};  // index of real node 0 along each axis
+  uint32_t stride[kMaxAxes] = {0, 0, 0, 0};
+  size_t size = 0;
+};
+ExtendedLayout extended_layout(const GridSpec& g);
+// Extended index of a real node (flat, last axis fastest).
+uint32_t extended_index(const GridSpec& g, const ExtendedLayout& e, uint32_t node);
+
+// A successor: the extended index of its cell's lowest corner and the fractions
+// along each axis (q / 65535), or a terminal marker.
+struct Successor {
+  uint32_t base;
+  uint16_t frac[kMaxAxes];
+};
+inline constexpr uint32_t kSuccGoal = 0xFFFFFFFEu;
+inline constexpr uint32_t kSuccOut = 0xFFFFFFFFu;
+
+// Where a continuous end-of-hold state lands on the grid (uses the runtime's fold
+// and locate). Returns kSuccOut when a bounded coordinate is outside the grid.
+Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x);
+
+struct TransitionStats {
+  uint64_t transitions = 0, goal = 0, out = 0;
+  uint64_t substeps_total = 0;  // sum over batches x actions of sub-steps used
+  uint32_t substeps_max = 0;
+  double seconds = 0;
+};
+
+struct Transitions {
+  std::vector<Successor> succ;  // [node * kActions + action]
+  TransitionStats stats;
+};
+
+// Node coordinates (radians, rad/s) of a flat node index.
+void node_state(const GridSpec& g, uint32_t node, float* x);
+
+struct SweepProgress {
+  SweepRecord record;
+  double seconds = 0;        // this sweep
+  double elapsed = 0;        // since the solve started (transitions included)
+  uint32_t max_sweeps = 0;
+};
+
+struct SolveOptions {
+  int threads = 0;  // 0: all cores
+  std::function<void(const char* phase, double fraction)> on_phase;
+  std::function<void(const SweepProgress&)> on_sweep;
+};
+
+struct SolveResult {
+  std::vector<float> values;     // per node
+  std::vector<int8_t> policy;    // per node: -1, 0, +1
+  std::vector<SweepRecord> log;
+  std::vector<double> sweep_seconds;
+  TransitionStats transition_stats;
+  uint32_t sweeps = 0;
+  bool converged = false;
+  double total_seconds = 0;
+};
+
+// Bytes the solve will allocate, for refusing grids that do not fit (before allocating).
+uint64_t solve_memory_bytes(const ProblemSpec& spec);
+
+Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
+SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt = {});
+
+// Greedy action with symmetric tie-breaking: exact ties prefer 0, and a tie between
+// -torque and +torque (which no mirror-symmetric rule can split) also gives 0.
+inline int8_t greedy_action(const float* q) {
+  const float best = q[0] > q[1] ? (q[0] > q[2] ? q[0] : q[2]) : (q[1] > q[2] ? q[1] : q[2]);
+  if (q[1] == best) return 0;
+  if (q[0] == best && q[2] == best) return 0;
+  return q[0] == best ? -1 : 1;
+}
+
+}  // namespace tern::gen

@@ -1,0 +1,92 @@
+// Problem specs: what to solve. Parsed from TOML or taken from a built-in preset,
+// validated completely before anything large is allocated.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "tern/grid.hpp"
+
+namespace tern::gen {
+
+// A bad spec: the message names the file, line, key and what to do.
+class SpecError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct AxisSpec {
+  std::string name;     // e.g. "theta1"
+  AxisKind kind = AxisKind::bounded;
+  // In the axis's own unit as written in the spec: degrees (deg, deg/s) when
+  // degrees is true, else radians (rad, rad/s). Use the *_rad() accessors for math.
+  bool degrees = true;
+  double min = 0, max = 0, step = 0;
+  uint32_t count() const;  // nodes from min to max inclusive (0 if the range is unusable)
+  double min_rad() const;
+  double max_rad() const;
+  double step_rad() const;
+};
+
+using NamedValues = std::vector<std::pair<std::string, double>>;  // ordered as declared
+
+struct ProblemSpec {
+  std::string name;          // free text, e.g. "acrobot"
+  std::string plant;         // a registered plant: "pendulum", "acrobot", ...
+  NamedValues plant_params;  // every parameter of the plant, defaults filled in
+  NamedValues goal_params;   // every goal parameter of the plant, defaults filled in
+  std::vector<AxisSpec> axes;
+
+  double torque = 5.0;  // actions are {-torque, 0, +torque}
+  double dt = 0.2;      // hold time of one action [s]
+
+  // RK4 sub-steps per hold: chosen per batch of states as
+  // clamp(ceil(dt * fastest_speed / max_substep_angle), substeps_min, substeps_max).
+  uint32_t substeps_min = 4;
+  uint32_t substeps_max = 64;
+  double max_substep_angle = 0.05;  // [rad] travelled by the fastest joint in one sub-step
+
+  double gamma = 0.9;
+  double epsilon = 0.001;     // stop when max |V_{k+1} - V_k| < epsilon
+  uint32_t max_sweeps = 1000;
+  double reward_goal = 1000.0;
+  double reward_out = -1000.0;  // leaving the velocity range: terminal
+  uint32_t samples_per_cell = 1;
+
+  double param(std::string_view key) const;       // plant parameter by name (throws if absent)
+  double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)
+};
+
+// Parses and validates a TOML spec. `origin` names the file in error messages.
+ProblemSpec parse_spec(std::string_view toml_text, std::string_view origin);
+ProblemSpec load_spec_file(const std::string& path);
+
+// Built-in presets: "pendulum", "pendulum-4d", "acrobot".
+std::vector<std::string> preset_names();
+ProblemSpec preset(std::string_view name);  // throws SpecError for an unknown name
+
+// Canonical TOML: parse_spec(to_toml(s)) == s, and equal specs give equal text.
+std::string to_toml(const ProblemSpec& spec);
+
+// Validation shared by parse_spec and programmatic specs (throws SpecError).
+void validate(const ProblemSpec& spec);
+
+// Adds the plant's default for every plant/goal parameter the spec lacks, keeping
+// the values it has (for specs built in code). Does nothing for an unknown plant.
+void fill_defaults(ProblemSpec& spec);
+
+// Nodes of the spec's grid (product of the axis counts, saturating at UINT64_MAX);
+// 0 when there are no axes or an axis is unusable.
+uint64_t node_count(const ProblemSpec& spec);
+
+// The runtime grid descriptor of a spec (float, radians).
+GridSpec grid_of(const ProblemSpec& spec);
+
+// FNV-1a 64 of to_toml(spec): identifies a spec in artifacts and headers.
+uint64_t spec_hash(const ProblemSpec& spec);
+
+}  // namespace tern::gen

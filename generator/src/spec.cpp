@@ -1,0 +1,766 @@
+// Problem specs: TOML parsing, validation, canonical printing and the presets.
+//
+// Every error is one line: "<origin>:<line>:<col>: <key path>: <what> (got <value>); <hint>".
+// Parsing records where each key sits in the file, and the validation rules (shared
+// with specs built in code, which have no file) look the offending key up there, so a
+// rule is written once and its message points at the right line either way.
+#include "tern/gen/spec.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <map>
+
+#include <toml++/toml.h>
+
+#include "tern/gen/plant.hpp"
+
+namespace tern::gen {
+namespace {
+
+constexpr double kRadPerDeg = M_PI / 180.0;
+constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
+constexpr uint32_t kMaxSubsteps = 100000;
+constexpr uint32_t kMaxSamplesPerCell = 4096;
+// Grid arithmetic is written by hand in decimal degrees (or radians); accept what is
+// exact up to this relative rounding.
+constexpr double kRelTol = 1e-9;
+
+// ---------------------------------------------------------------------------
+// Text helpers
+
+// Shortest decimal text that reads back as the same double (C locale).
+std::string shortest(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  if (x == 0) return "0";  // -0 too: it compares equal, and one spelling keeps the text canonical
+  char buf[40];
+  for (int prec = 15; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
+  return buf;
+}
+
+// A TOML float: as shortest(), but always with a '.' or exponent so it stays a float.
+std::string toml_float(double x) {
+  std::string s = shortest(x);
+  if (s.find_first_of(".eni") == std::string::npos) s += ".0";
+  return s;
+}
+
+// A TOML basic string.
+std::string quote(std::string_view s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\b': out += "\\b"; break;
+      case '\t': out += "\\t"; break;
+      case '\n': out += "\\n"; break;
+      case '\f': out += "\\f"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04X", c);
+          out += buf;
+        } else {
+          out += static_cast<char>(c);
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i) out += (i ? sep : "") + v[i];
+  return out;
+}
+
+size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// "did you mean 'x'?" for a close candidate, else the list of what is allowed.
+std::string suggest(std::string_view got, const std::vector<std::string>& known, const char* what) {
+  const std::string* best = nullptr;
+  size_t best_d = 3;
+  for (const std::string& k : known) {
+    const size_t d = edit_distance(got, k);
+    // A distance equal to the length means nothing in common ("x" vs "m"): no hint.
+    if (d < best_d && d < std::max(got.size(), k.size())) best = &k, best_d = d;
+  }
+  if (best) return "did you mean '" + *best + "'?";
+  if (known.empty()) return std::string("there are no ") + what;
+  return std::string("known ") + what + ": " + join(known);
+}
+
+std::vector<std::string> names_of(const std::vector<ParamInfo>& ps) {
+  std::vector<std::string> v;
+  for (const ParamInfo& p : ps) v.push_back(p.name);
+  return v;
+}
+
+std::vector<std::string> plant_names() {
+  std::vector<std::string> v;
+  for (const PlantInfo& p : plant_registry()) v.push_back(p.name);
+  return v;
+}
+
+const char* kind_name(AxisKind k) {
+  switch (k) {
+    case AxisKind::bounded: return "bounded";
+    case AxisKind::periodic: return "periodic";
+    case AxisKind::mirror: return "mirror";
+  }
+  return "?";
+}
+
+std::string axis_path(size_t i) { return "axis[" + std::to_string(i) + "]"; }
+
+// ---------------------------------------------------------------------------
+// Error reporting
+
+// Where each key path ("solver.gamma", "axis[1].step") sits in the source.
+using Positions = std::map<std::string, toml::source_position>;
+
+struct Reporter {
+  std::string origin;
+  const Positions* pos = nullptr;  // null for specs built in code
+
+  // A key missing from the file is reported at its enclosing table.
+  const toml::source_position* locate(std::string path) const {
+    for (;;) {
+      if (auto it = pos->find(path); it != pos->end()) return &it->second;
+      if (path.empty()) return nullptr;
+      const size_t cut = path.find_last_of(".[");
+      path = cut == std::string::npos ? std::string() : path.substr(0, cut);
+    }
+  }
+
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    std::string where = origin;
+    if (pos)
+      if (const toml::source_position* p = locate(path))
+        where += ":" + std::to_string(p->line) + ":" + std::to_string(p->column);
+    throw SpecError(where + ": " + (path.empty() ? "" : path + ": ") + what);
+  }
+};
+
+// ---------------------------------------------------------------------------
+// Validation
+
+// A node total: exact while a double holds it exactly, else three digits.
+std::string node_figure(double n) {
+  char buf[48];
+  if (n < 9007199254740992.0) std::snprintf(buf, sizeof buf, "%.0f", n);
+  else std::snprintf(buf, sizeof buf, "about %.3g", n);
+  return buf;
+}
+
+bool approx_eq(double a, double b, double scale) { return std::fabs(a - b) <= kRelTol * scale; }
+
+void require_finite(const Reporter& r, const std::string& path, double v) {
+  if (!std::isfinite(v)) r.fail(path, "must be a finite number (got " + shortest(v) + ")");
+}
+
+void require_positive(const Reporter& r, const std::string& path, double v, const char* hint) {
+  require_finite(r, path, v);
+  if (!(v > 0)) r.fail(path, "must be > 0 (got " + shortest(v) + "); " + hint);
+}
+
+std::string unknown_param(const std::string& plant, const std::string& table, const std::string& key,
+                          const std::vector<std::string>& known) {
+  const std::string what = table == "goal" ? "goal parameter" : "parameter";
+  return "plant '" + plant + "' has no " + what + " '" + key + "'; " +
+         (known.empty() ? "it takes none, remove the key" : suggest(key, known, (what + "s").c_str()));
+}
+
+// Every parameter the plant declares, present once, finite; nothing else.
+void check_named(const Reporter& r, const NamedValues& values, const std::vector<ParamInfo>& declared,
+                 const std::string& table, const std::string& plant) {
+  const std::vector<std::string> known = names_of(declared);
+  for (size_t i = 0; i < values.size(); ++i) {
+    const std::string& key = values[i].first;
+    const std::string path = table + "." + key;
+    if (std::find(known.begin(), known.end(), key) == known.end())
+      r.fail(path, unknown_param(plant, table, key, known));
+    for (size_t j = 0; j < i; ++j)
+      if (values[j].first == key) r.fail(path, "given twice; keep one");
+    require_finite(r, path, values[i].second);
+  }
+  for (const std::string& k : known) {
+    bool found = false;
+    for (const auto& kv : values) found = found || kv.first == k;
+    if (!found)
+      r.fail(table + "." + k, "missing (plant '" + plant + "' needs it); set it or call fill_defaults()");
+  }
+}
+
+void check_spec(const ProblemSpec& s, const Reporter& r) {
+  const PlantInfo* plant = find_plant(s.plant);
+  if (!plant) r.fail("plant", "unknown plant (got " + quote(s.plant) + "); " + suggest(s.plant, plant_names(), "plants"));
+  check_named(r, s.plant_params, plant->params, "plant_params", plant->name);
+  check_named(r, s.goal_params, plant->goal_params, "goal", plant->name);
+
+  // The number of axes fixes the plant's state layout.
+  std::vector<std::string> dims;
+  size_t layout = plant->allowed_dims.size();
+  for (size_t k = 0; k < plant->allowed_dims.size(); ++k) {
+    dims.push_back(std::to_string(plant->allowed_dims[k]));
+    if (plant->allowed_dims[k] == s.axes.size()) layout = k;
+  }
+  if (layout == plant->allowed_dims.size() || s.axes.size() > static_cast<size_t>(kMaxAxes))
+    r.fail("axis", "plant '" + plant->name + "' takes " + join(dims, " or ") +
+                       " axes, one [[axis]] per state dimension in its state order (got " +
+                       std::to_string(s.axes.size()) + ")");
+  const std::vector<bool>& angle = plant->angle_axes[layout];
+
+  int mirror = -1;
+  for (size_t i = 0; i < s.axes.size(); ++i) {
+    const AxisSpec& a = s.axes[i];
+    const std::string p = axis_path(i);
+    const std::string unit = a.degrees ? " deg" : " rad";
+    const double turn = a.degrees ? 360.0 : 2 * M_PI;
+    const double half = turn / 2;
+
+    if (angle[i] && a.kind == AxisKind::bounded)
+      r.fail(p + ".kind", "axis " + std::to_string(i) + " of plant '" + plant->name +
+                              "' is an angle, so its kind must be mirror or periodic (got \"bounded\"); "
+                              "use periodic for a full turn, or mirror to store only [0, 180 deg]");
+    if (!angle[i] && a.kind != AxisKind::bounded)
+      r.fail(p + ".kind", "axis " + std::to_string(i) + " of plant '" + plant->name +
+                              "' is not an angle, so its kind must be bounded (got \"" + kind_name(a.kind) + "\")");
+    if (a.kind == AxisKind::mirror) {
+      if (mirror >= 0)
+        r.fail(p + ".kind", "at most one axis can be mirror, and " + axis_path(mirror) +
+                                " already is (got \"mirror\"); make this one periodic");
+      mirror = static_cast<int>(i);
+    }
+    require_finite(r, p + ".min", a.min);
+    require_finite(r, p + ".max", a.max);
+    require_positive(r, p + ".step", a.step, "it is the spacing between grid nodes");
+    if (a.max < a.min)
+      r.fail(p + ".max", "must not be less than min (got max = " + shortest(a.max) + ", min = " + shortest(a.min) + ")");
+
+    if (a.kind == AxisKind::mirror) {
+      // The mirror fold reflects theta > 180 deg onto [0, 180 deg]; the nodes must sit
+      // symmetrically about both ends of that half so the reflection maps nodes onto nodes.
+      const std::string why = "a mirror axis stores theta over [0, " + shortest(half) + unit +
+                              "] only (the other half is its reflection), so ";
+      if (!approx_eq(a.min, 0, half) && !approx_eq(a.min, a.step / 2, half))
+        r.fail(p + ".min", why + "min must be 0 or step/2 = " + shortest(a.step / 2) + " (got " + shortest(a.min) +
+                               "); e.g. min = step/2, max = " + shortest(half) + " - step/2");
+      if (!approx_eq(a.max, half, half) && !approx_eq(a.max, half - a.step / 2, half))
+        r.fail(p + ".max", why + "max must be " + shortest(half) + " or " + shortest(half) + " - step/2 = " +
+                               shortest(half - a.step / 2) + " (got " + shortest(a.max) + ")");
+    }
+
+    const double span = (a.max - a.min) / a.step;
+    const double whole = std::round(span);
+    if (!approx_eq(span, whole, std::max(1.0, span))) {
+      const double lo = a.min + std::floor(span) * a.step, hi = a.min + std::ceil(span) * a.step;
+      const std::string min_text = a.min < 0 ? "(" + shortest(a.min) + ")" : shortest(a.min);
+      r.fail(p + ".step", "(max - min) / step must be a whole number (got (" + shortest(a.max) + " - " +
+                              min_text + ") / " + shortest(a.step) + " = " + shortest(span) +
+                              "); set max to " + shortest(lo) + " or " + shortest(hi) + ", or pick a step that divides " +
+                              shortest(a.max - a.min));
+    }
+    if (a.kind == AxisKind::bounded && whole < 1)
+      r.fail(p + ".max", "a bounded axis needs at least 2 nodes (got min = max = " + shortest(a.min) +
+                             "); make max greater than min");
+    if (a.kind == AxisKind::periodic && !approx_eq((whole + 1) * a.step, turn, turn))
+      r.fail(p + ".max", "a periodic axis must span exactly one turn, count * step = " + shortest(turn) + unit +
+                             " (got " + shortest(whole + 1) + " * " + shortest(a.step) + " = " +
+                             shortest((whole + 1) * a.step) + "); with min = " + shortest(a.min) +
+                             " and step = " + shortest(a.step) + " set max = " + shortest(a.min + turn - a.step));
+  }
+
+  if (mirror >= 0) {
+    // The mirror maps x -> -x on every coordinate, and the runtime maps node i of
+    // each other axis to node count-1-i: the grid must be symmetric under negation.
+    const std::string why = "with a mirror axis (" + axis_path(mirror) +
+                            ") every other axis must be symmetric under negation, so ";
+    for (size_t i = 0; i < s.axes.size(); ++i) {
+      const AxisSpec& a = s.axes[i];
+      const std::string p = axis_path(i);
+      if (a.kind == AxisKind::bounded && !approx_eq(a.min, -a.max, std::max(std::fabs(a.min), std::fabs(a.max))))
+        r.fail(p + ".min", why + "min must equal -max (got min = " + shortest(a.min) + ", max = " + shortest(a.max) +
+                               "); e.g. min = " + shortest(-a.max));
+      if (a.kind == AxisKind::periodic) {
+        const double turn = a.degrees ? 360.0 : 2 * M_PI;
+        const double count = std::round((a.max - a.min) / a.step) + 1;
+        const double v = 2 * a.min + (count - 1) * a.step;
+        const double rem = v - turn * std::floor(v / turn);
+        if (!approx_eq(rem, 0, turn) && !approx_eq(rem, turn, turn))
+          r.fail(p + ".min", why + "node i must reflect onto node count-1-i: 2*min + (count-1)*step must be a multiple of " +
+                                 shortest(turn) + " (got 2*" + shortest(a.min) + " + " + shortest(count - 1) + "*" +
+                                 shortest(a.step) + " = " + shortest(v) + "); use min = step/2 = " + shortest(a.step / 2) +
+                                 " and max = " + shortest(turn - a.step / 2));
+      }
+    }
+  }
+
+  // Node total, in double: an axis count may not even fit in 32 bits here.
+  double total = 1;
+  std::vector<std::string> factors;
+  for (const AxisSpec& a : s.axes) {
+    const double count = std::round((a.max - a.min) / a.step) + 1;
+    total *= count;
+    factors.push_back(shortest(count));
+  }
+  if (total > static_cast<double>(kMaxNodes))
+    r.fail("axis", "the grid has " + node_figure(total) + " nodes (" + join(factors, " x ") +
+                       "), more than the limit of 2^31 = 2147483648; use coarser steps or narrower velocity ranges");
+
+  require_positive(r, "actions.torque", s.torque, "actions are -torque, 0, +torque");
+  require_positive(r, "dynamics.dt", s.dt, "it is the hold time of one action [s]");
+  if (s.substeps_min < 1)
+    r.fail("dynamics.substeps_min", "must be at least 1 (got " + std::to_string(s.substeps_min) + ")");
+  if (s.substeps_max > kMaxSubsteps)
+    r.fail("dynamics.substeps_max", "must be at most " + std::to_string(kMaxSubsteps) + " (got " +
+                                        std::to_string(s.substeps_max) + "); a smaller dt is cheaper");
+  if (s.substeps_max < s.substeps_min)
+    r.fail("dynamics.substeps_max", "must be at least substeps_min (got " + std::to_string(s.substeps_max) + " < " +
+                                        std::to_string(s.substeps_min) + ")");
+  require_positive(r, "dynamics.max_substep_angle", s.max_substep_angle,
+                   "it is the angle [rad] the fastest joint may travel in one sub-step");
+  require_finite(r, "solver.gamma", s.gamma);
+  if (!(s.gamma > 0 && s.gamma < 1))
+    r.fail("solver.gamma", "must lie strictly between 0 and 1 (got " + shortest(s.gamma) +
+                               "); value iteration converges only for a discount below 1");
+  require_positive(r, "solver.epsilon", s.epsilon, "value iteration stops when max |V_{k+1} - V_k| < epsilon");
+  if (s.max_sweeps < 1) r.fail("solver.max_sweeps", "must be at least 1 (got " + std::to_string(s.max_sweeps) + ")");
+  if (s.samples_per_cell < 1 || s.samples_per_cell > kMaxSamplesPerCell)
+    r.fail("solver.samples_per_cell", "must be between 1 and " + std::to_string(kMaxSamplesPerCell) + " (got " +
+                                          std::to_string(s.samples_per_cell) + ")");
+  require_finite(r, "rewards.goal", s.reward_goal);
+  require_finite(r, "rewards.out", s.reward_out);
+  if (!(s.reward_goal > s.reward_out))
+    r.fail("rewards.goal", "must be greater than rewards.out (got goal = " + shortest(s.reward_goal) +
+                               ", out = " + shortest(s.reward_out) + "); reaching the goal must pay more than leaving the grid");
+}
+
+// ---------------------------------------------------------------------------
+// Parsing
+
+std::string describe(const toml::node& n) {
+  if (auto v = n.as_string()) return "string " + quote(v->get());
+  if (auto v = n.as_integer()) return "integer " + std::to_string(v->get());
+  if (auto v = n.as_floating_point()) return "float " + shortest(v->get());
+  if (auto v = n.as_boolean()) return std::string("boolean ") + (v->get() ? "true" : "false");
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+class Parser {
+ public:
+  explicit Parser(std::string origin) { r_.origin = std::move(origin); r_.pos = &pos_; pos_[""] = {1, 1}; }
+
+  const Reporter& reporter() const { return r_; }
+
+  // Rejects keys outside `known` and records where every key sits.
+  void check_keys(const toml::table& t, const std::string& path, const std::vector<std::string>& known,
+                  const char* what) {
+    for (auto&& [k, v] : t) {
+      const std::string key(k.str());
+      const std::string p = path.empty() ? key : path + "." + key;
+      pos_[p] = v.source().begin;
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
+        pos_[p] = k.source().begin;
+        r_.fail(p, std::string(v.is_table() ? "unknown table" : "unknown key") + "; " + suggest(key, known, what));
+      }
+    }
+  }
+
+  const toml::table* table(const toml::table& parent, const char* key, const std::string& path) {
+    const toml::node* n = parent.get(key);
+    if (!n) return nullptr;
+    if (!n->is_table())
+      r_.fail(path, "expected a table (got " + describe(*n) + "); write it as [" + path + "] followed by its keys");
+    return n->as_table();
+  }
+
+  // Leaves `out` alone (the default) when the key is absent.
+  void number(const toml::table& t, const char* key, const std::string& path, double& out) {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    if (auto v = n->as_integer()) out = static_cast<double>(v->get());
+    else if (auto f = n->as_floating_point()) out = f->get();
+    else r_.fail(path, "expected a number (got " + describe(*n) + ")" + (n->is_string() ? "; remove the quotes" : ""));
+  }
+
+  void count(const toml::table& t, const char* key, const std::string& path, uint32_t& out) {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    auto v = n->as_integer();
+    if (!v) r_.fail(path, "expected a whole number (got " + describe(*n) + "); write it without a decimal point or quotes");
+    if (v->get() < 0 || v->get() > std::numeric_limits<uint32_t>::max())
+      r_.fail(path, "must be a non-negative 32-bit whole number (got " + std::to_string(v->get()) + ")");
+    out = static_cast<uint32_t>(v->get());
+  }
+
+  std::string string(const toml::table& t, const char* key, const std::string& path, bool required,
+                     const char* missing_hint) {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) r_.fail(path, std::string("missing; ") + missing_hint);
+      return {};
+    }
+    auto v = n->as_string();
+    if (!v) r_.fail(path, "expected a string (got " + describe(*n) + "); put it in double quotes");
+    return v->get();
+  }
+
+  // Parameters of a [plant_params] or [goal] table, in the plant's declared order.
+  NamedValues named(const toml::table* t, const std::string& table, const std::vector<ParamInfo>& declared,
+                    const std::string& plant) {
+    NamedValues out;
+    for (const ParamInfo& p : declared) out.emplace_back(p.name, p.default_value);
+    if (!t) return out;
+    const std::vector<std::string> known = names_of(declared);
+    for (auto&& [k, v] : *t) {
+      const std::string key(k.str());
+      const std::string p = table + "." + key;
+      pos_[p] = k.source().begin;
+      if (std::find(known.begin(), known.end(), key) == known.end())
+        r_.fail(p, unknown_param(plant, table, key, known));
+      pos_[p] = v.source().begin;
+    }
+    for (auto& [name, value] : out) number(*t, name.c_str(), table + "." + name, value);
+    return out;
+  }
+
+  AxisSpec axis(const toml::table& t, const std::string& path) {
+    check_keys(t, path, {"name", "kind", "unit", "min", "max", "step"}, "axis keys");
+    AxisSpec a;
+    a.name = string(t, "name", path + ".name", true, "give each axis a name, e.g. name = \"theta1\"");
+    const std::string kind = string(t, "kind", path + ".kind", true, "kind = \"mirror\", \"periodic\" or \"bounded\"");
+    if (kind == "mirror") a.kind = AxisKind::mirror;
+    else if (kind == "periodic") a.kind = AxisKind::periodic;
+    else if (kind == "bounded") a.kind = AxisKind::bounded;
+    else r_.fail(path + ".kind", "unknown kind (got " + quote(kind) + "); " +
+                                     suggest(kind, {"mirror", "periodic", "bounded"}, "kinds"));
+    if (t.get("unit")) {  // optional: degrees by default
+      const std::string unit = string(t, "unit", path + ".unit", false, "");
+      if (unit == "deg") a.degrees = true;
+      else if (unit == "rad") a.degrees = false;
+      else r_.fail(path + ".unit", "unknown unit (got " + quote(unit) +
+                                       "); use \"deg\" (degrees, deg/s for velocities) or \"rad\" (rad, rad/s)");
+    }
+    for (const char* k : {"min", "max", "step"})
+      if (!t.get(k)) r_.fail(path + "." + k, "missing; every axis needs min, max and step");
+    number(t, "min", path + ".min", a.min);
+    number(t, "max", path + ".max", a.max);
+    number(t, "step", path + ".step", a.step);
+    return a;
+  }
+
+  ProblemSpec spec(const toml::table& root) {
+    check_keys(root, "", {"name", "plant", "plant_params", "goal", "axis", "actions", "dynamics", "solver", "rewards"},
+               "top-level keys and tables");
+    ProblemSpec s;
+    s.name = string(root, "name", "name", true, "add name = \"...\" at the top of the file, before any [table]");
+    s.plant = string(root, "plant", "plant", true,
+                     ("add plant = \"...\" at the top of the file; known plants: " + join(plant_names())).c_str());
+    // The plant decides which parameter keys exist: check it before reading them.
+    const PlantInfo* plant = find_plant(s.plant);
+    if (!plant) r_.fail("plant", "unknown plant (got " + quote(s.plant) + "); " + suggest(s.plant, plant_names(), "plants"));
+    s.plant_params = named(table(root, "plant_params", "plant_params"), "plant_params", plant->params, plant->name);
+    s.goal_params = named(table(root, "goal", "goal"), "goal", plant->goal_params, plant->name);
+
+    const toml::node* axes = root.get("axis");
+    if (!axes) r_.fail("axis", "missing; add one [[axis]] table per state dimension");
+    const toml::array* arr = axes->as_array();
+    if (!arr) r_.fail("axis", "expected an array of tables (got " + describe(*axes) + "); write each axis as [[axis]]");
+    for (size_t i = 0; i < arr->size(); ++i) {
+      const toml::node& n = *arr->get(i);
+      const std::string p = axis_path(i);
+      pos_[p] = n.source().begin;
+      if (!n.is_table()) r_.fail(p, "expected a table (got " + describe(n) + "); write each axis as [[axis]]");
+      s.axes.push_back(axis(*n.as_table(), p));
+    }
+
+    if (const toml::table* t = table(root, "actions", "actions")) {
+      check_keys(*t, "actions", {"torque"}, "keys");
+      number(*t, "torque", "actions.torque", s.torque);
+    }
+    if (const toml::table* t = table(root, "dynamics", "dynamics")) {
+      check_keys(*t, "dynamics", {"dt", "substeps_min", "substeps_max", "max_substep_angle"}, "keys");
+      number(*t, "dt", "dynamics.dt", s.dt);
+      count(*t, "substeps_min", "dynamics.substeps_min", s.substeps_min);
+      count(*t, "substeps_max", "dynamics.substeps_max", s.substeps_max);
+      number(*t, "max_substep_angle", "dynamics.max_substep_angle", s.max_substep_angle);
+    }
+    if (const toml::table* t = table(root, "solver", "solver")) {
+      check_keys(*t, "solver", {"gamma", "epsilon", "max_sweeps", "samples_per_cell"}, "keys");
+      number(*t, "gamma", "solver.gamma", s.gamma);
+      number(*t, "epsilon", "solver.epsilon", s.epsilon);
+      count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
+      count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
+    }
+    if (const toml::table* t = table(root, "rewards", "rewards")) {
+      check_keys(*t, "rewards", {"goal", "out"}, "keys");
+      number(*t, "goal", "rewards.goal", s.reward_goal);
+      number(*t, "out", "rewards.out", s.reward_out);
+    }
+    return s;
+  }
+
+ private:
+  Positions pos_;
+  Reporter r_;
+};
+
+// ---------------------------------------------------------------------------
+// Presets
+
+AxisSpec deg_axis(const char* name, AxisKind kind, double min, double max, double step) {
+  AxisSpec a;
+  a.name = name;
+  a.kind = kind;
+  a.degrees = true;
+  a.min = min;
+  a.max = max;
+  a.step = step;
+  return a;
+}
+
+ProblemSpec make_preset(std::string_view name) {
+  ProblemSpec s;
+  s.name = std::string(name);
+  // The struct's defaults already are the report's: torque 5, dt 0.2, gamma 0.9,
+  // epsilon 0.001, rewards +-1000, max_sweeps 1000.
+  if (name == "pendulum") {
+    s.plant = "pendulum";
+    s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10),
+              deg_axis("theta_dot", AxisKind::bounded, -355, 355, 10)};
+    s.goal_params = {{"angle_tolerance", 5.0}, {"velocity_tolerance", 5.0}};
+  } else if (name == "pendulum-4d") {  // report Table 1; x2 and x4 are passive
+    s.plant = "pendulum";
+    s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
+              deg_axis("theta_dot", AxisKind::bounded, -355, 355, 10),
+              deg_axis("x4", AxisKind::bounded, -355, 355, 10)};
+    s.goal_params = {{"angle_tolerance", 5.0}, {"velocity_tolerance", 5.0}};
+  } else if (name == "acrobot") {  // report Table 2
+    s.plant = "acrobot";
+    s.axes = {deg_axis("theta1", AxisKind::mirror, 5, 175, 10), deg_axis("theta2", AxisKind::periodic, 5, 355, 10),
+              deg_axis("theta1_dot", AxisKind::bounded, -715, 715, 10),
+              deg_axis("theta2_dot", AxisKind::bounded, -1615, 1615, 10)};
+    s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
+  } else {
+    throw SpecError("unknown preset '" + std::string(name) + "'; " + suggest(name, preset_names(), "presets"));
+  }
+  fill_defaults(s);
+  return s;
+}
+
+// One "key = value    # comment" line, comments aligned as in the documented layout.
+void line(std::string& out, const std::string& text, const char* comment = nullptr) {
+  out += text;
+  if (comment) {
+    out += std::string(text.size() < 29 ? 29 - text.size() : 2, ' ');
+    out += "# ";
+    out += comment;
+  }
+  out += '\n';
+}
+
+void named_lines(std::string& out, const NamedValues& values, const std::vector<ParamInfo>* declared) {
+  // Declared order first, so that the text (and hash) does not depend on the order a
+  // spec built in code listed its parameters in.
+  std::vector<bool> done(values.size(), false);
+  if (declared)
+    for (const ParamInfo& p : *declared)
+      for (size_t i = 0; i < values.size(); ++i)
+        if (!done[i] && values[i].first == p.name) {
+          line(out, values[i].first + " = " + toml_float(values[i].second));
+          done[i] = true;
+          break;
+        }
+  for (size_t i = 0; i < values.size(); ++i)
+    if (!done[i]) line(out, values[i].first + " = " + toml_float(values[i].second));
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Public API
+
+uint32_t AxisSpec::count() const {
+  const double span = (max - min) / step;
+  if (!(span > -0.5)) return 0;  // NaN, or max below min
+  if (span >= static_cast<double>(std::numeric_limits<uint32_t>::max()) - 1) return std::numeric_limits<uint32_t>::max();
+  return static_cast<uint32_t>(std::llround(span) + 1);
+}
+
+double AxisSpec::min_rad() const { return degrees ? min * kRadPerDeg : min; }
+double AxisSpec::max_rad() const { return degrees ? max * kRadPerDeg : max; }
+double AxisSpec::step_rad() const { return degrees ? step * kRadPerDeg : step; }
+
+double ProblemSpec::param(std::string_view key) const {
+  for (const auto& [k, v] : plant_params)
+    if (k == key) return v;
+  throw SpecError("spec '" + name + "' has no plant parameter '" + std::string(key) + "' (plant '" + plant + "')");
+}
+
+double ProblemSpec::goal_param(std::string_view key) const {
+  for (const auto& [k, v] : goal_params)
+    if (k == key) return v;
+  throw SpecError("spec '" + name + "' has no goal parameter '" + std::string(key) + "' (plant '" + plant + "')");
+}
+
+void fill_defaults(ProblemSpec& spec) {
+  const PlantInfo* plant = find_plant(spec.plant);
+  if (!plant) return;
+  auto fill = [](NamedValues& values, const std::vector<ParamInfo>& declared) {
+    NamedValues out;
+    for (const ParamInfo& p : declared) {
+      double v = p.default_value;
+      for (const auto& kv : values)
+        if (kv.first == p.name) v = kv.second;
+      out.emplace_back(p.name, v);
+    }
+    for (const auto& kv : values)  // unknown names stay, for validate() to report
+      if (std::none_of(declared.begin(), declared.end(), [&](const ParamInfo& p) { return p.name == kv.first; }))
+        out.push_back(kv);
+    values = std::move(out);
+  };
+  fill(spec.plant_params, plant->params);
+  fill(spec.goal_params, plant->goal_params);
+}
+
+void validate(const ProblemSpec& spec) { check_spec(spec, Reporter{"<spec>", nullptr}); }
+
+ProblemSpec parse_spec(std::string_view toml_text, std::string_view origin) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string(origin));
+  } catch (const toml::parse_error& e) {
+    const toml::source_position& b = e.source().begin;
+    throw SpecError(std::string(origin) + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) +
+                    ": TOML syntax error: " + std::string(e.description()));
+  }
+  Parser p{std::string(origin)};
+  ProblemSpec s = p.spec(root);
+  check_spec(s, p.reporter());
+  return s;
+}
+
+ProblemSpec load_spec_file(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw std::runtime_error("cannot read " + path + ": " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;  // e.g. EISDIR for a directory
+  std::fclose(f);
+  if (failed) throw std::runtime_error("cannot read " + path + ": " + std::strerror(err));
+  return parse_spec(text, path);
+}
+
+std::vector<std::string> preset_names() { return {"pendulum", "pendulum-4d", "acrobot"}; }
+
+ProblemSpec preset(std::string_view name) {
+  ProblemSpec s = make_preset(name);
+  validate(s);
+  return s;
+}
+
+std::string to_toml(const ProblemSpec& s) {
+  const PlantInfo* plant = find_plant(s.plant);
+  std::string out;
+  line(out, "# tern problem spec");
+  line(out, "name = " + quote(s.name));
+  line(out, "plant = " + quote(s.plant), "a registered plant");
+  out += '\n';
+  line(out, "[plant_params]", "optional; every key must be a parameter of the plant; missing ones take defaults");
+  named_lines(out, s.plant_params, plant ? &plant->params : nullptr);
+  out += '\n';
+  line(out, "[goal]", "optional; keys = the plant's goal_params; missing ones take defaults");
+  named_lines(out, s.goal_params, plant ? &plant->goal_params : nullptr);
+  for (const AxisSpec& a : s.axes) {
+    out += '\n';
+    line(out, "[[axis]]", "one per state dimension, in the plant's state order, 1 to 4 of them");
+    line(out, "name = " + quote(a.name));
+    line(out, std::string("kind = \"") + kind_name(a.kind) + "\"", "mirror | periodic | bounded");
+    line(out, std::string("unit = \"") + (a.degrees ? "deg" : "rad") + "\"", "deg (deg or deg/s) | rad ; default deg");
+    line(out, "min = " + toml_float(a.min));
+    line(out, "max = " + toml_float(a.max));
+    line(out, "step = " + toml_float(a.step));
+  }
+  out += '\n';
+  line(out, "[actions]");
+  line(out, "torque = " + toml_float(s.torque), "actions are -torque, 0, +torque [N m]");
+  out += '\n';
+  line(out, "[dynamics]");
+  line(out, "dt = " + toml_float(s.dt), "hold time [s]");
+  line(out, "substeps_min = " + std::to_string(s.substeps_min));
+  line(out, "substeps_max = " + std::to_string(s.substeps_max));
+  line(out, "max_substep_angle = " + toml_float(s.max_substep_angle), "[rad]");
+  out += '\n';
+  line(out, "[solver]");
+  line(out, "gamma = " + toml_float(s.gamma));
+  line(out, "epsilon = " + toml_float(s.epsilon));
+  line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
+  line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
+  out += '\n';
+  line(out, "[rewards]");
+  line(out, "goal = " + toml_float(s.reward_goal));
+  line(out, "out = " + toml_float(s.reward_out));
+  return out;
+}
+
+GridSpec grid_of(const ProblemSpec& spec) {
+  GridSpec g{};
+  g.dims = static_cast<uint32_t>(std::min(spec.axes.size(), static_cast<size_t>(kMaxAxes)));
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const AxisSpec& a = spec.axes[d];
+    g.axis[d] = Axis{static_cast<float>(a.min_rad()), static_cast<float>(a.step_rad()), a.count(), a.kind};
+  }
+  return g;
+}
+
+uint64_t node_count(const ProblemSpec& spec) {
+  if (spec.axes.empty()) return 0;
+  uint64_t n = 1;
+  for (const AxisSpec& a : spec.axes) {
+    const uint64_t c = a.count();
+    if (c == 0) return 0;
+    if (n > std::numeric_limits<uint64_t>::max() / c) return std::numeric_limits<uint64_t>::max();
+    n *= c;
+  }
+  return n;
+}
+
+uint64_t spec_hash(const ProblemSpec& spec) {
+  uint64_t h = 14695981039346656037ull;  // FNV-1a 64 offset basis
+  for (unsigned char c : to_toml(spec)) {
+    h ^= c;
+    h *= 1099511628211ull;  // FNV prime
+  }
+  return h;
+}
+
+}  // namespace tern::gen

@@ -1,0 +1,242 @@
+// tern runtime: the compiled ternary policy and lookup(state) -> -1, 0, +1.
+//
+// A generated header (`tern compile`) defines a PolicyView over constexpr data: the
+// grid, the torque, the encoding and the table. lookup() maps a continuous state to
+// an action with the index math of tern/grid.hpp, the same functions the generator
+// used to extract the policy, so the two sides agree by construction.
+//
+// Freestanding C++17: only <stdint.h>/<stddef.h>; no heap, no exceptions, no RTTI,
+// no iostream, no libm. Everything is constexpr and noexcept.
+//
+// Edge inputs (every case gives a defined action and a status, never UB):
+//   NaN or +-Inf in any coordinate, or |angle| > kMaxAngle (1e5 rad)
+//                      -> sign 0, torque 0, Status::invalid
+//   angle of any number of turns (|angle| <= 1e5 rad)
+//                      -> wrapped to [0, 2*pi) first; result as for the wrapped angle
+//   mirror-axis angle in (pi, 2*pi)
+//                      -> the state is reflected (x -> -x) and the stored action negated
+//   velocity beyond the grid (any finite value, 1e38 included)
+//                      -> clamped to the edge node (nearest) or edge cell (vote);
+//                         the action there, Status::clamped
+//   table code 11 (reserved) at the chosen node (nearest) or at a corner carrying
+//   weight (vote)      -> counts as action 0, Status::reserved_code
+//   unusable view (null pointers, dims not 1..4, unknown encoding, table shorter
+//   than the grid, axis data that could make the index math overflow), or an
+//   unknown LookupMode -> sign 0, torque 0, Status::invalid (check_view says why)
+// Status priority when several apply: invalid > reserved_code > clamped > ok.
+// The state pointer must point to grid->dims floats (radians, rad/s), in axis order.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tern/grid.hpp"
+
+// The layout of generated headers. A header generated for another format refuses
+// to compile (it static_asserts on this number). Bump it on any incompatible change.
+#define TERN_FORMAT_VERSION 1
+
+namespace tern {
+
+inline constexpr uint32_t kFormatVersion = TERN_FORMAT_VERSION;
+
+// How the table stores one action per node. More encodings come later; every
+// decoder is one case of the switch in detail::decode().
+enum class Encoding : uint8_t {
+  // 2 bits per node: 00 = 0, 01 = +1, 10 = -1, 11 = reserved (decodes as 0, with
+  // Status::reserved_code). Node i lives in byte i / 4, bits 2*(i % 4) and up (LSB
+  // first); unused bits of the last byte are 0.
+  packed2 = 1,
+};
+
+// The packed2 codes and bit positions, shared by the generator's encoder.
+inline constexpr uint8_t kCodeZero = 0u, kCodePos = 1u, kCodeNeg = 2u, kCodeReserved = 3u;
+inline constexpr uint32_t packed2_byte(uint32_t node) { return node >> 2; }
+inline constexpr uint32_t packed2_shift(uint32_t node) { return (node & 3u) * 2u; }
+inline constexpr uint8_t packed2_code(int8_t sign) {
+  return sign > 0 ? kCodePos : (sign < 0 ? kCodeNeg : kCodeZero);
+}
+
+// Bytes a table of `nodes` actions takes in an encoding (0 for an unknown encoding).
+inline constexpr uint64_t table_bytes_for(Encoding e, uint64_t nodes) {
+  switch (e) {
+    case Encoding::packed2: return (nodes + 3u) / 4u;
+  }
+  return 0u;
+}
+
+// A compiled policy: what a generated header's kView holds. All pointers refer to
+// static read-only data; the view itself is a few words and is copied freely.
+struct PolicyView {
+  const GridSpec* grid;
+  float torque;  // actions are -torque, 0, +torque
+  Encoding encoding;
+  const uint8_t* table;
+  uint32_t table_bytes;
+};
+
+enum class LookupMode : uint8_t {
+  nearest = 0,  // the action of the nearest grid node
+  vote = 1,     // the multilinear-weighted vote of the 2^D surrounding nodes; ties -> 0
+};
+
+struct Action {
+  int8_t sign;   // -1, 0 or +1
+  float torque;  // sign * view.torque (0.0f, never -0.0f, when sign is 0)
+  Status status;
+};
+
+// Per-axis limits of a usable view: they keep every float -> int conversion of the
+// index math in range, whatever state comes in.
+inline constexpr uint32_t kMaxAxisCount = 1u << 30;
+inline constexpr float kMinAngleStep = 1.0e-5f;  // [rad]
+
+namespace detail {
+
+inline constexpr float abs_f(float x) { return x < 0.0f ? -x : x; }
+
+// What lookup() needs to run without undefined behaviour or out-of-bounds reads.
+inline constexpr bool axis_usable(const Axis& a) {
+  if (a.count < 1u || a.count > kMaxAxisCount) return false;
+  if (!is_finite(a.min) || !is_finite(a.step) || !(a.step > 0.0f)) return false;
+  const float span = a.step * static_cast<float>(a.count);
+  switch (a.kind) {
+    case AxisKind::bounded:
+      return is_finite(a.min + a.step * static_cast<float>(a.count - 1u));
+    case AxisKind::periodic:
+    case AxisKind::mirror:
+      // An angle axis spans at most two turns, starts within a turn of 0 and has a
+      // step of at least kMinAngleStep: node units of any wrapped angle stay small.
+      return a.min >= -kTwoPi && a.min <= kTwoPi && a.step >= kMinAngleStep && span <= 2.0f * kTwoPi;
+  }
+  return false;  // an AxisKind value outside the enum
+}
+
+inline constexpr bool view_usable(const PolicyView& v) {
+  if (v.grid == nullptr || v.table == nullptr) return false;
+  const GridSpec& g = *v.grid;
+  if (g.dims < 1u || g.dims > static_cast<uint32_t>(kMaxAxes)) return false;
+  uint64_t nodes = 1u;
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    if (!axis_usable(g.axis[d])) return false;
+    nodes *= g.axis[d].count;  // at most 2^30 each: no overflow before the check
+    if (nodes > 0xFFFFFFFFu) return false;
+  }
+  const uint64_t need = table_bytes_for(v.encoding, nodes);
+  return need != 0u && v.table_bytes >= need;
+}
+
+inline constexpr bool near(float a, float b, float tol) { return abs_f(a - b) <= tol; }
+
+// The mirror contract of grid.hpp: the mirror axis covers [0, pi] with nodes at 0 or
+// step/2 and pi or pi - step/2; every other axis maps node i onto node count-1-i
+// under negation; a periodic axis spans exactly one turn.
+inline constexpr bool grid_consistent(const GridSpec& g) {
+  const int m = mirror_axis(g);
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const Axis& a = g.axis[d];
+    const float tol = 1.0e-3f * a.step;
+    const float max = a.min + a.step * static_cast<float>(a.count - 1u);
+    if (a.kind == AxisKind::mirror) {
+      if (static_cast<int>(d) != m) return false;  // a second mirror axis
+      if (!near(a.min, 0.0f, tol) && !near(a.min, 0.5f * a.step, tol)) return false;
+      if (!near(max, kPi, tol) && !near(max, kPi - 0.5f * a.step, tol)) return false;
+      continue;
+    }
+    if (a.kind == AxisKind::periodic && !near(a.step * static_cast<float>(a.count), kTwoPi, tol)) return false;
+    if (m < 0) continue;
+    if (a.kind == AxisKind::bounded && !near(a.min, -max, tol)) return false;
+    if (a.kind == AxisKind::periodic) {
+      const float r = a.min + max;  // must be a multiple of 2*pi
+      if (!near(r, 0.0f, tol) && !near(r, kTwoPi, tol) && !near(r, -kTwoPi, tol) && !near(r, 2.0f * kTwoPi, tol))
+        return false;
+    }
+  }
+  return true;
+}
+
+// The action stored for a node (index < nodes, checked by the caller).
+inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserved) {
+  switch (v.encoding) {
+    case Encoding::packed2: {
+      const uint32_t code = (static_cast<uint32_t>(v.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
+      if (code == kCodePos) return 1;
+      if (code == kCodeNeg) return -1;
+      if (code == kCodeReserved) *reserved = true;
+      return 0;
+    }
+  }
+  *reserved = true;  // unreachable for a usable view
+  return 0;
+}
+
+inline constexpr Action make_action(int sign, float torque, Status status) {
+  return Action{static_cast<int8_t>(sign), sign > 0 ? torque : (sign < 0 ? -torque : 0.0f), status};
+}
+
+inline constexpr Action no_action(Status status) { return Action{0, 0.0f, status}; }
+
+}  // namespace detail
+
+// Whether a view can be used, evaluated at compile time by every generated header.
+// Status::ok, or Status::bad_table when: a pointer is null; dims is not 1..4; an
+// axis has count 0 or more than 2^30, a non-finite or non-positive step, a
+// non-finite min or max, or (angles) a step under 1e-5 rad, a min beyond one turn
+// or a span over two turns; there is more than one mirror axis; the grid breaks
+// the mirror contract of grid.hpp (tolerance 1e-3 step); the node count exceeds
+// 2^32 - 1; the encoding is unknown; table_bytes is below what the grid needs.
+// lookup() itself re-checks only what memory safety needs (not the contract).
+inline constexpr Status check_view(const PolicyView& v) noexcept {
+  if (!detail::view_usable(v)) return Status::bad_table;
+  if (!detail::grid_consistent(*v.grid)) return Status::bad_table;
+  return Status::ok;
+}
+
+// The action for a state (see the top of this file for edge inputs).
+inline constexpr Action lookup(const PolicyView& v, const float* state,
+                               LookupMode mode = LookupMode::nearest) noexcept {
+  if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
+  const GridSpec& g = *v.grid;
+  const uint32_t nodes = grid_size(g);
+  bool reserved = false;
+
+  if (mode == LookupMode::nearest) {
+    const NodeRef r = nearest_node(g, state);
+    if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
+    const int a = detail::decode(v, r.index, &reserved) * r.sign;
+    return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
+  }
+  if (mode != LookupMode::vote) return detail::no_action(Status::invalid);
+
+  const Folded f = fold(g, state);
+  if (f.status == Status::invalid) return detail::no_action(Status::invalid);
+  bool outside = false;
+  AxisCell cell[kMaxAxes] = {{0, 0.0f}, {0, 0.0f}, {0, 0.0f}, {0, 0.0f}};
+  for (uint32_t d = 0; d < g.dims; ++d) cell[d] = locate(g.axis[d], f.x[d], &outside);
+  // Weights per action, summed in a fixed corner order (deterministic).
+  float w_neg = 0.0f, w_zero = 0.0f, w_pos = 0.0f;
+  const uint32_t corners = 1u << g.dims;
+  for (uint32_t k = 0; k < corners; ++k) {
+    int32_t idx[kMaxAxes] = {0, 0, 0, 0};
+    float w = 1.0f;
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      const uint32_t up = (k >> (g.dims - 1u - d)) & 1u;  // first axis slowest
+      idx[d] = cell[d].cell + static_cast<int32_t>(up);
+      w *= up != 0u ? cell[d].frac : 1.0f - cell[d].frac;
+    }
+    if (!(w > 0.0f)) continue;  // a corner without weight neither votes nor reports
+    const NodeRef r = corner_node(g, idx);
+    if (r.index >= nodes) return detail::no_action(Status::invalid);  // only on a broken grid
+    const int a = detail::decode(v, r.index, &reserved) * r.sign;
+    if (a > 0) w_pos += w;
+    else if (a < 0) w_neg += w;
+    else w_zero += w;
+  }
+  int a = 0;  // exact ties, including -1 against +1, give 0
+  if (w_pos > w_neg && w_pos > w_zero) a = 1;
+  if (w_neg > w_pos && w_neg > w_zero) a = -1;
+  const Status s = reserved ? Status::reserved_code : (outside ? Status::clamped : Status::ok);
+  return detail::make_action(a * f.sign, v.torque, s);
+}
+
+}  // namespace tern

@@ -1,0 +1,452 @@
+// Problem specs: presets, canonical TOML round trip, hashing, and one table of bad
+// specs whose messages must name the right key on the right line.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tern/gen/spec.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+namespace {
+
+// Field-by-field equality; doubles compared exactly (the round trip must be exact).
+void check_equal(const ProblemSpec& a, const ProblemSpec& b) {
+  CHECK(a.name == b.name);
+  CHECK(a.plant == b.plant);
+  CHECK(a.plant_params == b.plant_params);
+  CHECK(a.goal_params == b.goal_params);
+  REQUIRE(a.axes.size() == b.axes.size());
+  for (size_t i = 0; i < a.axes.size(); ++i) {
+    CAPTURE(i);
+    CHECK(a.axes[i].name == b.axes[i].name);
+    CHECK(a.axes[i].kind == b.axes[i].kind);
+    CHECK(a.axes[i].degrees == b.axes[i].degrees);
+    CHECK(a.axes[i].min == b.axes[i].min);
+    CHECK(a.axes[i].max == b.axes[i].max);
+    CHECK(a.axes[i].step == b.axes[i].step);
+  }
+  CHECK(a.torque == b.torque);
+  CHECK(a.dt == b.dt);
+  CHECK(a.substeps_min == b.substeps_min);
+  CHECK(a.substeps_max == b.substeps_max);
+  CHECK(a.max_substep_angle == b.max_substep_angle);
+  CHECK(a.gamma == b.gamma);
+  CHECK(a.epsilon == b.epsilon);
+  CHECK(a.max_sweeps == b.max_sweeps);
+  CHECK(a.reward_goal == b.reward_goal);
+  CHECK(a.reward_out == b.reward_out);
+  CHECK(a.samples_per_cell == b.samples_per_cell);
+}
+
+std::string parse_error(const std::string& text) {
+  try {
+    parse_spec(text, "test.toml");
+  } catch (const SpecError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A 2-D pendulum with every table present. Line numbers matter: the cases below edit
+// lines by number and expect errors on them.
+const char* const kPendulum =
+    "name = \"pendulum\"\n"          // 1
+    "plant = \"pendulum\"\n"         // 2
+    "\n"                             // 3
+    "[plant_params]\n"               // 4
+    "m = 1.0\n"                      // 5
+    "\n"                             // 6
+    "[goal]\n"                       // 7
+    "angle_tolerance = 5.0\n"        // 8
+    "\n"                             // 9
+    "[[axis]]\n"                     // 10
+    "name = \"theta\"\n"             // 11
+    "kind = \"mirror\"\n"            // 12
+    "unit = \"deg\"\n"               // 13
+    "min = 5.0\n"                    // 14
+    "max = 175.0\n"                  // 15
+    "step = 10.0\n"                  // 16
+    "\n"                             // 17
+    "[[axis]]\n"                     // 18
+    "name = \"theta_dot\"\n"         // 19
+    "kind = \"bounded\"\n"           // 20
+    "min = -355\n"                   // 21  (integers where floats are expected)
+    "max = 355\n"                    // 22
+    "step = 10\n"                    // 23
+    "\n"                             // 24
+    "[actions]\n"                    // 25
+    "torque = 5.0\n"                 // 26
+    "\n"                             // 27
+    "[dynamics]\n"                   // 28
+    "dt = 0.2\n"                     // 29
+    "substeps_min = 4\n"             // 30
+    "substeps_max = 64\n"            // 31
+    "max_substep_angle = 0.05\n"     // 32
+    "\n"                             // 33
+    "[solver]\n"                     // 34
+    "gamma = 0.9\n"                  // 35
+    "epsilon = 0.001\n"              // 36
+    "max_sweeps = 1000\n"            // 37
+    "samples_per_cell = 1\n"         // 38
+    "\n"                             // 39
+    "[rewards]\n"                    // 40
+    "goal = 1000.0\n"                // 41
+    "out = -1000.0\n";               // 42
+
+// The acrobot of report Table 2 with only the required keys.
+const char* const kAcrobot =
+    "name = \"acrobot\"\n"           // 1
+    "plant = \"acrobot\"\n"          // 2
+    "\n"                             // 3
+    "[[axis]]\n"                     // 4
+    "name = \"theta1\"\n"            // 5
+    "kind = \"mirror\"\n"            // 6
+    "min = 5\n"                      // 7
+    "max = 175\n"                    // 8
+    "step = 10\n"                    // 9
+    "\n"                             // 10
+    "[[axis]]\n"                     // 11
+    "name = \"theta2\"\n"            // 12
+    "kind = \"periodic\"\n"          // 13
+    "min = 5\n"                      // 14
+    "max = 355\n"                    // 15
+    "step = 10\n"                    // 16
+    "\n"                             // 17
+    "[[axis]]\n"                     // 18
+    "name = \"theta1_dot\"\n"        // 19
+    "kind = \"bounded\"\n"           // 20
+    "min = -715\n"                   // 21
+    "max = 715\n"                    // 22
+    "step = 10\n"                    // 23
+    "\n"                             // 24
+    "[[axis]]\n"                     // 25
+    "name = \"theta2_dot\"\n"        // 26
+    "kind = \"bounded\"\n"           // 27
+    "min = -1615\n"                  // 28
+    "max = 1615\n"                   // 29
+    "step = 10\n";                   // 30
+
+// Replaces lines first..last (1-based, inclusive) by `text`; first == 0 means text is
+// the whole document.
+std::string edit(const char* base, int first, int last, const std::string& text) {
+  if (first == 0) return text;
+  std::istringstream in(base);
+  std::string out, l;
+  for (int n = 1; std::getline(in, l); ++n) {
+    if (n == first) out += text + (text.empty() || text.back() == '\n' ? "" : "\n");
+    if (n < first || n > last) out += l + "\n";
+  }
+  return out;
+}
+
+struct BadCase {
+  const char* what;
+  const char* base;
+  int first, last;    // lines replaced
+  std::string text;   // their replacement
+  const char* path;   // key path the message must name ("" for a syntax error)
+  int line;           // line the message must point at
+  const char* extra;  // another substring the message must contain (or nullptr)
+};
+
+const std::string kExtraAxis = "\n[[axis]]\nname = \"x5\"\nkind = \"bounded\"\nmin = -1\nmax = 1\nstep = 1\n";
+
+const std::vector<BadCase>& bad_cases() {
+  static const std::vector<BadCase> cases = {
+      {"TOML syntax error", kPendulum, 26, 26, "torque = = 5", "", 26, "TOML syntax error"},
+      {"unknown key with hint", kPendulum, 32, 32, "max_substep_angel = 0.05", "dynamics.max_substep_angel", 32,
+       "did you mean 'max_substep_angle'?"},
+      {"unknown table with hint", kPendulum, 34, 34, "[solvr]", "solvr", 34, "did you mean 'solver'?"},
+      {"unknown top-level key", kPendulum, 2, 2, "plant = \"pendulum\"\nplnt = 3", "plnt", 3, "did you mean 'plant'?"},
+      {"unknown axis key", kPendulum, 16, 16, "stp = 10.0", "axis[0].stp", 16, "did you mean 'step'?"},
+      {"string where number", kPendulum, 35, 35, "gamma = \"0.9\"", "solver.gamma", 35, "string \"0.9\""},
+      {"float where integer", kPendulum, 37, 37, "max_sweeps = 10.5", "solver.max_sweeps", 37, "whole number"},
+      {"negative integer", kPendulum, 30, 30, "substeps_min = -1", "dynamics.substeps_min", 30, "-1"},
+      {"table expected", kPendulum, 4, 5, "plant_params = 5", "plant_params", 4, "expected a table"},
+      {"name not a string", kPendulum, 1, 1, "name = 5", "name", 1, "expected a string"},
+      {"missing name", kPendulum, 1, 1, "", "name", 1, "missing"},
+      {"missing plant", kPendulum, 2, 2, "", "plant", 1, "acrobot"},
+      {"unknown plant", kPendulum, 2, 2, "plant = \"pendulm\"", "plant", 2, "did you mean 'pendulum'?"},
+      {"unknown plant, no close match", kPendulum, 2, 2, "plant = \"cartpole\"", "plant", 2,
+       "known plants: pendulum, acrobot, integrator"},
+      {"unknown plant parameter", kPendulum, 5, 5, "mass = 1.0", "plant_params.mass", 5, "known parameters: m, l, g"},
+      {"unknown goal key", kPendulum, 8, 8, "angle_tolerence = 5.0", "goal.angle_tolerence", 8,
+       "did you mean 'angle_tolerance'?"},
+      {"goal parameter NaN", kPendulum, 8, 8, "angle_tolerance = nan", "goal.angle_tolerance", 8, "finite"},
+      {"missing axis table", kPendulum, 0, 0, "name = \"p\"\nplant = \"pendulum\"\n", "axis", 1, "missing"},
+      {"empty axis list", kPendulum, 0, 0, "name = \"p\"\nplant = \"pendulum\"\naxis = []\n", "axis", 3, "got 0"},
+      {"too few axes for the plant", kAcrobot, 25, 30, "", "axis", 4, "takes 4 axes"},
+      {"5 axes", kAcrobot, 30, 30, "step = 10\n" + kExtraAxis, "axis", 4, "got 5"},
+      {"missing axis key", kPendulum, 16, 16, "", "axis[0].step", 10, "missing"},
+      {"unknown axis kind", kPendulum, 20, 20, "kind = \"bound\"", "axis[1].kind", 20, "did you mean 'bounded'?"},
+      {"unknown unit", kPendulum, 13, 13, "unit = \"deg/s\"", "axis[0].unit", 13, "\"deg\""},
+      {"angle axis declared bounded", kAcrobot, 13, 13, "kind = \"bounded\"", "axis[1].kind", 13, "is an angle"},
+      {"velocity axis declared periodic", kPendulum, 20, 20, "kind = \"periodic\"", "axis[1].kind", 20, "not an angle"},
+      {"NaN axis value", kPendulum, 14, 14, "min = nan", "axis[0].min", 14, "got nan"},
+      {"negative step", kPendulum, 23, 23, "step = -10", "axis[1].step", 23, "got -10"},
+      {"zero step", kPendulum, 23, 23, "step = 0", "axis[1].step", 23, "> 0"},
+      {"max below min", kPendulum, 22, 22, "max = -400", "axis[1].max", 22, "less than min"},
+      {"step does not divide the range", kPendulum, 23, 23, "step = 7", "axis[1].step", 23, "whole number"},
+      {"bounded axis with one node", kPendulum, 21, 22, "min = 0\nmax = 0", "axis[1].max", 22, "at least 2 nodes"},
+      {"two mirror axes", kAcrobot, 13, 13, "kind = \"mirror\"", "axis[1].kind", 13, "at most one axis can be mirror"},
+      {"mirror min off the fold", kPendulum, 14, 14, "min = 10.0", "axis[0].min", 14, "[0, 180 deg]"},
+      {"mirror max off the fold", kPendulum, 15, 15, "max = 165.0", "axis[0].max", 15, "175"},
+      {"periodic axis short of a turn", kAcrobot, 15, 15, "max = 345", "axis[1].max", 15, "exactly one turn"},
+      {"periodic axis not symmetric", kAcrobot, 14, 15, "min = 0\nmax = 350", "axis[1].min", 14, "count-1-i"},
+      {"bounded axis not symmetric", kPendulum, 21, 21, "min = -345", "axis[1].min", 21, "-max"},
+      {"huge grid", kAcrobot, 23, 23, "step = 0.01", "axis", 4, "has 30023345952 nodes (18 x 36 x 143001 x 324)"},
+      {"integrator takes no parameters", kPendulum, 0, 0,
+       "name = \"i\"\nplant = \"integrator\"\n[plant_params]\nk = 1\n", "plant_params.k", 4, "takes none"},
+      {"torque zero", kPendulum, 26, 26, "torque = 0", "actions.torque", 26, "> 0"},
+      {"torque NaN", kPendulum, 26, 26, "torque = nan", "actions.torque", 26, "finite"},
+      {"dt negative", kPendulum, 29, 29, "dt = -0.2", "dynamics.dt", 29, "> 0"},
+      {"substeps_min zero", kPendulum, 30, 30, "substeps_min = 0", "dynamics.substeps_min", 30, "at least 1"},
+      {"substeps_max below substeps_min", kPendulum, 31, 31, "substeps_max = 2", "dynamics.substeps_max", 31,
+       "substeps_min"},
+      {"substeps_max too large", kPendulum, 31, 31, "substeps_max = 200000", "dynamics.substeps_max", 31, "100000"},
+      {"max_substep_angle zero", kPendulum, 32, 32, "max_substep_angle = 0.0", "dynamics.max_substep_angle", 32, "> 0"},
+      {"gamma one", kPendulum, 35, 35, "gamma = 1", "solver.gamma", 35, "between 0 and 1"},
+      {"gamma zero", kPendulum, 35, 35, "gamma = 0.0", "solver.gamma", 35, "between 0 and 1"},
+      {"epsilon zero", kPendulum, 36, 36, "epsilon = 0", "solver.epsilon", 36, "> 0"},
+      {"max_sweeps zero", kPendulum, 37, 37, "max_sweeps = 0", "solver.max_sweeps", 37, "at least 1"},
+      {"samples_per_cell too large", kPendulum, 38, 38, "samples_per_cell = 5000", "solver.samples_per_cell", 38, "4096"},
+      {"goal reward not above out", kPendulum, 41, 41, "goal = -2000.0", "rewards.goal", 41, "greater than rewards.out"},
+      {"missing default reward compared", kPendulum, 41, 42, "out = 2000", "rewards.goal", 40, "goal = 1000"},
+  };
+  return cases;
+}
+
+}  // namespace
+
+TEST_CASE("presets have the report's grids and validate") {
+  const std::vector<std::string> names = preset_names();
+  REQUIRE(names == std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot"});
+  const uint64_t expected[] = {1296, 3359232, 30233088};
+  for (size_t i = 0; i < names.size(); ++i) {
+    CAPTURE(names[i]);
+    const ProblemSpec s = preset(names[i]);
+    CHECK_NOTHROW(validate(s));
+    CHECK(s.name == names[i]);
+    CHECK(node_count(s) == expected[i]);
+    const GridSpec g = grid_of(s);
+    CHECK(g.dims == s.axes.size());
+    CHECK(grid_size(g) == expected[i]);
+    CHECK(s.torque == 5.0);
+    CHECK(s.dt == 0.2);
+    CHECK(s.gamma == 0.9);
+    CHECK(s.epsilon == 0.001);
+    CHECK(s.reward_goal == 1000.0);
+    CHECK(s.reward_out == -1000.0);
+    CHECK(s.max_sweeps == 1000);
+    CHECK(mirror_axis(g) == 0);
+    CHECK(g.axis[0].min == doctest::Approx(5.0 * M_PI / 180.0));
+    CHECK(g.axis[0].step == doctest::Approx(10.0 * M_PI / 180.0));
+  }
+  const ProblemSpec acro = preset("acrobot");
+  CHECK(acro.goal_param("height") == 2.0);
+  CHECK(acro.goal_param("velocity_tolerance") == 10.0);
+  CHECK(acro.param("l2") == 2.0);  // plant default filled in
+  CHECK(acro.axes[3].count() == 324);
+  CHECK(acro.axes[2].count() == 144);
+  CHECK(acro.axes[1].kind == AxisKind::periodic);
+  const ProblemSpec pend = preset("pendulum");
+  CHECK(pend.goal_param("angle_tolerance") == 5.0);
+  CHECK(pend.goal_param("velocity_tolerance") == 5.0);
+  CHECK_THROWS_AS(pend.param("mass"), SpecError);
+  CHECK_THROWS_AS(pend.goal_param("height"), SpecError);
+  CHECK_THROWS_WITH_AS(preset("acrobat"), doctest::Contains("did you mean 'acrobot'?"), SpecError);
+}
+
+TEST_CASE("a minimal file takes every default and equals the preset") {
+  check_equal(parse_spec(kAcrobot, "acrobot.toml"), preset("acrobot"));
+  check_equal(parse_spec(kPendulum, "pendulum.toml"), preset("pendulum"));
+}
+
+TEST_CASE("to_toml round-trips every preset exactly") {
+  for (const std::string& n : preset_names()) {
+    CAPTURE(n);
+    const ProblemSpec s = preset(n);
+    const std::string text = to_toml(s);
+    const ProblemSpec back = parse_spec(text, n + ".toml");
+    check_equal(s, back);
+    CHECK(to_toml(back) == text);
+    CHECK(text.rfind("# tern problem spec\nname = \"" + n + "\"\n", 0) == 0);
+  }
+  // The documented layout, comments included.
+  const std::string t = to_toml(preset("acrobot"));
+  CHECK(t.find("plant = \"acrobot\"            # a registered plant\n") != std::string::npos);
+  CHECK(t.find("[[axis]]                     # one per state dimension, in the plant's state order, 1 to 4 of them\n"
+               "name = \"theta1\"\nkind = \"mirror\"              # mirror | periodic | bounded\n"
+               "unit = \"deg\"                 # deg (deg or deg/s) | rad ; default deg\n"
+               "min = 5.0\nmax = 175.0\nstep = 10.0\n") != std::string::npos);
+  CHECK(t.find("[dynamics]\ndt = 0.2                     # hold time [s]\nsubsteps_min = 4\nsubsteps_max = 64\n"
+               "max_substep_angle = 0.05     # [rad]\n") != std::string::npos);
+  CHECK(t.find("[rewards]\ngoal = 1000.0\nout = -1000.0\n") != std::string::npos);
+}
+
+TEST_CASE("to_toml round-trips awkward numbers and strings") {
+  ProblemSpec s = preset("pendulum");
+  s.name = "tab\there \"quoted\" back\\slash\nnewline \x01 ünïcode";
+  s.torque = 0.1 + 0.2;  // 0.30000000000000004 needs 17 digits
+  s.dt = 1.0 / 3.0;
+  s.epsilon = 1e-300;
+  s.reward_goal = 1e300;
+  s.reward_out = -0.0;
+  s.max_substep_angle = 5e-324;  // smallest subnormal
+  s.plant_params = {{"g", 9.81}, {"m", 2.5}, {"l", 0.75}};  // out of declared order
+  s.axes[0].degrees = false;
+  s.axes[0].step = M_PI / 9;
+  s.axes[0].min = M_PI / 18;
+  s.axes[0].max = M_PI - M_PI / 18;
+  REQUIRE_NOTHROW(validate(s));
+  const std::string text = to_toml(s);
+  CHECK(text.find("torque = 0.30000000000000004") != std::string::npos);
+  CHECK(text.find("out = 0.0\n") != std::string::npos);  // -0 prints as 0: one canonical spelling
+  const ProblemSpec back = parse_spec(text, "awkward.toml");
+  CHECK(back.plant_params == NamedValues{{"m", 2.5}, {"l", 0.75}, {"g", 9.81}});  // declared order
+  s.plant_params = back.plant_params;
+  check_equal(s, back);
+  CHECK(to_toml(back) == text);
+  CHECK(spec_hash(back) == spec_hash(s));
+}
+
+TEST_CASE("spec_hash is stable and tells specs apart") {
+  const ProblemSpec a = preset("acrobot");
+  CHECK(spec_hash(a) == spec_hash(preset("acrobot")));
+  CHECK(spec_hash(a) == spec_hash(parse_spec(to_toml(a), "x")));
+  // FNV-1a 64 of the canonical text, computed independently.
+  uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : to_toml(a)) h = (h ^ c) * 1099511628211ull;
+  CHECK(spec_hash(a) == h);
+
+  CHECK(spec_hash(preset("pendulum")) != spec_hash(preset("pendulum-4d")));
+  CHECK(spec_hash(preset("pendulum")) != spec_hash(a));
+  ProblemSpec b = a;
+  b.torque = 5.000000000000001;
+  CHECK(spec_hash(b) != spec_hash(a));
+  b = a;
+  b.plant_params[0].second = 1.5;
+  CHECK(spec_hash(b) != spec_hash(a));
+  b = a;
+  b.axes[3].kind = AxisKind::periodic;  // hash does not validate; any difference shows
+  CHECK(spec_hash(b) != spec_hash(a));
+}
+
+TEST_CASE("bad specs: the message names the key and the line") {
+  const auto& cases = bad_cases();
+  CHECK(cases.size() >= 25);
+  for (const BadCase& c : cases) {
+    const std::string what = c.what;
+    CAPTURE(what);
+    const std::string text = edit(c.base, c.first, c.last, c.text);
+    const std::string msg = parse_error(text);
+    CAPTURE(msg);
+    REQUIRE_MESSAGE(!msg.empty(), "no error for: " << c.what << "\n" << text);
+    CHECK(msg.find('\n') == std::string::npos);  // one line
+    const std::string where = "test.toml:" + std::to_string(c.line) + ":";
+    CHECK(msg.rfind(where, 0) == 0);
+    if (*c.path) CHECK(msg.find(":" + std::string(" ") + c.path + ": ") != std::string::npos);
+    if (c.extra) CHECK(msg.find(c.extra) != std::string::npos);
+  }
+}
+
+TEST_CASE("bad case edits leave valid specs valid") {
+  // Guards the table: the unedited bases parse, so each error comes from its edit.
+  CHECK_NOTHROW(parse_spec(kPendulum, "test.toml"));
+  CHECK_NOTHROW(parse_spec(kAcrobot, "test.toml"));
+  CHECK(edit(kPendulum, 26, 26, "torque = 5.0") == kPendulum);
+}
+
+TEST_CASE("programmatic specs get the same messages without a file position") {
+  ProblemSpec s = preset("acrobot");
+  s.axes[2].step = -1;
+  CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: axis[2].step: must be > 0 (got -1)"), SpecError);
+
+  s = preset("pendulum");
+  s.gamma = 1.5;
+  CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: solver.gamma:"), SpecError);
+
+  s = preset("pendulum");
+  s.axes[1].kind = AxisKind::mirror;
+  CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: axis[1].kind:"), SpecError);
+
+  s = preset("pendulum");
+  s.plant = "cartpole";
+  CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: plant: unknown plant"), SpecError);
+
+  // Built in code without parameters: validate says what is missing, fill_defaults fixes it.
+  ProblemSpec t;
+  t.name = "integrator";
+  t.plant = "integrator";
+  AxisSpec x;
+  x.name = "x";
+  x.kind = AxisKind::bounded;
+  x.min = -1;
+  x.max = 1;
+  x.step = 0.1;
+  AxisSpec v = x;
+  v.name = "v";
+  t.axes = {x, v};
+  CHECK_THROWS_WITH_AS(validate(t), doctest::Contains("<spec>: goal.tolerance: missing"), SpecError);
+  fill_defaults(t);
+  CHECK_NOTHROW(validate(t));
+  CHECK(t.goal_param("tolerance") == 0.05);
+  CHECK(node_count(t) == 21 * 21);
+  CHECK(parse_spec(to_toml(t), "integrator.toml").axes[0].count() == 21);
+  t.goal_params.emplace_back("tolerance", 0.1);
+  CHECK_THROWS_WITH_AS(validate(t), doctest::Contains("goal.tolerance: given twice"), SpecError);
+}
+
+TEST_CASE("radian axes and node counts") {
+  ProblemSpec s = preset("pendulum");
+  s.axes[1].degrees = false;
+  s.axes[1].min = -6.0;
+  s.axes[1].max = 6.0;
+  s.axes[1].step = 0.25;
+  CHECK_NOTHROW(validate(s));
+  CHECK(s.axes[1].count() == 49);
+  CHECK(s.axes[1].min_rad() == -6.0);
+  CHECK(s.axes[0].min_rad() == doctest::Approx(5.0 * M_PI / 180.0));
+  CHECK(s.axes[0].max_rad() == doctest::Approx(175.0 * M_PI / 180.0));
+  CHECK(node_count(s) == 18 * 49);
+
+  AxisSpec bad;
+  bad.min = 1;
+  bad.max = 0;
+  bad.step = 1;
+  CHECK(bad.count() == 0);
+  bad.step = std::nan("");
+  CHECK(bad.count() == 0);
+  ProblemSpec none;
+  CHECK(node_count(none) == 0);
+}
+
+TEST_CASE("load_spec_file reads files and names the path on I/O errors") {
+  const std::string path = std::string(TERN_BINARY_DIR) + "/test_spec_parsing.toml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    REQUIRE(f);
+    const std::string text = to_toml(preset("pendulum-4d"));
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+  }
+  check_equal(load_spec_file(path), preset("pendulum-4d"));
+  std::remove(path.c_str());
+
+  const std::string missing = std::string(TERN_BINARY_DIR) + "/no-such-spec.toml";
+  try {
+    load_spec_file(missing);
+    FAIL("no error");
+  } catch (const SpecError&) {
+    FAIL("I/O errors are not SpecErrors");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()).rfind("cannot read " + missing + ": ", 0) == 0);
+  }
+  CHECK_THROWS_WITH_AS(load_spec_file(TERN_BINARY_DIR), doctest::Contains("cannot read"), std::runtime_error);
+}

@@ -1,0 +1,171 @@
+// Value iteration: analytic answers, a brute-force reference, the mirror trick
+// against a full grid, and determinism across thread counts.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "tern/gen/plant.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+namespace {
+
+ProblemSpec integrator_1d() {
+  ProblemSpec s;
+  s.name = "integrator-1d";
+  s.plant = "integrator";
+  s.goal_params = {{"tolerance", 0.05}};
+  AxisSpec x;
+  x.name = "x";
+  x.kind = AxisKind::bounded;
+  x.degrees = false;
+  x.min = -1.0;
+  x.max = 1.0;
+  x.step = 0.1;
+  s.axes = {x};
+  s.torque = 1.0;  // speed 1: one hold of 0.1 s moves exactly one cell
+  s.dt = 0.1;
+  s.substeps_min = s.substeps_max = 10;
+  validate(s);
+  return s;
+}
+
+ProblemSpec coarse_pendulum(bool mirrored) {
+  ProblemSpec s = preset("pendulum");
+  s.name = mirrored ? "pendulum-mirror" : "pendulum-full";
+  if (!mirrored) {
+    s.axes[0].kind = AxisKind::periodic;
+    s.axes[0].min = 5.0;
+    s.axes[0].max = 355.0;
+  }
+  validate(s);
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("1-D minimum time: V = 1000 * gamma^(steps - 1) and the policy points home") {
+  const ProblemSpec s = integrator_1d();
+  const SolveResult r = solve(s);
+  REQUIRE(r.converged);
+  for (uint32_t i = 0; i < 21; ++i) {
+    const int k = std::abs(static_cast<int>(i) - 10);  // cells from the goal
+    const double expected = 1000.0 * std::pow(0.9, std::max(0, k - 1));
+    CAPTURE(i);
+    CHECK(r.values[i] == doctest::Approx(expected).epsilon(1e-4));
+    CHECK(r.policy[i] == (k == 0 ? 0 : (i < 10 ? 1 : -1)));
+  }
+}
+
+TEST_CASE("sweeps agree with a brute-force Bellman iteration using the runtime's corners") {
+  ProblemSpec s = preset("pendulum");
+  s.max_sweeps = 30;
+  s.epsilon = 1e-9;
+  const SolveResult r = solve(s);
+  // Brute force: integrate each node with the same plant, interpolate through
+  // corner_node (no ghost layers, no strides), iterate in double.
+  const GridSpec g = grid_of(s);
+  const uint32_t n = grid_size(g);
+  const auto plant = make_plant(s);
+  struct T { int kind; float x[4]; };
+  std::vector<T> next(n * 3);
+  // Same batches of kLanes consecutive nodes as the solver: the sub-step count is
+  // chosen per batch, and this test is about the sweeps, not the integrator.
+  for (uint32_t first = 0; first < n; first += kLanes)
+    for (int a = 0; a < 3; ++a) {
+      const int lanes = static_cast<int>(std::min<uint32_t>(kLanes, n - first));
+      Batch b{};
+      for (int l = 0; l < lanes; ++l) {
+        float x[4] = {0, 0, 0, 0};
+        node_state(g, first + l, x);
+        for (int d = 0; d < 2; ++d) b.x[d][l] = x[d];
+      }
+      HoldEnd end[kLanes];
+      plant->hold(b, lanes, static_cast<float>(s.torque) * (a - 1), end);
+      for (int l = 0; l < lanes; ++l) {
+        T& t = next[(first + l) * 3 + a];
+        t.kind = static_cast<int>(end[l]);
+        for (int d = 0; d < 2; ++d) t.x[d] = b.x[d][l];
+      }
+    }
+  std::vector<double> v(n, 0.0), w(n);
+  for (uint32_t k = 0; k < s.max_sweeps; ++k) {
+    for (uint32_t i = 0; i < n; ++i) {
+      double best = -1e300;
+      for (int a = 0; a < 3; ++a) {
+        const T& t = next[i * 3 + a];
+        double q;
+        if (t.kind == 1) q = s.reward_goal;
+        else if (t.kind == 2) q = s.reward_out;
+        else {
+          const Folded f = fold(g, t.x);
+          bool out = false;
+          const AxisCell c0 = locate(g.axis[0], f.x[0], &out), c1 = locate(g.axis[1], f.x[1], &out);
+          double acc = 0;
+          for (int corner = 0; corner < 4; ++corner) {
+            const int32_t idx[4] = {c0.cell + (corner >> 1), c1.cell + (corner & 1), 0, 0};
+            const double wgt = ((corner >> 1) ? c0.frac : 1 - c0.frac) * ((corner & 1) ? c1.frac : 1 - c1.frac);
+            acc += wgt * v[corner_node(g, idx).index];
+          }
+          q = s.gamma * acc;
+        }
+        best = std::max(best, q);
+      }
+      w[i] = best;
+    }
+    v.swap(w);
+  }
+  double worst = 0;
+  for (uint32_t i = 0; i < n; ++i) worst = std::max(worst, std::fabs(v[i] - r.values[i]));
+  MESSAGE("max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
+  CHECK(worst < 0.05);  // float values and 16-bit fractions against double
+}
+
+TEST_CASE("the mirror-folded solve equals a solve over the full circle") {
+  const SolveResult half = solve(coarse_pendulum(true));
+  const SolveResult full = solve(coarse_pendulum(false));
+  REQUIRE(half.converged);
+  REQUIRE(full.converged);
+  const GridSpec gh = grid_of(coarse_pendulum(true)), gf = grid_of(coarse_pendulum(false));
+  double worst = 0;
+  int disagree = 0, checked = 0;
+  for (uint32_t i = 0; i < grid_size(gf); ++i) {
+    float x[4] = {0, 0, 0, 0};
+    node_state(gf, i, x);
+    const NodeRef h = nearest_node(gh, x);
+    worst = std::max(worst, static_cast<double>(std::fabs(full.values[i] - half.values[h.index])));
+    ++checked;
+    if (full.policy[i] != h.sign * half.policy[h.index]) ++disagree;
+  }
+  MESSAGE("full vs mirrored: max |dV| " << worst << ", policy disagreements " << disagree << " of " << checked);
+  CHECK(worst < 0.5);
+  CHECK(disagree <= checked / 200);  // near-ties may flip under float rounding
+}
+
+TEST_CASE("results are bit-identical whatever the thread count") {
+  const ProblemSpec s = preset("pendulum");
+  SolveOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const SolveResult a = solve(s, one), b = solve(s, two);
+  REQUIRE(a.values.size() == b.values.size());
+  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+  CHECK(a.policy == b.policy);
+  CHECK(a.sweeps == b.sweeps);
+}
+
+TEST_CASE("the pendulum converges and its policy uses all three actions") {
+  const SolveResult r = solve(preset("pendulum"));
+  CHECK(r.converged);
+  int count[3] = {0, 0, 0};
+  for (int8_t u : r.policy) ++count[u + 1];
+  CHECK(count[0] > 0);
+  CHECK(count[1] > 0);
+  CHECK(count[2] > 0);
+}

@@ -1,0 +1,142 @@
+// tern solve: spec -> value iteration -> .tern artifact.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <optional>
+
+#include "commands.hpp"
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+namespace tern::cli {
+namespace {
+
+struct SolveArgs {
+  std::string preset, spec_file, output, log_file, npy;
+  int threads = 0;
+  double max_memory_gb = 0;
+  bool quiet = false;
+};
+
+gen::ProblemSpec load_problem(const std::string& preset, const std::string& spec_file) {
+  if (!preset.empty() && !spec_file.empty()) throw CommandError{kUsage, "give --preset or --spec, not both"};
+  if (!preset.empty()) return gen::preset(preset);
+  if (!spec_file.empty()) {
+    try {
+      return gen::load_spec_file(spec_file);
+    } catch (const gen::SpecError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw CommandError{kIoError, e.what()};
+    }
+  }
+  throw CommandError{kUsage, "give --preset NAME or --spec FILE (see `tern spec list`)"};
+}
+
+uint64_t available_memory() {
+  const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGESIZE);
+  return pages > 0 && size > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(size) : 0;
+}
+
+// Sweeps left until max|dV| < epsilon, from the recent geometric rate of decay.
+std::optional<double> eta_seconds(const std::vector<gen::SweepRecord>& log, double epsilon, double per_sweep) {
+  if (log.size() < 4) return std::nullopt;
+  const double a = log[log.size() - 4].max_delta, b = log.back().max_delta;
+  if (!(a > 0 && b > 0 && b < a)) return std::nullopt;
+  const double rate = std::pow(b / a, 1.0 / 3.0);
+  const double left = std::log(epsilon / b) / std::log(rate);
+  return left > 0 ? left * per_sweep : 0.0;
+}
+
+void run(const SolveArgs& args) {
+  const gen::ProblemSpec spec = load_problem(args.preset, args.spec_file);
+  const uint64_t need = gen::solve_memory_bytes(spec);
+  const uint64_t limit = args.max_memory_gb > 0 ? static_cast<uint64_t>(args.max_memory_gb * 1e9) : available_memory();
+  if (limit > 0 && need > limit)
+    throw CommandError{kBadInput, "the grid of '" + spec.name + "' (" + std::to_string(gen::node_count(spec)) +
+                                      " nodes) needs " + std::to_string(need / 1000000) + " MB to solve, over the " +
+                                      std::to_string(limit / 1000000) +
+                                      " MB available; coarsen a grid step or raise --max-memory"};
+  const bool tty = isatty(fileno(stderr)) && !args.quiet;
+  std::vector<gen::SweepRecord> seen;
+  gen::SolveOptions opt;
+  opt.threads = args.threads;
+  if (tty) {
+    opt.on_phase = [](const char* phase, double f) {
+      std::fprintf(stderr, "\r%s %5.1f%%", phase, 100.0 * f);
+      std::fflush(stderr);
+    };
+    opt.on_sweep = [&](const gen::SweepProgress& p) {
+      seen.push_back(p.record);
+      const auto eta = eta_seconds(seen, spec.epsilon, p.seconds);
+      char eta_text[32] = "?";
+      if (eta) std::snprintf(eta_text, sizeof eta_text, "%.0f s", *eta);
+      std::fprintf(stderr, "\rsweep %4u  max|dV| %-10.4g changed %-9u %6.3f s/sweep  elapsed %6.1f s  ETA %s   \n",
+                   p.record.sweep, static_cast<double>(p.record.max_delta), p.record.changed, p.seconds, p.elapsed,
+                   eta_text);
+    };
+  }
+  const gen::SolveResult r = gen::solve(spec, opt);
+
+  gen::Artifact a;
+  a.generator_version = TERN_VERSION;
+  a.spec = spec;
+  a.spec_toml = gen::to_toml(spec);
+  a.spec_hash = gen::spec_hash(spec);
+  a.sweeps = r.sweeps;
+  a.converged = r.converged;
+  a.values = r.values;
+  a.policy = r.policy;
+  a.log = r.log;
+  try {
+    gen::write_artifact(a, args.output);
+    const std::string log_path = args.log_file.empty() ? args.output + ".log.csv" : args.log_file;
+    std::string csv = "sweep,max_delta,changed,seconds\n";
+    char line[128];
+    for (size_t i = 0; i < r.log.size(); ++i) {
+      std::snprintf(line, sizeof line, "%u,%.9g,%u,%.6f\n", r.log[i].sweep, static_cast<double>(r.log[i].max_delta),
+                    r.log[i].changed, r.sweep_seconds[i]);
+      csv += line;
+    }
+    gen::write_file_atomic(log_path, csv.data(), csv.size());
+    if (!args.npy.empty()) {
+      std::vector<uint32_t> shape;
+      for (const auto& ax : spec.axes) shape.push_back(ax.count());
+      gen::write_npy(args.npy, r.values, shape);
+    }
+  } catch (const std::exception& e) {
+    throw CommandError{kIoError, e.what()};
+  }
+  const auto& st = r.transition_stats;
+  const double sweep_total = r.total_seconds - st.seconds;
+  std::fprintf(stderr,
+               "%s: %s %u nodes, %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal), "
+               "sweeps %.2f s (%.3f s each, %.3g state-action updates/s), total %.2f s\n",
+               args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(r.values.size()), r.sweeps,
+               r.converged ? "converged" : "NOT converged", r.log.empty() ? 0.0 : static_cast<double>(r.log.back().max_delta),
+               st.seconds, 100.0 * static_cast<double>(st.out) / static_cast<double>(st.transitions),
+               100.0 * static_cast<double>(st.goal) / static_cast<double>(st.transitions), sweep_total,
+               r.sweeps ? sweep_total / r.sweeps : 0.0,
+               sweep_total > 0 ? static_cast<double>(st.transitions) * r.sweeps / sweep_total : 0.0, r.total_seconds);
+  if (!r.converged) throw CommandError{kFailure, "value iteration did not converge within max_sweeps; artifact written anyway"};
+}
+
+const Registrar reg(20, [](CLI::App& app) {
+  auto args = std::make_shared<SolveArgs>();
+  CLI::App* c = app.add_subcommand("solve", "Solve a problem spec by value iteration and write a .tern artifact");
+  c->add_option("--preset", args->preset, "Built-in problem (see `tern spec list`)");
+  c->add_option("--spec", args->spec_file, "Problem spec file (TOML; `tern spec show PRESET` prints an example)");
+  c->add_option("-o,--output", args->output, "Artifact to write (.tern)")->required();
+  c->add_option("--threads", args->threads, "Threads (default: all cores); results are identical for any count");
+  c->add_option("--log", args->log_file, "Per-sweep log CSV (default: OUTPUT.log.csv)");
+  c->add_option("--values-npy", args->npy, "Also write the value function as a numpy .npy file");
+  c->add_option("--max-memory", args->max_memory_gb, "Refuse grids that need more than this many GB (default: RAM)");
+  c->add_flag("-q,--quiet", args->quiet, "No progress lines");
+  c->callback([args] { run(*args); });
+});
+
+}  // namespace
+}  // namespace tern::cli
