@@ -11,3 +11,89 @@ foreach(src ${TERN_TEST_SOURCES})
                                               TERN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# ---- Compiled policies (tern compile): build-time generated headers and header guards ----
+# One block, kept together. At build time: solve the pendulum preset and compile it in
+# all three table forms into ${TERN_GENERATED_DIR}; test_generated_header_pendulum
+# includes those headers (and assembles the incbin .S) and checks them against the
+# artifact read at run time. test_generated_header_guards gets the strict-flag object
+# of runtime/ (nm) and the compiler (compile-fail test).
+set(TERN_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(TERN_PENDULUM_TERN ${TERN_GENERATED_DIR}/pendulum.tern)
+add_custom_command(OUTPUT ${TERN_PENDULUM_TERN}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${TERN_GENERATED_DIR}
+  COMMAND tern solve --preset pendulum --threads 1 -q -o ${TERN_PENDULUM_TERN}
+          --log ${TERN_GENERATED_DIR}/pendulum.log.csv
+  DEPENDS tern
+  COMMENT "tern solve --preset pendulum (for the generated-header test)"
+  VERBATIM)
+set(TERN_PENDULUM_HEADERS
+  ${TERN_GENERATED_DIR}/policy_pendulum.hpp
+  ${TERN_GENERATED_DIR}/policy_pendulum_string.hpp
+  ${TERN_GENERATED_DIR}/policy_pendulum_incbin.hpp)
+add_custom_command(OUTPUT ${TERN_GENERATED_DIR}/policy_pendulum.hpp
+  COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum.hpp --name pendulum
+  DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
+add_custom_command(OUTPUT ${TERN_GENERATED_DIR}/policy_pendulum_string.hpp
+  COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_string.hpp
+          --name pendulum_string --table-form string
+  DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
+add_custom_command(
+  OUTPUT ${TERN_GENERATED_DIR}/policy_pendulum_incbin.hpp ${TERN_GENERATED_DIR}/policy_pendulum_incbin.S
+         ${TERN_GENERATED_DIR}/policy_pendulum_incbin.bin
+  COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_incbin.hpp
+          --name pendulum_incbin --table-form incbin
+  DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
+add_custom_target(tern_generated_pendulum DEPENDS ${TERN_PENDULUM_HEADERS})
+if(TARGET test_generated_header_pendulum)
+  enable_language(ASM)
+  target_sources(test_generated_header_pendulum PRIVATE ${TERN_GENERATED_DIR}/policy_pendulum_incbin.S)
+  set_source_files_properties(${TERN_GENERATED_DIR}/policy_pendulum_incbin.S PROPERTIES
+    OBJECT_DEPENDS ${TERN_GENERATED_DIR}/policy_pendulum_incbin.bin)
+  target_include_directories(test_generated_header_pendulum PRIVATE ${TERN_GENERATED_DIR})
+  add_dependencies(test_generated_header_pendulum tern_generated_pendulum)
+  target_compile_definitions(test_generated_header_pendulum PRIVATE
+    TERN_GENERATED_DIR="${TERN_GENERATED_DIR}" TERN_TOOL="$<TARGET_FILE:tern>")
+endif()
+if(TARGET test_generated_header_guards AND TARGET tern_runtime_strict)
+  add_dependencies(test_generated_header_guards tern_runtime_strict)
+  target_compile_definitions(test_generated_header_guards PRIVATE
+    TERN_STRICT_OBJECT="$<TARGET_OBJECTS:tern_runtime_strict>"
+    TERN_CXX="${CMAKE_CXX_COMPILER}" TERN_NM="${CMAKE_NM}" TERN_OBJDUMP="${CMAKE_OBJDUMP}")
+endif()
+# ---- end of the compiled-policy block ----
+
+# ---- firmware_sim: closed-loop tests (owner: firmware_sim) ----
+# At build time: solve the pendulum preset and `tern compile` it into
+# ${TERN_FWSIM_TEST_DIR}; test_closed_loop_header includes that header and compares
+# it with the in-memory path; tern_fw_sim_test_pendulum is the firmware controller
+# built against it (embedded flags, -Werror) and test closed_loop_header_vs_tern_sim
+# checks that its --csv equals `tern sim --csv` byte for byte.
+set(TERN_FWSIM_TEST_DIR ${CMAKE_CURRENT_BINARY_DIR}/fwsim)
+set(TERN_FWSIM_TEST_TERN ${TERN_FWSIM_TEST_DIR}/pendulum.tern)
+set(TERN_FWSIM_TEST_HEADER ${TERN_FWSIM_TEST_DIR}/fwsim_pendulum_policy.hpp)
+add_custom_command(OUTPUT ${TERN_FWSIM_TEST_TERN}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${TERN_FWSIM_TEST_DIR}
+  COMMAND tern solve --preset pendulum --threads 1 -q -o ${TERN_FWSIM_TEST_TERN}
+  DEPENDS tern
+  COMMENT "tern solve --preset pendulum (for the closed-loop header test)"
+  VERBATIM)
+add_custom_command(OUTPUT ${TERN_FWSIM_TEST_HEADER}
+  COMMAND tern compile ${TERN_FWSIM_TEST_TERN} -o ${TERN_FWSIM_TEST_HEADER} --name fwsim_pendulum
+  DEPENDS tern ${TERN_FWSIM_TEST_TERN}
+  VERBATIM)
+add_custom_target(tern_fwsim_test_policy DEPENDS ${TERN_FWSIM_TEST_HEADER})
+if(TARGET test_closed_loop_header)
+  add_dependencies(test_closed_loop_header tern_fwsim_test_policy)
+  target_compile_definitions(test_closed_loop_header PRIVATE
+    TERN_FWSIM_POLICY_HEADER="${TERN_FWSIM_TEST_HEADER}" TERN_FWSIM_POLICY_NS=tern_policy_fwsim_pendulum
+    TERN_FWSIM_ARTIFACT="${TERN_FWSIM_TEST_TERN}")
+endif()
+tern_add_firmware_sim(tern_fw_sim_test_pendulum HEADER ${TERN_FWSIM_TEST_HEADER} NAME fwsim_pendulum
+                      DEPENDS tern_fwsim_test_policy)
+add_test(NAME closed_loop_header_vs_tern_sim
+  COMMAND ${CMAKE_COMMAND} -DTERN=$<TARGET_FILE:tern> -DFWSIM=$<TARGET_FILE:tern_fw_sim_test_pendulum>
+          -DARTIFACT=${TERN_FWSIM_TEST_TERN} -DOUT=${TERN_FWSIM_TEST_DIR}/compare
+          "-DARGS=--trials;200;--seed;5;--rate;50;--lookup;vote;--noise-angle;0.5;--noise-velocity;2;--delay-ticks;1"
+          -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/compare_sim.cmake)
+# ---- end of the firmware_sim block ----

@@ -193,7 +193,7 @@ void run_inspect(const InspectOptions& o) {
 const Registrar registrar(50, [](CLI::App& app) {
   auto opts = std::make_shared<InspectOptions>();
   CLI::App* sub = app.add_subcommand(
-      "inspect", "Show what a .tern artifact holds: spec, grid, convergence, action histogram.");
+      "inspect", "Show what a .tern artifact holds: spec, grid, convergence, action histogram");
   sub->add_option("FILE", opts->file, "the .tern artifact to inspect")->required();
   sub->add_option("--values-npy", opts->values_npy,
                   "also write the value function as a float32 .npy file, shaped like the grid");

@@ -113,12 +113,14 @@ void run(const SolveArgs& args) {
   const auto& st = r.transition_stats;
   const double sweep_total = r.total_seconds - st.seconds;
   std::fprintf(stderr,
-               "%s: %s %u nodes, %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal), "
+               "%s: %s %u nodes (%u swept), %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal, "
+               "%.1f sub-steps per hold), "
                "sweeps %.2f s (%.3f s each, %.3g state-action updates/s), total %.2f s\n",
-               args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(r.values.size()), r.sweeps,
+               args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(r.values.size()), r.dynamic_nodes, r.sweeps,
                r.converged ? "converged" : "NOT converged", r.log.empty() ? 0.0 : static_cast<double>(r.log.back().max_delta),
                st.seconds, 100.0 * static_cast<double>(st.out) / static_cast<double>(st.transitions),
-               100.0 * static_cast<double>(st.goal) / static_cast<double>(st.transitions), sweep_total,
+               100.0 * static_cast<double>(st.goal) / static_cast<double>(st.transitions),
+               static_cast<double>(st.substeps_total) * gen::kLanes / static_cast<double>(st.transitions), sweep_total,
                r.sweeps ? sweep_total / r.sweeps : 0.0,
                sweep_total > 0 ? static_cast<double>(st.transitions) * r.sweeps / sweep_total : 0.0, r.total_seconds);
   if (!r.converged) throw CommandError{kFailure, "value iteration did not converge within max_sweeps; artifact written anyway"};

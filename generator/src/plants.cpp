@@ -36,7 +36,7 @@ struct Pendulum {
   template <class T>
   bool in_goal(const T* x) const {
     const T e = wrap_pi(x[0] - static_cast<T>(M_PI));
-    return std::fabs(e) <= static_cast<T>(angle_tol) && std::fabs(x[kVel]) <= static_cast<T>(vel_tol);
+    return (std::fabs(e) <= static_cast<T>(angle_tol)) & (std::fabs(x[kVel]) <= static_cast<T>(vel_tol));
   }
   double energy(const double* x) const {
     return 0.5 * m * l * l * x[kVel] * x[kVel] - m * g * l * std::cos(x[0]);
@@ -75,8 +75,9 @@ struct Acrobot {
   template <class T>
   bool in_goal(const T* x) const {
     const T tip = -static_cast<T>(l1) * cos_t(x[0]) - static_cast<T>(l2) * cos_t(x[0] + x[1]);
-    return tip >= static_cast<T>(height) && std::fabs(x[2]) <= static_cast<T>(vel_tol) &&
-           std::fabs(x[3]) <= static_cast<T>(vel_tol);
+    // Bitwise & rather than && keeps the test branch-free so it vectorises.
+    return (tip >= static_cast<T>(height)) & (std::fabs(x[2]) <= static_cast<T>(vel_tol)) &
+           (std::fabs(x[3]) <= static_cast<T>(vel_tol));
   }
   double energy(const double* x) const {
     const double I1 = m1 * l1 * l1 / 12.0, I2 = m2 * l2 * l2 / 12.0, a = m2 * l1 * lc2;
@@ -108,7 +109,7 @@ struct Integrator {
   template <class T>
   bool in_goal(const T* x) const {
     bool in = std::fabs(x[0]) <= static_cast<T>(tol);
-    if constexpr (Dims == 2) in = in && std::fabs(x[1]) <= static_cast<T>(tol);
+    if constexpr (Dims == 2) in = in & (std::fabs(x[1]) <= static_cast<T>(tol));
     return in;
   }
   double energy(const double* x) const { return Dims == 2 ? 0.5 * x[1] * x[1] : 0.0; }

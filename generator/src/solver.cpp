@@ -74,40 +74,77 @@ inline float interpolate(const float* v, const ExtendedLayout& e, const Successo
   }
 }
 
+constexpr int64_t kPrefetchAhead = 6;
+constexpr bool kPrefetch = false;
+
+template <int D>
+inline void prefetch_corners(const float* v, const ExtendedLayout& e, const Successor* s) {
+  for (int a = 0; a < kActions; ++a) {
+    if (s[a].base >= kSuccGoal) continue;
+    const float* p = v + s[a].base;
+    if constexpr (D == 1) {
+      __builtin_prefetch(p);
+    } else {
+      // Corners pair up along the last axis (adjacent floats): one line per pair.
+      for (int c = 0; c < (1 << (D - 1)); ++c) {
+        size_t off = 0;
+        for (int d = 0; d < D - 1; ++d)
+          if (c & (1 << d)) off += e.stride[d];
+        __builtin_prefetch(p + off);
+      }
+    }
+  }
+}
+
 struct SweepOut {
   float max_delta;
   uint32_t changed;
 };
 
+// One Jacobi sweep over the nodes that have at least one non-terminal successor
+// (the others keep the value their terminal rewards give them).
 template <int D>
-SweepOut sweep(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
-               const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old,
-               float* v_new, int8_t* policy, bool final_pass) {
-  const uint32_t n = grid_size(g);
+SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+               const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
+               int8_t* policy) {
   const float gamma = static_cast<float>(spec.gamma);
   const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
   float max_delta = 0.0f;
   uint64_t changed = 0;
-#pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed)
-  for (int64_t i = 0; i < static_cast<int64_t>(n); ++i) {
-    const Successor* s = succ + i * kActions;
+  const int64_t count = static_cast<int64_t>(nodes.size());
+#pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (count > 50000)
+  for (int64_t k = 0; k < count; ++k) {
+    const Successor* s = succ + k * kActions;
+    // The gathers are latency-bound: fetch the corners of a node a few ahead.
+    if (kPrefetch && k + kPrefetchAhead < count) prefetch_corners<D>(v_old, e, s + kPrefetchAhead * kActions);
     float q[kActions];
     for (int a = 0; a < kActions; ++a) {
       const uint32_t base = s[a].base;
       q[a] = base == kSuccOut ? r_out : base == kSuccGoal ? r_goal : gamma * interpolate<D>(v_old, e, s[a]);
     }
     const float best = std::max(q[0], std::max(q[1], q[2]));
-    const uint32_t x = ext_of[static_cast<size_t>(i)];
+    const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
     const int8_t act = greedy_action(q);
-    if (act != policy[i]) {
+    int8_t& p = policy[nodes[static_cast<size_t>(k)]];
+    if (act != p) {
       ++changed;
-      policy[i] = act;
+      p = act;
     }
   }
-  (void)final_pass;
   return SweepOut{max_delta, static_cast<uint32_t>(changed)};
+}
+
+SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+                   const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
+                   int8_t* policy) {
+  switch (dims) {
+    case 1: return sweep<1>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    case 2: return sweep<2>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    case 3: return sweep<3>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    default: return sweep<4>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+  }
 }
 
 }  // namespace
@@ -183,7 +220,7 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
   Transitions t;
-  t.succ.resize(static_cast<size_t>(n) * kActions);
+  t.succ = HugeBuffer<Successor>(static_cast<size_t>(n) * kActions);
   const int64_t batches = (static_cast<int64_t>(n) + kLanes - 1) / kLanes;
   const float torque = static_cast<float>(spec.torque);
   uint64_t goal = 0, out = 0, sub_total = 0;
@@ -254,23 +291,41 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   Transitions t = compute_transitions(spec, *plant, opt);
   r.transition_stats = t.stats;
 
-  std::vector<uint32_t> ext_of(n);
-  for (uint32_t i = 0; i < n; ++i) ext_of[i] = extended_index(g, e, i);
-  const auto ghosts = ghost_map(g, e);
-  std::vector<float> v_old(e.size, 0.0f), v_new(e.size, 0.0f);
+  // Nodes whose every successor is terminal have a fixed value: set it once and
+  // sweep only the others, their successors packed to the front of the table.
+  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  HugeBuffer<float> v_old(e.size), v_new(e.size);
+  v_old.fill(0.0f);
   r.policy.assign(n, 0);
+  std::vector<uint32_t> nodes, ext_of;
+  for (uint32_t i = 0; i < n; ++i) {
+    const Successor* s = &t.succ[static_cast<size_t>(i) * kActions];
+    bool dynamic = false;
+    float q[kActions];
+    for (int a = 0; a < kActions; ++a) {
+      dynamic |= s[a].base < kSuccGoal;
+      q[a] = s[a].base == kSuccGoal ? r_goal : r_out;
+    }
+    if (dynamic) {
+      const size_t k = nodes.size();
+      for (int a = 0; a < kActions; ++a) t.succ[k * kActions + static_cast<size_t>(a)] = s[a];
+      nodes.push_back(i);
+      ext_of.push_back(extended_index(g, e, i));
+    } else {
+      v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
+      r.policy[i] = greedy_action(q);
+    }
+  }
+  const auto ghosts = ghost_map(g, e);
+  for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
+  std::copy(v_old.data(), v_old.data() + e.size, v_new.data());
 
   const int saved_threads = omp_get_max_threads();
   omp_set_num_threads(threads);
-  SweepOut out{0, 0};
   for (uint32_t k = 1; k <= spec.max_sweeps; ++k) {
     const auto ts = Clock::now();
-    switch (g.dims) {
-      case 1: out = sweep<1>(spec, g, e, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data(), false); break;
-      case 2: out = sweep<2>(spec, g, e, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data(), false); break;
-      case 3: out = sweep<3>(spec, g, e, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data(), false); break;
-      default: out = sweep<4>(spec, g, e, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data(), false); break;
-    }
+    const SweepOut out = run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), v_old.data(), v_new.data(),
+                                   r.policy.data());
     for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
     std::swap(v_old, v_new);
     SweepProgress p;
@@ -287,18 +342,13 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       break;
     }
   }
-  omp_set_num_threads(saved_threads);
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
-  // so extract it once more from the converged values (Eq. 7).
-  std::vector<float> scratch(v_old);
-  switch (g.dims) {
-    case 1: sweep<1>(spec, g, e, ext_of, t.succ.data(), v_old.data(), scratch.data(), r.policy.data(), true); break;
-    case 2: sweep<2>(spec, g, e, ext_of, t.succ.data(), v_old.data(), scratch.data(), r.policy.data(), true); break;
-    case 3: sweep<3>(spec, g, e, ext_of, t.succ.data(), v_old.data(), scratch.data(), r.policy.data(), true); break;
-    default: sweep<4>(spec, g, e, ext_of, t.succ.data(), v_old.data(), scratch.data(), r.policy.data(), true); break;
-  }
+  // so extract it once more from the final values (Eq. 7).
+  run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data());
+  omp_set_num_threads(saved_threads);
+  r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
   r.values.resize(n);
-  for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[ext_of[i]];
+  for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[extended_index(g, e, i)];
   r.total_seconds = since(t0);
   return r;
 }

@@ -47,8 +47,13 @@ struct Artifact {
 // Writes atomically; throws std::runtime_error naming the path on I/O failure.
 void write_artifact(const Artifact& a, const std::string& path);
 // Reads and verifies every section; throws ArtifactError on anything wrong.
+// A file that cannot be opened or read throws plain std::runtime_error ("cannot read
+// <path>: <reason>"): an I/O problem, not a bad artifact.
 Artifact read_artifact(const std::string& path);
 Artifact parse_artifact(const std::vector<uint8_t>& bytes, const std::string& origin);
+// Deterministic: equal artifacts give equal bytes. spec_toml and spec_hash are derived
+// from spec (empty/0 are filled in). Throws std::invalid_argument for an artifact the
+// reader would reject (sizes not matching the grid, policy outside {-1,0,1}, ...).
 std::vector<uint8_t> serialize_artifact(const Artifact& a);
 
 // numpy .npy export (float32, C order) of the value function.

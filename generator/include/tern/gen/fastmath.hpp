@@ -11,7 +11,9 @@ namespace tern::gen {
 
 inline void sincos_fast(float x, float& s, float& c) {
   // Cody-Waite reduction by pi/2 into r in [-pi/4, pi/4] and quadrant q.
-  const float k = std::nearbyint(x * 0.636619772367581343f);
+  // Round to nearest by the 1.5 * 2^23 trick (valid for |x| < 2^22): unlike
+  // std::nearbyint it vectorises without -fno-trapping-math.
+  const float k = (x * 0.636619772367581343f + 12582912.0f) - 12582912.0f;
   const float r = (x - k * 1.5707962513f) - k * 7.54978995489e-8f;
   const int32_t q = static_cast<int32_t>(k);
   const float r2 = r * r;

@@ -73,14 +73,14 @@ class PlantModel final : public Plant {
   }
 
   // RK4 over ns sub-steps for all lanes; finished lanes are frozen. Returns the
-  // fastest speed seen on a lane that was still running.
+  // fastest speed seen on a lane that was still running. Every per-lane test is
+  // written branch-free so that the whole sub-step vectorises.
   float integrate(Batch& b, int n, float u, HoldEnd* end, uint32_t ns) const {
     const float h = dt_ / static_cast<float>(ns);
-    float x[D][kLanes], k[D][kLanes], acc[D][kLanes], tmp[D][kLanes];
-    bool done[kLanes];
+    alignas(64) float x[D][kLanes], k[D][kLanes], acc[D][kLanes], tmp[D][kLanes];
+    alignas(64) int32_t state[kLanes];  // 0 running, 1 goal, 2 out (HoldEnd values)
     for (int l = 0; l < kLanes; ++l) {
-      done[l] = l >= n;
-      end[l] = HoldEnd::inside;
+      state[l] = l < n ? 0 : 2;
       for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
     }
     float seen = 0.0f;
@@ -94,38 +94,38 @@ class PlantModel final : public Plant {
       stage(x, k, h, u, tmp);  // k4
       axpy(acc, tmp, h / 6.0f);
       int running = 0;
+#pragma omp simd reduction(max : seen) reduction(+ : running)
       for (int l = 0; l < kLanes; ++l) {
-        if (done[l]) continue;
+        const bool live = state[l] == 0;
         float y[D];
         bool out = false;
+        float speed = 0.0f;
         for (int d = 0; d < D; ++d) {
           y[d] = x[d][l] + acc[d][l];
           if (bounded_[d]) {
-            out |= !(y[d] >= lo_[d] && y[d] <= hi_[d]);
-            seen = std::max(seen, std::fabs(y[d]));
+            out = out | !(y[d] >= lo_[d] && y[d] <= hi_[d]);
+            speed = std::max(speed, std::fabs(y[d]));
           }
         }
-        for (int d = 0; d < D; ++d) x[d][l] = y[d];
-        if (m_.in_goal(y)) {
-          end[l] = HoldEnd::goal, done[l] = true;
-        } else if (out) {
-          end[l] = HoldEnd::out, done[l] = true;
-        } else {
-          ++running;
-        }
+        const bool goal = m_.in_goal(y);
+        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
+        seen = std::max(seen, live ? speed : 0.0f);
+        state[l] = live ? (goal ? 1 : (out ? 2 : 0)) : state[l];
+        running += (live && !goal && !out) ? 1 : 0;
       }
       if (running == 0) break;
     }
-    for (int l = 0; l < n; ++l)
+    for (int l = 0; l < n; ++l) {
+      end[l] = static_cast<HoldEnd>(state[l]);
       for (int d = 0; d < D; ++d) b.x[d][l] = x[d][l];
+    }
     return seen;
   }
 
   // out = f(x + a * k, u) for every lane.
   void stage(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
              float (&out)[D][kLanes]) const {
-#pragma omp simd
-    for (int l = 0; l < kLanes; ++l) {
+    for (int l = 0; l < lanes_; ++l) {
       float y[D], dy[D];
       for (int d = 0; d < D; ++d) y[d] = x[d][l] + a * kin[d][l];
       m_.deriv(y, u, dy);
@@ -134,16 +134,17 @@ class PlantModel final : public Plant {
   }
   static void axpy_init(float (&acc)[D][kLanes], const float (&k)[D][kLanes], float w) {
     for (int d = 0; d < D; ++d)
-#pragma omp simd
       for (int l = 0; l < kLanes; ++l) acc[d][l] = w * k[d][l];
   }
   static void axpy(float (&acc)[D][kLanes], const float (&k)[D][kLanes], float w) {
     for (int d = 0; d < D; ++d)
-#pragma omp simd
       for (int l = 0; l < kLanes; ++l) acc[d][l] += w * k[d][l];
   }
 
   M m_;
+  // kLanes, but opaque to the optimiser: a constant trip count gets the loop fully
+  // unrolled before the vectoriser sees it, which leaves scalar code.
+  int lanes_ = kLanes;
   float dt_ = 0.2f, alpha_ = 0.05f;
   uint32_t ns_min_ = 4, ns_max_ = 64;
   bool bounded_[D] = {};

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/huge_buffer.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/spec.hpp"
 
@@ -55,7 +56,7 @@ struct TransitionStats {
 };
 
 struct Transitions {
-  std::vector<Successor> succ;  // [node * kActions + action]
+  HugeBuffer<Successor> succ;  // [node * kActions + action]
   TransitionStats stats;
 };
 
@@ -81,6 +82,7 @@ struct SolveResult {
   std::vector<SweepRecord> log;
   std::vector<double> sweep_seconds;
   TransitionStats transition_stats;
+  uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
   uint32_t sweeps = 0;
   bool converged = false;
   double total_seconds = 0;

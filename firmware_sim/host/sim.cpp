@@ -1,0 +1,335 @@
+// Host side of the software-in-the-loop simulation: plant, sensors, actuator and
+// the Monte Carlo loop around the firmware's Controller and FixedRateScheduler.
+#include "tern/fw/sim.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "tern/gen/compile.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace tern::fw {
+namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+constexpr double kTwoPiD = 2.0 * kPiD;
+
+// splitmix64: seeds the per-trial generators from (seed, trial, stream).
+uint64_t splitmix64(uint64_t& s) {
+  uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// xoshiro256**: small, fast, and the same sequence on every platform (unlike the
+// standard library's distributions, whose algorithms are implementation-defined).
+class Rng {
+ public:
+  Rng(uint64_t seed, uint64_t trial, uint64_t stream) {
+    uint64_t s = seed;
+    const uint64_t a = splitmix64(s);
+    s = a ^ (trial * 0xD1B54A32D192ED03ull);
+    const uint64_t b = splitmix64(s);
+    s = b ^ (stream * 0x8CB92BA72F3D8DD7ull + 0x632BE59BD9B4E019ull);
+    for (auto& w : st_) w = splitmix64(s);
+  }
+  uint64_t next() {
+    const uint64_t r = rotl(st_[1] * 5, 7) * 9;
+    const uint64_t t = st_[1] << 17;
+    st_[2] ^= st_[0];
+    st_[3] ^= st_[1];
+    st_[1] ^= st_[2];
+    st_[0] ^= st_[3];
+    st_[2] ^= t;
+    st_[3] = rotl(st_[3], 45);
+    return r;
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double normal() {  // Box-Muller, one value per call (no cached state)
+    const double u1 = 1.0 - uniform(), u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPiD * u2);
+  }
+
+ private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t st_[4];
+};
+
+double wrap_two_pi(double a) {
+  double r = a - kTwoPiD * std::floor(a / kTwoPiD);
+  if (r >= kTwoPiD) r -= kTwoPiD;
+  if (r < 0) r += kTwoPiD;
+  return r;
+}
+
+double wrap_pi(double a) {  // (-pi, pi]
+  const double r = wrap_two_pi(a);
+  return r > kPiD ? r - kTwoPiD : r;
+}
+
+// Host clock for the scheduler's execution-time measurement: steady_clock, ns.
+struct HostClock {
+  uint64_t operator()() const noexcept {
+    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
+  }
+};
+
+void rk4(const gen::Plant& p, uint32_t n, double* x, double u, double h) {
+  double k1[kMaxAxes], k2[kMaxAxes], k3[kMaxAxes], k4[kMaxAxes], y[kMaxAxes];
+  p.deriv(x, u, k1);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k1[d];
+  p.deriv(y, u, k2);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k2[d];
+  p.deriv(y, u, k3);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + h * k3[d];
+  p.deriv(y, u, k4);
+  for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return -1;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  if (i + 1 >= v.size()) return v.back();
+  const double f = pos - static_cast<double>(i);
+  return v[i] + f * (v[i + 1] - v[i]);
+}
+
+bool has_goal_param(const gen::ProblemSpec& s, const char* key) {
+  for (const auto& kv : s.goal_params)
+    if (kv.first == key) return true;
+  return false;
+}
+
+}  // namespace
+
+const char* lookup_name(LookupMode m) { return m == LookupMode::vote ? "vote" : "nearest"; }
+
+SimSettings default_settings(const gen::ProblemSpec& spec) {
+  SimSettings s;
+  s.rate_hz = spec.dt > 0 ? 1.0 / spec.dt : 5.0;
+  const size_t n = std::min<size_t>(spec.axes.size(), kMaxAxes);
+  for (size_t d = 0; d < n; ++d) {
+    const gen::AxisSpec& a = spec.axes[d];
+    if (a.kind != AxisKind::bounded) {
+      s.init_lo[d] = 0.0, s.init_hi[d] = kTwoPiD;
+    } else {
+      s.init_lo[d] = a.min_rad(), s.init_hi[d] = a.max_rad();
+    }
+  }
+  if (spec.plant == "pendulum") {
+    s.duration = 10.0;
+    for (size_t d = 0; d < n; ++d)
+      if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
+    const size_t vel = n / 2;  // theta_dot: (theta, theta_dot) or (theta, x2, theta_dot, x4)
+    s.init_lo[vel] = -kPiD, s.init_hi[vel] = kPiD;
+  } else if (spec.plant == "acrobot") {
+    s.duration = 20.0;
+    for (size_t d = 0; d < n; ++d)
+      if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
+  }
+  return s;
+}
+
+void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
+  auto bad = [](const std::string& m) { throw std::invalid_argument(m); };
+  if (spec.axes.empty() || spec.axes.size() > static_cast<size_t>(kMaxAxes)) bad("the spec has no usable axes");
+  if (s.trials == 0) bad("--trials must be at least 1");
+  if (!(s.duration > 0) || !std::isfinite(s.duration) || s.duration > 1e5) bad("--duration must be in (0, 1e5] s");
+  if (!(s.rate_hz > 0) || !std::isfinite(s.rate_hz) || s.rate_hz > 1e6) bad("--rate must be in (0, 1e6] Hz");
+  if (!(s.plant_step > 0) || s.plant_step > 1e-3 + 1e-15)
+    bad("the plant step must be in (0, 1 ms]: the plant is integrated at 1 ms or finer");
+  if (s.duration / std::min(s.plant_step, 1.0 / s.rate_hz) > 1e9) bad("--duration is too long for the plant step");
+  if (!(s.noise_angle >= 0) || !(s.noise_velocity >= 0) || !std::isfinite(s.noise_angle) ||
+      !std::isfinite(s.noise_velocity))
+    bad("noise levels must be finite and >= 0");
+  if (s.delay_ticks > kMaxDelayTicks) bad("--delay-ticks must be at most " + std::to_string(kMaxDelayTicks));
+  if (!(s.budget > 0)) bad("the step budget must be > 0");
+}
+
+bool same_outcome(const TrialResult& a, const TrialResult& b) {
+  for (int d = 0; d < kMaxAxes; ++d)
+    if (a.x0[d] != b.x0[d] || a.x_end[d] != b.x_end[d]) return false;
+  return a.trial == b.trial && a.start_in_goal == b.start_in_goal && a.success == b.success &&
+         a.t_goal == b.t_goal && a.height_only == b.height_only && a.t_height == b.t_height && a.hold == b.hold &&
+         a.ticks == b.ticks && a.invalid == b.invalid && a.clamped == b.clamped && a.reserved == b.reserved;
+}
+
+Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::make_plant(spec)) {
+  has_height_ = has_goal_param(spec, "height");
+  if (has_height_) height_ = spec.goal_param("height");
+  has_hold_ = spec.plant == "pendulum";
+}
+
+Simulator::~Simulator() = default;
+
+double Simulator::plant_step_for(const SimSettings& s) const {
+  const double period = static_cast<double>(period_ns_from_hz(s.rate_hz)) * 1e-9;
+  const double n = std::ceil(period / s.plant_step - 1e-9);
+  return period / std::max(1.0, n);
+}
+
+TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uint32_t index,
+                             std::vector<TrajectorySample>* traj) const {
+  const uint32_t dims = static_cast<uint32_t>(spec_.axes.size());
+  bool angle[kMaxAxes] = {false, false, false, false};
+  for (uint32_t d = 0; d < dims; ++d) angle[d] = spec_.axes[d].kind != AxisKind::bounded;
+
+  TrialResult r;
+  r.trial = index;
+  Rng init(s.seed, index, 0), noise(s.seed, index, 1);
+  double x[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < dims; ++d) {
+    const double lo = s.init_lo[d], hi = s.init_hi[d];
+    x[d] = lo == hi ? lo : lo + (hi - lo) * init.uniform();
+    r.x0[d] = x[d];
+  }
+
+  const uint64_t period_ns = period_ns_from_hz(s.rate_hz);
+  const double period = static_cast<double>(period_ns) * 1e-9;
+  const uint64_t per_tick = static_cast<uint64_t>(std::max(1.0, std::ceil(period / s.plant_step - 1e-9)));
+  const double h = period / static_cast<double>(per_tick);
+  const uint64_t steps = static_cast<uint64_t>(std::llround(std::ceil(s.duration / h - 1e-9)));
+  const double res = s.encoder_counts ? kTwoPiD / static_cast<double>(s.encoder_counts) : 0.0;
+
+  Controller controller(policy, s.lookup);
+  FixedRateScheduler<HostClock> scheduler(controller, period_ns,
+                                          static_cast<uint64_t>(std::llround(s.budget * 1e9)), HostClock{});
+  std::array<float, kMaxDelayTicks + 1> line{};  // commands in flight; line[k % size] = command of tick k
+  uint64_t tick = 0;
+  float u = 0.0f;  // torque the actuator applies now
+  float y[kMaxAxes] = {0, 0, 0, 0};
+
+  auto note = [&](double t, const double* xs) {
+    const bool in = plant_->in_goal(xs);
+    if (in && !r.success) r.success = true, r.t_goal = t, r.hold = has_hold_;
+    if (has_height_ && !r.height_only && plant_->tip_height(xs) >= height_) r.height_only = true, r.t_height = t;
+    if (has_hold_ && r.success && std::fabs(wrap_pi(xs[0] - kPiD)) > s.hold_angle) r.hold = false;
+    return in;
+  };
+  r.start_in_goal = note(0.0, x);  // hold: set when the goal is reached, cleared on leaving the band
+
+  for (uint64_t step = 0; step < steps; ++step) {
+    const uint64_t k = step / per_tick, j = step % per_tick;
+    const uint64_t now_ns = k * period_ns + j * period_ns / per_tick;
+    if (scheduler.due(now_ns)) {
+      for (uint32_t d = 0; d < dims; ++d) {
+        double v = x[d];
+        if (angle[d]) {
+          v = wrap_two_pi(v);
+          if (s.noise_angle > 0) v = wrap_two_pi(v + s.noise_angle * noise.normal());
+          if (res > 0) v = wrap_two_pi(std::floor(v / res) * res);
+        } else if (s.noise_velocity > 0) {
+          v += s.noise_velocity * noise.normal();
+        }
+        y[d] = static_cast<float>(v);
+      }
+      float command = 0.0f;
+      scheduler.poll(now_ns, y, &command);
+      const size_t n = line.size();
+      line[tick % n] = command;
+      u = tick >= s.delay_ticks ? line[(tick - s.delay_ticks) % n] : 0.0f;
+      ++tick;
+    }
+    if (traj) {
+      TrajectorySample ts{static_cast<double>(step) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};
+      for (uint32_t d = 0; d < dims; ++d) ts.x[d] = x[d], ts.measured[d] = y[d];
+      ts.in_goal = plant_->in_goal(x);
+      ts.tip_height = plant_->tip_height(x);
+      traj->push_back(ts);
+    }
+    rk4(*plant_, dims, x, static_cast<double>(u), h);
+    note(static_cast<double>(step + 1) * h, x);
+  }
+  if (traj) {
+    TrajectorySample ts{static_cast<double>(steps) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};
+    for (uint32_t d = 0; d < dims; ++d) ts.x[d] = x[d], ts.measured[d] = y[d];
+    ts.in_goal = plant_->in_goal(x);
+    ts.tip_height = plant_->tip_height(x);
+    traj->push_back(ts);
+  }
+  for (uint32_t d = 0; d < dims; ++d) r.x_end[d] = x[d];
+  r.ticks = controller.steps();
+  r.invalid = controller.invalid_inputs();
+  r.clamped = controller.clamped_inputs();
+  r.reserved = controller.reserved_codes();
+  const SchedulerStats& st = scheduler.stats();
+  r.missed_releases = st.missed_releases;
+  r.overruns = st.overruns;
+  r.max_step_s = static_cast<double>(st.max_step) * 1e-9;
+  r.total_step_s = static_cast<double>(st.total_step) * 1e-9;
+  return r;
+}
+
+RunResult Simulator::run(const PolicyView& policy, const SimSettings& s) const {
+  check_settings(s, spec_);
+  RunResult out;
+  out.settings = s;
+  out.plant_step_used = plant_step_for(s);
+  out.trials.resize(s.trials);
+  const int64_t n = s.trials;
+#ifdef _OPENMP
+  const int threads = s.threads > 0 ? s.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+#endif
+  for (int64_t i = 0; i < n; ++i)
+    out.trials[static_cast<size_t>(i)] = trial(policy, s, static_cast<uint32_t>(i));
+  out.summary = summarize(out.trials, has_height_, has_hold_);
+  return out;
+}
+
+Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold) {
+  Summary s;
+  s.has_height = has_height;
+  s.has_hold = has_hold;
+  s.trials = static_cast<uint32_t>(trials.size());
+  std::vector<double> tg, th;
+  double total_step = 0;
+  for (const TrialResult& t : trials) {
+    if (t.success) ++s.successes, tg.push_back(t.t_goal);
+    if (t.start_in_goal) ++s.start_in_goal;
+    if (has_height && t.height_only) ++s.height_only, th.push_back(t.t_height);
+    if (has_hold && t.hold) ++s.hold;
+    s.ticks += t.ticks;
+    s.invalid += t.invalid;
+    s.clamped += t.clamped;
+    s.reserved += t.reserved;
+    s.missed_releases += t.missed_releases;
+    s.overruns += t.overruns;
+    s.max_step_s = std::max(s.max_step_s, t.max_step_s);
+    total_step += t.total_step_s;
+  }
+  s.mean_step_s = s.ticks ? total_step / static_cast<double>(s.ticks) : 0.0;
+  s.t_goal_median = quantile(tg, 0.5);
+  s.t_goal_p90 = quantile(tg, 0.9);
+  s.t_height_median = quantile(th, 0.5);
+  s.t_height_p90 = quantile(th, 0.9);
+  return s;
+}
+
+PolicyView PolicyImage::view() const {
+  return PolicyView{&grid, torque, Encoding::packed2, table.data(), static_cast<uint32_t>(table.size())};
+}
+
+PolicyImage make_policy_image(const gen::ProblemSpec& spec, const std::vector<int8_t>& policy) {
+  PolicyImage p;
+  p.grid = gen::grid_of(spec);
+  if (policy.size() != grid_size(p.grid))
+    throw std::invalid_argument("the policy has " + std::to_string(policy.size()) + " actions for a grid of " +
+                                std::to_string(grid_size(p.grid)) + " nodes");
+  p.torque = static_cast<float>(spec.torque);
+  p.table = gen::encode_packed2(policy);
+  return p;
+}
+
+}  // namespace tern::fw

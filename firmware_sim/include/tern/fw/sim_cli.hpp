@@ -1,0 +1,68 @@
+// Command-line options of the simulation, shared by `tern sim` and the simulators
+// built against a generated header (tern_add_firmware_sim), so that both read the
+// same options with the same defaults and give the same trials.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "tern/fw/sim.hpp"
+
+namespace tern::fw {
+
+struct SimCliOptions {
+  std::optional<uint32_t> trials;
+  uint64_t seed = 1;
+  std::optional<double> duration;  // default: the plant's protocol
+  std::optional<double> rate;      // default: 1 / the policy's hold time
+  std::string lookup = "nearest";
+  double noise_angle_deg = 0, noise_velocity_degps = 0;
+  uint32_t encoder_counts = 0, delay_ticks = 0;
+  int threads = 0;
+  double plant_step_ms = 1.0;
+  double budget_us = 100.0;
+};
+
+inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
+  c->add_option("--trials", o.trials, "Trials (default 400, the report's protocol)")->check(CLI::PositiveNumber);
+  c->add_option("--seed", o.seed, "Seed; trial i's start and noise derive from (seed, i)")->capture_default_str();
+  c->add_option("--duration", o.duration, "Seconds per trial (default: pendulum 10, acrobot 20)");
+  c->add_option("--rate", o.rate, "Control rate [Hz] (default: the policy's hold time, 1/dt = 5 Hz)");
+  c->add_option("--lookup", o.lookup, "Policy lookup: nearest node, or vote of the surrounding nodes")
+      ->check(CLI::IsMember({"nearest", "vote"}))
+      ->capture_default_str();
+  c->add_option("--noise-angle", o.noise_angle_deg, "Angle measurement noise, 1 sigma [deg]")->capture_default_str();
+  c->add_option("--noise-velocity", o.noise_velocity_degps, "Velocity measurement noise, 1 sigma [deg/s]")
+      ->capture_default_str();
+  c->add_option("--encoder-counts", o.encoder_counts, "Angle encoder counts per revolution (0: ideal)")
+      ->capture_default_str();
+  c->add_option("--delay-ticks", o.delay_ticks, "Actuation delay in control ticks (0..64)")->capture_default_str();
+  c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
+  c->add_option("--plant-step-ms", o.plant_step_ms, "Largest RK4 step of the plant [ms] (<= 1)")->capture_default_str();
+  c->add_option("--budget-us", o.budget_us, "Wall-time budget of one control step [us]: longer steps are overruns")
+      ->capture_default_str();
+}
+
+// The settings of the options for a spec (the plant's protocol where not given).
+inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::ProblemSpec& spec) {
+  constexpr double kRad = 3.14159265358979323846 / 180.0;
+  SimSettings s = default_settings(spec);
+  if (o.trials) s.trials = *o.trials;
+  s.seed = o.seed;
+  if (o.duration) s.duration = *o.duration;
+  if (o.rate) s.rate_hz = *o.rate;
+  s.lookup = o.lookup == "vote" ? LookupMode::vote : LookupMode::nearest;
+  s.noise_angle = o.noise_angle_deg * kRad;
+  s.noise_velocity = o.noise_velocity_degps * kRad;
+  s.encoder_counts = o.encoder_counts;
+  s.delay_ticks = o.delay_ticks;
+  s.threads = o.threads;
+  s.plant_step = o.plant_step_ms * 1e-3;
+  s.budget = o.budget_us * 1e-6;
+  return s;
+}
+
+}  // namespace tern::fw

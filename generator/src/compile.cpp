@@ -1,0 +1,464 @@
+// The policy compiler: packed2 encoding and the generated header (+ .S for incbin).
+//
+// Everything here is a pure function of the artifact and the options: no clock,
+// no paths, no locale (numbers are formatted by hand or with "C"-locale-free
+// snprintf conversions of integers), so the same input gives byte-identical output.
+
+#include "tern/gen/compile.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+
+#include "tern/grid.hpp"
+#include "tern/policy.hpp"
+
+#ifndef TERN_VERSION
+#define TERN_VERSION "unknown"
+#endif
+
+namespace tern::gen {
+namespace {
+
+constexpr size_t kMaxNameLength = 48;
+constexpr size_t kArrayBytesPerLine = 16;
+constexpr size_t kStringBytesPerLine = 64;
+
+const char* kind_name(AxisKind k) {
+  switch (k) {
+    case AxisKind::bounded: return "bounded";
+    case AxisKind::periodic: return "periodic";
+    case AxisKind::mirror: return "mirror";
+  }
+  return "unknown";
+}
+
+const char* kind_enumerator(AxisKind k) {
+  switch (k) {
+    case AxisKind::bounded: return "tern::AxisKind::bounded";
+    case AxisKind::periodic: return "tern::AxisKind::periodic";
+    case AxisKind::mirror: return "tern::AxisKind::mirror";
+  }
+  throw CompileError("internal error: unknown axis kind");
+}
+
+std::string hex64(uint64_t v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%016llxull", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string dec(uint64_t v) { return std::to_string(v); }
+
+// A double for comments: up to 10 significant digits, shortest form.
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// A C string literal of printable ASCII; anything else as a 3-digit octal escape
+// (which cannot swallow a following digit the way \x can).
+std::string c_string(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c == '?') {
+      out += "\\?";  // no trigraphs in any mode
+    } else if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\%03o", c);
+      out += buf;
+    }
+  }
+  return out + "\"";
+}
+
+// Text made safe for a // comment line: control characters become '?', and a line
+// never ends in a backslash (which would splice the next source line into the comment).
+std::string comment_safe(const std::string& line) {
+  std::string out;
+  for (unsigned char c : line) out += (c < 0x20 || c == 0x7f) ? '?' : static_cast<char>(c);
+  while (!out.empty() && out.back() == ' ') out.pop_back();
+  if (!out.empty() && out.back() == '\\') out += '|';
+  return out;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string l = text.substr(start, end - start);
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    lines.push_back(std::move(l));
+    start = end + 1;
+  }
+  return lines;
+}
+
+const char* unit_of(const AxisSpec& a) {
+  if (a.kind == AxisKind::bounded) return a.degrees ? "deg/s" : "rad/s";
+  return a.degrees ? "deg" : "rad";
+}
+
+std::string pad(std::string s, size_t width) {
+  if (s.size() < width) s.append(width - s.size(), ' ');
+  return s;
+}
+
+const char kHexDigits[] = "0123456789abcdef";
+
+void verify(const Artifact& a, const GridSpec& g, uint64_t nodes, const std::string& name) {
+  const std::string who = "artifact '" + a.spec.name + "'";
+  if (nodes == 0 || nodes > std::numeric_limits<uint32_t>::max())
+    throw CompileError(who + ": the grid has " + dec(nodes) +
+                       " nodes; a compiled policy holds 1 to 4294967295 nodes; coarsen the grid and solve again");
+  if (a.policy.size() != nodes)
+    throw CompileError(who + ": the policy has " + dec(a.policy.size()) + " actions but the grid has " + dec(nodes) +
+                       " nodes; the artifact is inconsistent: solve it again");
+  size_t bad = 0, first = 0;
+  for (size_t i = 0; i < a.policy.size(); ++i)
+    if (a.policy[i] < -1 || a.policy[i] > 1) {
+      if (bad++ == 0) first = i;
+    }
+  if (bad)
+    throw CompileError(who + ": the policy holds " + dec(bad) + " action(s) outside -1, 0, +1 (the first at node " +
+                       dec(first) + ": " + std::to_string(static_cast<int>(a.policy[first])) +
+                       "); a ternary policy cannot encode them: solve the artifact again");
+  const float torque = static_cast<float>(a.spec.torque);
+  if (!(std::isfinite(torque) && torque > 0.0f))
+    throw CompileError(who + ": torque " + num(a.spec.torque) + " is not a positive finite float; fix the spec");
+  // The runtime's own check, on a view of a dummy table of the right size.
+  std::vector<uint8_t> dummy(static_cast<size_t>(table_bytes_for(Encoding::packed2, nodes)), 0);
+  const PolicyView v{&g, torque, Encoding::packed2, dummy.data(), static_cast<uint32_t>(dummy.size())};
+  if (check_view(v) != Status::ok)
+    throw CompileError(who + ": the grid fails the runtime's check_view (an axis outside the runtime's limits or "
+                             "breaking the mirror contract of tern/grid.hpp), so policy '" +
+                       name + "' could not be looked up; fix the spec's axes");
+}
+
+std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, uint64_t hash) {
+  const std::string ns = "tern_policy_" + c.name;
+  std::string h;
+  h += "// " + ns + ": the ternary policy " + comment_safe(c_string(a.spec.name)) + ", generated by tern " +
+       TERN_VERSION + " (`tern compile`).\n";
+  h += "// DO NOT EDIT: regenerate it from its artifact instead (tern compile ARTIFACT -o HEADER --name " + c.name +
+       ").\n";
+  h += "//\n";
+  h += "// Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding packed2, spec hash " + hex64(hash).substr(0, 18) +
+       ",\n";
+  h += "// solved by tern " + comment_safe(a.generator_version) + " (" + dec(a.sweeps) + " sweeps, " +
+       (a.converged ? "converged" : "NOT converged") + ").\n";
+  std::string shape;
+  for (uint32_t d = 0; d < g.dims; ++d) shape += (d ? " x " : "") + dec(g.axis[d].count);
+  h += "// Grid: " + dec(c.nodes) + " nodes (" + shape + "), last axis fastest";
+  h += mirror_axis(g) >= 0 ? "; the mirror axis is stored over [0, pi]\n// only, the other half is its reflection x -> -x with the action negated.\n"
+                           : ".\n";
+  size_t width = 4;
+  for (const AxisSpec& ax : a.spec.axes) width = std::max(width, comment_safe(ax.name).size());
+  for (size_t d = 0; d < a.spec.axes.size(); ++d) {
+    const AxisSpec& ax = a.spec.axes[d];
+    const char* u = unit_of(ax);
+    h += "//   axis " + dec(d) + "  " + pad(comment_safe(ax.name), width) + "  " + pad(kind_name(ax.kind), 8) + "  " +
+         num(ax.min) + " .. " + num(ax.max) + " " + u + ", step " + num(ax.step) + " " + u + " (" +
+         dec(ax.count()) + " nodes)\n";
+  }
+  h += "// Actions: -torque, 0, +torque with torque = " + num(a.spec.torque) + ". Table: " + dec(c.table.size()) +
+       " bytes (" + table_form_name(c.form) + " form).\n";
+  h += "//\n";
+  h += "// Use:  const tern::Action a = tern::lookup(" + ns + "::kView, state);\n";
+  h += "//   state[i] is axis i in rad (angles) or rad/s (velocities); a.sign is -1, 0 or +1, a.torque is\n";
+  h += "//   a.sign * torque, a.status says ok, clamped or invalid (see tern/policy.hpp for edge inputs).\n";
+  if (c.form == TableForm::incbin) {
+    h += "// The table is not in this header: " + c.incbin_file + " holds it and the assembly file beside this\n";
+    h += "// header puts it in .rodata. Add that .S to the build with this folder on the include path (-I).\n";
+  }
+  h += "//\n";
+  h += "// The spec (canonical TOML):\n";
+  for (const std::string& l : split_lines(a.spec_toml.empty() ? to_toml(a.spec) : a.spec_toml))
+    h += comment_safe("//   " + l) + "\n";
+  h += "\n";
+  const std::string guard = "TERN_POLICY_" + c.name + "_HPP";
+  h += "#ifndef " + guard + "\n#define " + guard + "\n\n";
+  h += "#include \"tern/policy.hpp\"\n\n";
+  const std::string v = std::to_string(TERN_FORMAT_VERSION);
+  h += "#ifndef TERN_FORMAT_VERSION\n";
+  h += "#error \"" + ns + ": tern/policy.hpp did not define TERN_FORMAT_VERSION; this header needs the tern runtime " +
+       "of tern " + TERN_VERSION + " (policy format " + v + ")\"\n";
+  h += "#endif\n";
+  h += "static_assert(TERN_FORMAT_VERSION == " + v + ",\n";
+  h += "              \"" + ns + " was generated for tern policy format " + v +
+       ", but the tern runtime it is compiled against reads \"\n";
+  h += "              \"a different format. Regenerate this header with the tern tool that matches the runtime \"\n";
+  h += "              \"(tern compile ARTIFACT -o HEADER), or build against the runtime of tern " TERN_VERSION ".\");\n";
+  h += "#if TERN_FORMAT_VERSION == " + v + "\n\n";
+  return h;
+}
+
+std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, uint64_t hash) {
+  const std::string ns = "tern_policy_" + c.name;
+  std::string h;
+  h += "namespace " + ns + " {\n\n";
+  h += "inline constexpr uint32_t kFormatVersion = " + std::to_string(TERN_FORMAT_VERSION) + "u;\n";
+  h += "inline constexpr char kName[] = " + c_string(c.name) + ";\n";
+  h += "inline constexpr char kGeneratorVersion[] = " + c_string(TERN_VERSION) + ";\n";
+  h += "inline constexpr uint64_t kSpecHash = " + hex64(hash) + ";\n\n";
+  h += "inline constexpr uint32_t kDims = " + dec(g.dims) + "u;\n";
+  h += "inline constexpr const char* kAxisNames[kDims] = {";
+  for (uint32_t d = 0; d < g.dims; ++d) h += (d ? ", " : "") + c_string(a.spec.axes[d].name);
+  h += "};\n";
+  h += "// Per axis: min, step (rad or rad/s, exact floats), node count, kind; unused axes are zero.\n";
+  h += "inline constexpr tern::GridSpec kGrid = {" + dec(g.dims) + "u, {\n";
+  for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) {
+    if (d < g.dims) {
+      const Axis& x = g.axis[d];
+      const AxisSpec& ax = a.spec.axes[d];
+      std::string row = "    {" + hex_float_literal(x.min) + ", " + hex_float_literal(x.step) + ", " + dec(x.count) +
+                        "u, " + kind_enumerator(x.kind) + "},";
+      h += pad(row, 72) + "  // " + comment_safe(ax.name) + ": min " + num(ax.min) + " " + unit_of(ax) + ", step " +
+           num(ax.step) + " " + unit_of(ax) + "\n";
+    } else {
+      h += pad("    {0x0p+0f, 0x0p+0f, 0u, tern::AxisKind::bounded},", 72) + "  // unused\n";
+    }
+  }
+  h += "}};\n";
+  h += "inline constexpr float kTorque = " + hex_float_literal(static_cast<float>(a.spec.torque)) + ";  // " +
+       num(a.spec.torque) + "\n";
+  h += "inline constexpr tern::Encoding kEncoding = tern::Encoding::packed2;\n";
+  h += "inline constexpr uint32_t kNodes = " + dec(c.nodes) + "u;\n";
+  h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n\n";
+
+  const std::vector<uint8_t>& t = c.table;
+  switch (c.form) {
+    case TableForm::array: {
+      h += "// packed2: node i in byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.\n";
+      h += "alignas(16) inline constexpr uint8_t kTable[kTableBytes] = {\n";
+      std::string line;
+      for (size_t i = 0; i < t.size(); ++i) {
+        if (i % kArrayBytesPerLine == 0) line = "   ";
+        line += " 0x";
+        line += kHexDigits[t[i] >> 4];
+        line += kHexDigits[t[i] & 15];
+        line += ',';
+        if (i % kArrayBytesPerLine == kArrayBytesPerLine - 1 || i + 1 == t.size()) h += line + "\n";
+      }
+      h += "};\n";
+      break;
+    }
+    case TableForm::string: {
+      h += "// packed2: node i in byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.\n";
+      h += "// One string literal (read-only data, fast to compile); the array holds one more byte than\n";
+      h += "// kTableBytes, the literal's terminating NUL.\n";
+      h += "alignas(16) inline constexpr uint8_t kTable[kTableBytes + 1u] =\n";
+      std::string line;
+      for (size_t i = 0; i < t.size(); ++i) {
+        if (i % kStringBytesPerLine == 0) line = "    \"";
+        line += "\\x";
+        line += kHexDigits[t[i] >> 4];
+        line += kHexDigits[t[i] & 15];
+        if (i % kStringBytesPerLine == kStringBytesPerLine - 1 || i + 1 == t.size()) h += line + "\"\n";
+      }
+      h += "    ;\n";
+      break;
+    }
+    case TableForm::incbin: {
+      const std::string sym = ns + "_table";
+      h += "// Defined by the assembly file generated beside this header (.incbin of " + c.incbin_file + ").\n";
+      h += "extern \"C\" const uint8_t " + sym + "[kTableBytes];\n";
+      h += "inline constexpr const uint8_t (&kTable)[kTableBytes] = " + sym + ";\n";
+      break;
+    }
+    case TableForm::automatic: throw CompileError("internal error: unresolved table form");
+  }
+  h += "\n";
+  h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
+  h += "static_assert(tern::grid_size(kGrid) == kNodes, \"" + ns + ": kGrid and kNodes disagree; regenerate this header\");\n";
+  h += "static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,\n";
+  h += "              \"" + ns + ": kTableBytes does not fit kNodes; regenerate this header\");\n";
+  if (c.form == TableForm::string)
+    h += "static_assert(sizeof(kTable) == kTableBytes + 1u, \"" + ns + ": the table literal has the wrong length; regenerate this header\");\n";
+  h += "static_assert(tern::check_view(kView) == tern::Status::ok,\n";
+  h += "              \"" + ns + ": the runtime cannot use this policy (tern::check_view); regenerate this header\");\n\n";
+  h += "}  // namespace " + ns + "\n\n";
+  h += "#endif  // TERN_FORMAT_VERSION == " + std::to_string(TERN_FORMAT_VERSION) + "\n";
+  h += "#endif  // TERN_POLICY_" + c.name + "_HPP\n";
+  return h;
+}
+
+std::string assembly(const Artifact& a, const CompiledPolicy& c, uint64_t hash) {
+  const std::string ns = "tern_policy_" + c.name;
+  const std::string sym = ns + "_table";
+  const std::string n = dec(c.table.size());
+  std::string s;
+  s += "/* " + sym + ": the table of the ternary policy " + comment_safe(c_string(a.spec.name)) + ",\n";
+  s += "   generated by tern " TERN_VERSION " (`tern compile --table-form incbin`). DO NOT EDIT.\n";
+  s += "   Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding packed2, spec hash " +
+       hex64(hash).substr(0, 18) + ", " + n + " bytes.\n";
+  s += "   Assemble with the folder of " + c.incbin_file + " on the include path (-I DIR); the table\n";
+  s += "   lands in a read-only section (flash), aligned to 16 bytes. */\n";
+  s += "\t.section .rodata." + ns + ",\"a\",%progbits\n";
+  s += "\t.balign 16\n";
+  s += "\t.global " + sym + "\n";
+  s += "\t.type " + sym + ", %object\n";
+  s += "\t.size " + sym + ", " + n + "\n";
+  s += sym + ":\n";
+  s += "\t.incbin \"" + c.incbin_file + "\"\n";
+  s += "\t.if . - " + sym + " - " + n + "\n";
+  s += "\t.error \"" + c.incbin_file + " is not the " + n + "-byte table of " + ns +
+       ": regenerate the header, .S and .bin together\"\n";
+  s += "\t.endif\n";
+  s += "#if defined(__ELF__)\n";
+  s += "\t.section .note.GNU-stack,\"\",%progbits\n";
+  s += "#endif\n";
+  return s;
+}
+
+}  // namespace
+
+const char* table_form_name(TableForm f) {
+  switch (f) {
+    case TableForm::automatic: return "auto";
+    case TableForm::array: return "array";
+    case TableForm::string: return "string";
+    case TableForm::incbin: return "incbin";
+  }
+  return "unknown";
+}
+
+std::optional<TableForm> parse_table_form(std::string_view text) {
+  for (TableForm f : {TableForm::automatic, TableForm::array, TableForm::string, TableForm::incbin})
+    if (text == table_form_name(f)) return f;
+  return std::nullopt;
+}
+
+TableForm resolve_table_form(TableForm requested, size_t table_bytes) {
+  if (requested != TableForm::automatic) return requested;
+  return table_bytes <= kArrayFormMaxBytes ? TableForm::array : TableForm::string;
+}
+
+std::string default_policy_name(const ProblemSpec& spec) {
+  std::string out;
+  for (unsigned char c : spec.name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+    if (ok) out += static_cast<char>(c);
+    else if (!out.empty() && out.back() != '_') out += '_';
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  if (out.empty()) return "policy";
+  if (out[0] >= '0' && out[0] <= '9') out = "p_" + out;
+  if (out.size() > kMaxNameLength) {
+    out.resize(kMaxNameLength);
+    while (out.back() == '_') out.pop_back();
+  }
+  return out;
+}
+
+void validate_policy_name(const std::string& name) {
+  const std::string hint = " (got \"" + name + "\"); e.g. --name acrobot or --name pendulum_v2";
+  if (name.empty()) throw CompileError("the policy name is empty; give a C identifier" + hint);
+  if (name.size() > kMaxNameLength)
+    throw CompileError("the policy name is longer than " + dec(kMaxNameLength) + " characters" + hint);
+  const char c0 = name[0];
+  if (!((c0 >= 'a' && c0 <= 'z') || (c0 >= 'A' && c0 <= 'Z')))
+    throw CompileError("the policy name must start with a letter" + hint);
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    if (!ok)
+      throw CompileError("the policy name may only hold letters, digits and '_' (it names namespace tern_policy_<name>)" +
+                         hint);
+  }
+  if (name.find("__") != std::string::npos)
+    throw CompileError("the policy name must not contain \"__\" (such identifiers are reserved in C++)" + hint);
+}
+
+std::vector<uint8_t> encode_packed2(const std::vector<int8_t>& policy) {
+  std::vector<uint8_t> t(static_cast<size_t>(table_bytes_for(Encoding::packed2, policy.size())), 0);
+  for (size_t i = 0; i < policy.size(); ++i) {
+    const int8_t p = policy[i];
+    if (p < -1 || p > 1)
+      throw std::invalid_argument("encode_packed2: action " + std::to_string(static_cast<int>(p)) + " at node " +
+                                  dec(i) + " is not -1, 0 or +1");
+    const uint32_t node = static_cast<uint32_t>(i);
+    t[packed2_byte(node)] |= static_cast<uint8_t>(packed2_code(p) << packed2_shift(node));
+  }
+  return t;
+}
+
+std::vector<int8_t> decode_packed2(const std::vector<uint8_t>& table, size_t nodes) {
+  if (table_bytes_for(Encoding::packed2, nodes) > table.size())
+    throw std::invalid_argument("decode_packed2: a table of " + dec(table.size()) + " bytes cannot hold " + dec(nodes) +
+                                " nodes");
+  std::vector<int8_t> out(nodes);
+  for (size_t i = 0; i < nodes; ++i) {
+    const uint32_t node = static_cast<uint32_t>(i);
+    const uint32_t code = (static_cast<uint32_t>(table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
+    out[i] = code == kCodePos ? 1 : code == kCodeNeg ? -1 : 0;
+  }
+  return out;
+}
+
+std::string hex_float_literal(float f) {
+  if (!std::isfinite(f)) throw std::invalid_argument("hex_float_literal: not a finite float");
+  uint32_t bits = 0;
+  std::memcpy(&bits, &f, sizeof bits);
+  std::string out = (bits >> 31) ? "-" : "";
+  uint32_t exp = (bits >> 23) & 0xffu, man = bits & 0x7fffffu;
+  if (exp == 0 && man == 0) return out + "0x0p+0f";
+  int e = static_cast<int>(exp) - 127;
+  if (exp == 0) {  // subnormal: normalise (the literal is still exact)
+    e = -126;
+    while (!(man & 0x800000u)) {
+      man <<= 1;
+      --e;
+    }
+    man &= 0x7fffffu;
+  }
+  std::string digits;
+  const uint32_t m = man << 1;  // 24 bits: six hex digits
+  for (int k = 5; k >= 0; --k) digits += kHexDigits[(m >> (4 * k)) & 15u];
+  while (!digits.empty() && digits.back() == '0') digits.pop_back();
+  out += "0x1";
+  if (!digits.empty()) out += "." + digits;
+  out += "p";
+  out += e < 0 ? "-" : "+";
+  out += std::to_string(e < 0 ? -e : e);
+  return out + "f";
+}
+
+CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) {
+  CompiledPolicy c;
+  c.name = options.name.empty() ? default_policy_name(a.spec) : options.name;
+  validate_policy_name(c.name);
+  validate(a.spec);  // throws SpecError for a spec that could not have been solved
+  const GridSpec g = grid_of(a.spec);
+  const uint64_t nodes = node_count(a.spec);
+  verify(a, g, nodes, c.name);
+  c.nodes = static_cast<uint32_t>(nodes);
+  c.table = encode_packed2(a.policy);
+  c.form = resolve_table_form(options.table_form, c.table.size());
+  if (c.form == TableForm::incbin) {
+    c.incbin_file = options.incbin_file.empty() ? "policy_" + c.name + ".bin" : options.incbin_file;
+    for (char ch : c.incbin_file)
+      if (ch == '"' || ch == '\\' || ch == '\n' || static_cast<unsigned char>(ch) < 0x20)
+        throw CompileError("the incbin file name \"" + c.incbin_file +
+                           "\" holds a quote, backslash or control character; pick a plain file name");
+  }
+  const uint64_t hash = a.spec_hash ? a.spec_hash : spec_hash(a.spec);
+  c.header = banner_and_guard(a, c, g, hash) + body(a, c, g, hash);
+  if (c.form == TableForm::incbin) c.assembly = assembly(a, c, hash);
+  return c;
+}
+
+std::string generate_header(const Artifact& a, const CompileOptions& options) {
+  return compile_policy(a, options).header;
+}
+
+}  // namespace tern::gen

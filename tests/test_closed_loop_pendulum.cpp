@@ -1,0 +1,201 @@
+// Closed loop on the pendulum preset (solved here, well under a second): the
+// firmware controller over the packed table swings the pendulum up from seeded
+// random starts; deliberately wrong policies fail under the same protocol, so the
+// success assertions can fail; results are reproducible and thread-independent.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "tern/fw/sim.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+using namespace tern;
+
+namespace {
+
+struct Fixture {
+  gen::ProblemSpec spec = gen::preset("pendulum");
+  std::vector<int8_t> policy;
+  Fixture() {
+    gen::SolveOptions opt;
+    opt.threads = 1;
+    const gen::SolveResult r = gen::solve(spec, opt);
+    REQUIRE(r.converged);
+    policy = r.policy;
+  }
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+fw::SimSettings protocol(uint32_t trials, double hz, LookupMode mode = LookupMode::nearest) {
+  fw::SimSettings s = fw::default_settings(fixture().spec);
+  s.trials = trials;
+  s.seed = 2024;
+  s.rate_hz = hz;
+  s.lookup = mode;
+  s.threads = 2;
+  return s;
+}
+
+fw::Summary run(const std::vector<int8_t>& policy, const fw::SimSettings& s) {
+  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, policy);
+  const fw::Simulator sim(fixture().spec);
+  const fw::RunResult r = sim.run(image.view(), s);
+  MESSAGE(s.trials << " trials, " << std::string(fw::lookup_name(s.lookup)) << " " << s.rate_hz << " Hz, noise "
+                   << s.noise_angle << " rad / " << s.noise_velocity << " rad/s, delay " << s.delay_ticks
+                   << ": success " << r.summary.successes << ", hold " << r.summary.hold << ", t_goal median "
+                   << r.summary.t_goal_median << " s, p90 " << r.summary.t_goal_p90 << " s");
+  return r.summary;
+}
+
+}  // namespace
+
+TEST_CASE("the report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] for 10 s") {
+  const fw::SimSettings s = fw::default_settings(fixture().spec);
+  CHECK(s.trials == 400u);
+  CHECK(s.duration == 10.0);
+  CHECK(s.rate_hz == doctest::Approx(5.0));
+  CHECK(s.init_lo[0] == 0.0);
+  CHECK(s.init_hi[0] == doctest::Approx(2 * M_PI));
+  CHECK(s.init_lo[1] == doctest::Approx(-M_PI));
+  CHECK(s.init_hi[1] == doctest::Approx(M_PI));
+  const fw::Simulator sim(fixture().spec);
+  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
+  double lo0 = 1e9, hi0 = -1e9, lo1 = 1e9, hi1 = -1e9;
+  for (uint32_t i = 0; i < 200; ++i) {
+    fw::SimSettings one = s;
+    one.duration = 0.001;
+    const fw::TrialResult t = sim.trial(image.view(), one, i);
+    lo0 = std::min(lo0, t.x0[0]), hi0 = std::max(hi0, t.x0[0]);
+    lo1 = std::min(lo1, t.x0[1]), hi1 = std::max(hi1, t.x0[1]);
+  }
+  CHECK(lo0 >= 0.0);
+  CHECK(lo0 < 0.2);
+  CHECK(hi0 < 2 * M_PI);
+  CHECK(hi0 > 2 * M_PI - 0.2);
+  CHECK(lo1 >= -M_PI);
+  CHECK(lo1 < -M_PI + 0.2);
+  CHECK(hi1 <= M_PI);
+  CHECK(hi1 > M_PI - 0.2);
+}
+
+TEST_CASE("the solved pendulum policy swings up from seeded random starts") {
+  SUBCASE("5 Hz (the policy's hold time), nearest node") {
+    const fw::Summary m = run(fixture().policy, protocol(100, 5.0));
+    CHECK(m.successes >= 95u);
+    CHECK(m.start_in_goal == 0u);
+    CHECK(m.t_goal_median > 0.5);
+    CHECK(m.t_goal_median < 4.0);
+    CHECK(m.t_goal_p90 < 7.0);
+    CHECK(m.missed_releases == 0u);
+    CHECK(m.ticks == 100u * 50u);
+  }
+  SUBCASE("5 Hz, vote of the surrounding nodes") {
+    const fw::Summary m = run(fixture().policy, protocol(100, 5.0, LookupMode::vote));
+    CHECK(m.successes >= 95u);
+  }
+  SUBCASE("50 Hz: reaches and holds within 10 degrees of upright") {
+    const fw::Summary m = run(fixture().policy, protocol(100, 50.0));
+    CHECK(m.successes >= 95u);
+    CHECK(m.hold >= 95u);
+    CHECK(m.ticks == 100u * 500u);
+  }
+  SUBCASE("50 Hz with sensor noise (0.5 deg, 2 deg/s), a 4096-count encoder and one tick of delay") {
+    fw::SimSettings s = protocol(100, 50.0);
+    s.noise_angle = 0.5 * M_PI / 180;
+    s.noise_velocity = 2.0 * M_PI / 180;
+    s.encoder_counts = 4096;
+    s.delay_ticks = 1;
+    const fw::Summary m = run(fixture().policy, s);
+    CHECK(m.successes >= 95u);
+  }
+}
+
+TEST_CASE("deliberately wrong policies fail under the same protocol") {
+  SUBCASE("all zeros: the pendulum just swings") {
+    const std::vector<int8_t> zeros(fixture().policy.size(), 0);
+    const fw::Summary m = run(zeros, protocol(100, 5.0));
+    CHECK(m.successes <= 5u);
+  }
+  SUBCASE("seeded random actions") {
+    std::vector<int8_t> random(fixture().policy.size());
+    uint64_t s = 99;
+    for (auto& a : random) {
+      s = s * 6364136223846793005ull + 1442695040888963407ull;
+      a = static_cast<int8_t>(static_cast<int>((s >> 33) % 3) - 1);
+    }
+    const fw::Summary m = run(random, protocol(100, 5.0));
+    CHECK(m.successes <= 30u);
+  }
+  SUBCASE("the right policy with its sign flipped") {
+    std::vector<int8_t> flipped = fixture().policy;
+    for (auto& a : flipped) a = static_cast<int8_t>(-a);
+    const fw::Summary m = run(flipped, protocol(100, 5.0));
+    CHECK(m.successes <= 30u);
+  }
+}
+
+TEST_CASE("results are reproducible and do not depend on the thread count") {
+  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
+  const fw::Simulator sim(fixture().spec);
+  fw::SimSettings s = protocol(40, 5.0);
+  s.noise_angle = 0.01, s.noise_velocity = 0.03;
+  s.threads = 1;
+  const fw::RunResult a = sim.run(image.view(), s);
+  s.threads = 2;
+  const fw::RunResult b = sim.run(image.view(), s);
+  const fw::RunResult c = sim.run(image.view(), s);
+  REQUIRE(a.trials.size() == 40u);
+  for (size_t i = 0; i < a.trials.size(); ++i) {
+    CAPTURE(i);
+    CHECK(fw::same_outcome(a.trials[i], b.trials[i]));
+    CHECK(fw::same_outcome(b.trials[i], c.trials[i]));
+    // One trial alone gives the same result as inside the batch.
+    CHECK(fw::same_outcome(a.trials[i], sim.trial(image.view(), s, static_cast<uint32_t>(i))));
+  }
+  CHECK(fw::trials_csv(fixture().spec, {&a}) == fw::trials_csv(fixture().spec, {&b}));
+  // Another seed gives other starts; noise settings do not move the starts.
+  fw::SimSettings other = s;
+  other.seed = s.seed + 1;
+  CHECK(sim.trial(image.view(), other, 0).x0[0] != a.trials[0].x0[0]);
+  fw::SimSettings quiet = s;
+  quiet.noise_angle = quiet.noise_velocity = 0;
+  CHECK(sim.trial(image.view(), quiet, 3).x0[1] == a.trials[3].x0[1]);
+}
+
+TEST_CASE("the metrics follow their definitions on recorded trajectories") {
+  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
+  const fw::Simulator sim(fixture().spec);
+  for (double hz : {5.0, 50.0}) {
+    fw::SimSettings s = protocol(1, hz);
+    for (uint32_t i = 0; i < 10; ++i) {
+      CAPTURE(hz);
+      CAPTURE(i);
+      std::vector<fw::TrajectorySample> traj;
+      const fw::TrialResult r = sim.trial(image.view(), s, i, &traj);
+      double first = -1;
+      for (const auto& p : traj)
+        if (p.in_goal) {
+          first = p.t;
+          break;
+        }
+      CHECK(r.success == (first >= 0));
+      CHECK(r.t_goal == doctest::Approx(first));
+      bool held = r.success;
+      for (const auto& p : traj)
+        if (r.success && p.t >= r.t_goal) {
+          const double e = std::remainder(p.x[0] - M_PI, 2 * M_PI);
+          if (std::fabs(e) > s.hold_angle) held = false;
+        }
+      CHECK(r.hold == held);
+      CHECK_FALSE(r.height_only);  // the pendulum has no height goal
+    }
+  }
+}

@@ -1,0 +1,105 @@
+// `tern compile ARTIFACT -o HEADER`: the artifact's ternary policy as a C++ header
+// for firmware (see generator/include/tern/gen/compile.hpp for the format).
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "commands.hpp"
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/compile.hpp"
+#include "tern/gen/spec.hpp"
+
+namespace tern::cli {
+namespace {
+
+struct CompileArgs {
+  std::string artifact, output, name, table_form = "auto";
+};
+
+// HEADER with its extension (if any) replaced: policy_x.hpp -> policy_x.bin.
+std::string sibling(const std::string& header, const char* ext) {
+  const size_t slash = header.find_last_of('/');
+  const size_t dot = header.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash + 1);
+  return (has_ext ? header.substr(0, dot) : header) + ext;
+}
+
+std::string base_name(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+void write(const std::string& path, const void* data, size_t size) {
+  try {
+    gen::write_file_atomic(path, data, size);
+  } catch (const std::exception& e) {
+    throw CommandError{kIoError, e.what()};
+  }
+}
+
+void run(const CompileArgs& args) {
+  const std::optional<gen::TableForm> form = gen::parse_table_form(args.table_form);
+  if (!form) throw CommandError{kUsage, "--table-form must be auto, array, string or incbin (got \"" + args.table_form + "\")"};
+  if (!args.name.empty()) {
+    try {
+      gen::validate_policy_name(args.name);
+    } catch (const gen::CompileError& e) {
+      throw CommandError{kUsage, std::string("--name: ") + e.what()};
+    }
+  }
+  gen::Artifact a;
+  try {
+    a = gen::read_artifact(args.artifact);
+  } catch (const gen::ArtifactError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const gen::SpecError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const std::exception& e) {  // the file could not be opened or read
+    throw CommandError{kIoError, e.what()};
+  }
+  gen::CompileOptions opt;
+  opt.name = args.name;
+  opt.table_form = *form;
+  const std::string bin = sibling(args.output, ".bin"), asm_file = sibling(args.output, ".S");
+  opt.incbin_file = base_name(bin);
+  gen::CompiledPolicy c;
+  try {
+    c = gen::compile_policy(a, opt);
+  } catch (const gen::CompileError& e) {
+    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
+  } catch (const gen::SpecError& e) {
+    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
+  } catch (const std::invalid_argument& e) {
+    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
+  }
+  // The header last: when it exists, the files it refers to do too.
+  if (c.form == gen::TableForm::incbin) {
+    write(bin, c.table.data(), c.table.size());
+    write(asm_file, c.assembly.data(), c.assembly.size());
+  }
+  write(args.output, c.header.data(), c.header.size());
+  std::string note = args.output + ": policy tern_policy_" + c.name + ", " + std::to_string(c.nodes) + " nodes, table " +
+                     std::to_string(c.table.size()) + " bytes (" + gen::table_form_name(c.form) + " form)";
+  if (c.form == gen::TableForm::incbin)
+    note += "; add " + asm_file + " to the build, with the folder of " + bin + " on the include path (-I)";
+  std::fprintf(stderr, "%s\n", note.c_str());
+}
+
+const Registrar reg(30, [](CLI::App& app) {
+  auto args = std::make_shared<CompileArgs>();
+  CLI::App* c = app.add_subcommand("compile", "Compile an artifact's policy into a C++ header for firmware");
+  c->add_option("ARTIFACT", args->artifact, "The .tern artifact (from `tern solve`)")->required();
+  c->add_option("-o,--output", args->output, "Header to write, e.g. policy_acrobot.hpp")->required();
+  c->add_option("--name", args->name,
+                "C identifier: the header defines namespace tern_policy_NAME (default: from the spec's name)");
+  c->add_option("--table-form", args->table_form,
+                "auto (array up to 64 KiB, else string), array, string, or incbin (writes HEADER's .bin and .S "
+                "beside it; add the .S to the build)")
+      ->capture_default_str();
+  c->callback([args] { run(*args); });
+});
+
+}  // namespace
+}  // namespace tern::cli

@@ -1,0 +1,138 @@
+// `tern sim ARTIFACT`: the software-in-the-loop simulation. The firmware's
+// Controller and FixedRateScheduler (firmware_sim/include/tern/fw/controller.hpp)
+// run over the same packed bytes a generated header carries, viewed in memory,
+// against the plant integrated by RK4 at 1 ms; Monte Carlo by the report's protocol.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "tern/fw/sim.hpp"
+#include "tern/fw/sim_cli.hpp"
+#include "tern/gen/artifact.hpp"
+
+namespace tern::cli {
+namespace {
+
+struct SimArgs {
+  std::string artifact, json, csv, trajectory_csv;
+  std::optional<uint32_t> trajectory;
+  fw::SimCliOptions sim;
+  bool compare = false;
+  bool quiet = false;
+  std::optional<double> require_success;
+};
+
+void write_text(const std::string& path, const std::string& text) {
+  try {
+    gen::write_file_atomic(path, text.data(), text.size());
+  } catch (const std::exception& e) {
+    throw CommandError{kIoError, e.what()};
+  }
+}
+
+void run(const SimArgs& args) {
+  if (args.trajectory.has_value() != !args.trajectory_csv.empty())
+    throw CommandError{kUsage, "--trajectory TRIAL and --trajectory-csv FILE go together"};
+  gen::Artifact a;
+  try {
+    a = gen::read_artifact(args.artifact);
+  } catch (const gen::ArtifactError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const gen::SpecError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const std::exception& e) {
+    throw CommandError{kIoError, e.what()};
+  }
+  fw::PolicyImage image;
+  try {
+    image = fw::make_policy_image(a.spec, a.policy);
+  } catch (const std::exception& e) {
+    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
+  }
+  const PolicyView view = image.view();
+  if (check_view(view) != Status::ok)
+    throw CommandError{kBadInput, args.artifact + ": the runtime cannot use this policy's grid (check_view)"};
+
+  fw::SimSettings base;
+  try {
+    base = fw::resolve_sim_options(args.sim, a.spec);
+    fw::check_settings(base, a.spec);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError{kUsage, e.what()};
+  }
+  std::vector<fw::SimSettings> configs;
+  if (args.compare) {
+    std::vector<double> rates = {base.rate_hz};
+    if (base.rate_hz != 50.0) rates.push_back(50.0);
+    for (LookupMode m : {LookupMode::nearest, LookupMode::vote})
+      for (double hz : rates) {
+        fw::SimSettings s = base;
+        s.lookup = m;
+        s.rate_hz = hz;
+        configs.push_back(s);
+      }
+  } else {
+    configs.push_back(base);
+  }
+
+  const fw::Simulator sim(a.spec);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<fw::RunResult> results;
+  for (const fw::SimSettings& s : configs) results.push_back(sim.run(view, s));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::vector<const fw::RunResult*> runs;
+  for (const auto& r : results) runs.push_back(&r);
+
+  std::printf("tern sim %s\n%s\n%s", args.artifact.c_str(),
+              fw::settings_line(a.spec, base, results[0].plant_step_used).c_str(),
+              fw::summary_table(a.spec, runs).c_str());
+  if (!args.quiet)
+    std::printf("(%zu run(s) x %u trials in %.2f s; success = the goal set reached at any plant step, true state)\n",
+                runs.size(), base.trials, seconds);
+  if (!args.json.empty()) write_text(args.json, fw::summary_json(a.spec, args.artifact, runs));
+  if (!args.csv.empty()) write_text(args.csv, fw::trials_csv(a.spec, runs));
+  if (args.trajectory) {
+    std::vector<fw::TrajectorySample> samples;
+    const fw::TrialResult t = sim.trial(view, configs[0], *args.trajectory, &samples);
+    write_text(args.trajectory_csv, fw::trajectory_csv(a.spec, samples));
+    if (!args.quiet) {
+      std::printf("trajectory of trial %u (%s, %g Hz): %s", t.trial, fw::lookup_name(configs[0].lookup),
+                  configs[0].rate_hz, t.success ? "reached the goal" : "did not reach the goal");
+      if (t.success) std::printf(" at %.3f s", t.t_goal);
+      std::printf(", %zu samples -> %s\n", samples.size(), args.trajectory_csv.c_str());
+    }
+  }
+  if (args.require_success && results[0].summary.success_rate() < *args.require_success) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "success rate %.4f is below the required %.4f", results[0].summary.success_rate(),
+                  *args.require_success);
+    throw CommandError{kFailure, msg};
+  }
+}
+
+const Registrar reg(40, [](CLI::App& app) {
+  auto args = std::make_shared<SimArgs>();
+  CLI::App* c = app.add_subcommand(
+      "sim",
+      "Simulate the firmware controller in closed loop with the plant (the report's Monte Carlo protocol)");
+  c->add_option("ARTIFACT", args->artifact, "The .tern artifact (from `tern solve`)")->required();
+  fw::add_sim_options(c, args->sim);
+  c->add_option("--json", args->json, "Write the metrics as JSON (success_rate, successes, trials, times, settings)");
+  c->add_option("--csv", args->csv, "Write one row per trial (initial state, success, t_goal, height_only, ...)");
+  c->add_flag("--compare", args->compare, "Run nearest/vote x {policy rate, 50 Hz} and print one table");
+  c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
+  c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");
+  c->add_option("--require-success", args->require_success,
+                "Exit with code 1 when the (first) success rate is below this fraction")
+      ->check(CLI::Range(0.0, 1.0));
+  c->add_flag("-q,--quiet", args->quiet, "Only the table");
+  c->callback([args] { run(*args); });
+});
+
+}  // namespace
+}  // namespace tern::cli
