@@ -147,6 +147,36 @@ SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout&
   }
 }
 
+// One Jacobi sweep with sparse rows (stochastic backups).
+SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
+                      const SparseTransitions& t, const float* v_old, float* v_new, int8_t* policy) {
+  const float gamma = static_cast<float>(spec.gamma);
+  float max_delta = 0.0f;
+  uint64_t changed = 0;
+  const int64_t count = static_cast<int64_t>(nodes.size());
+#pragma omp parallel for schedule(dynamic, 1024) reduction(max : max_delta) reduction(+ : changed) if (count > 20000)
+  for (int64_t k = 0; k < count; ++k) {
+    const size_t node = nodes[static_cast<size_t>(k)];
+    float q[kActions];
+    for (int a = 0; a < kActions; ++a) {
+      const size_t r = node * kActions + static_cast<size_t>(a);
+      float acc = 0.0f;
+      for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) acc += t.weight[j] * v_old[t.corner[j]];
+      q[a] = t.terminal[r] + gamma * acc;
+    }
+    const float best = std::max(q[0], std::max(q[1], q[2]));
+    const uint32_t x = ext_of[static_cast<size_t>(k)];
+    max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
+    v_new[x] = best;
+    const int8_t act = greedy_action(q);
+    if (act != policy[node]) {
+      ++changed;
+      policy[node] = act;
+    }
+  }
+  return SweepOut{max_delta, static_cast<uint32_t>(changed)};
+}
+
 }  // namespace
 
 ExtendedLayout extended_layout(const GridSpec& g) {
@@ -277,6 +307,175 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   return t;
 }
 
+std::vector<float> sample_offsets(uint32_t dims, uint32_t k) {
+  std::vector<float> off(static_cast<size_t>(k) * dims, 0.0f);
+  uint32_t m = 0;
+  while ((1u << m) < k) ++m;
+  if ((1u << m) == k && m <= dims) {
+    for (uint32_t i = 0; i < k; ++i)
+      for (uint32_t d = 0; d < m; ++d) off[i * dims + d] = ((i >> d) & 1u) ? 0.25f : -0.25f;
+    return off;
+  }
+  static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
+  for (uint32_t i = 0; i < k; ++i)
+    for (uint32_t d = 0; d < dims; ++d) {
+      // Radical inverse of i+1 in base primes[d], centred on the cell.
+      double f = 1.0, r = 0.0;
+      for (uint32_t n = i + 1; n > 0; n /= primes[d]) {
+        f /= primes[d];
+        r += f * (n % primes[d]);
+      }
+      off[i * dims + d] = static_cast<float>(r - 0.5);
+    }
+  return off;
+}
+
+SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
+  const auto t0 = Clock::now();
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g), dims = g.dims, K = spec.samples_per_cell;
+  const std::vector<float> offsets = sample_offsets(dims, K);
+  const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K);
+  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  constexpr uint32_t kBlock = 64;  // nodes per work item; rows are stitched in block order
+  const uint32_t blocks = (n + kBlock - 1) / kBlock;
+  struct BlockRows {
+    std::vector<uint32_t> len, corner;
+    std::vector<float> weight, terminal;
+  };
+  std::vector<BlockRows> out(blocks);
+  uint64_t goal = 0, outside = 0, sub_total = 0;
+  uint32_t sub_max = 0;
+#pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
+    reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
+  for (int64_t b = 0; b < static_cast<int64_t>(blocks); ++b) {
+    const uint32_t first = static_cast<uint32_t>(b) * kBlock, last = std::min(n, first + kBlock);
+    const size_t items = static_cast<size_t>(last - first) * K;
+    // Sample start states, flattened as (node, sample).
+    std::vector<float> start(items * kMaxAxes, 0.0f);
+    for (uint32_t i = first; i < last; ++i) {
+      float x[kMaxAxes] = {0, 0, 0, 0};
+      node_state(g, i, x);
+      for (uint32_t k = 0; k < K; ++k) {
+        float* y = &start[((i - first) * static_cast<size_t>(K) + k) * kMaxAxes];
+        for (uint32_t d = 0; d < dims; ++d) {
+          const Axis& a = g.axis[d];
+          float v = x[d] + offsets[k * dims + d] * a.step;
+          if (a.kind == AxisKind::bounded) {  // the cell ends at the grid's edge
+            const float hi = a.min + a.step * static_cast<float>(a.count - 1);
+            v = std::min(hi, std::max(a.min, v));
+          }
+          y[d] = v;
+        }
+      }
+    }
+    BlockRows& br = out[static_cast<size_t>(b)];
+    std::vector<HoldEnd> ends(items);
+    std::vector<float> fin(items * kMaxAxes);
+    std::vector<std::pair<uint32_t, float>> entries;
+    for (int a = 0; a < kActions; ++a) {
+      for (size_t s0 = 0; s0 < items; s0 += kLanes) {
+        const int lanes = static_cast<int>(std::min<size_t>(kLanes, items - s0));
+        Batch batch{};
+        for (int l = 0; l < lanes; ++l)
+          for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
+        const uint32_t used = plant.hold(batch, lanes, torque * action_sign(a), &ends[s0]);
+        sub_total += used;
+        sub_max = std::max(sub_max, used);
+        for (int l = 0; l < lanes; ++l)
+          for (uint32_t d = 0; d < dims; ++d) fin[(s0 + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
+      }
+      for (uint32_t i = first; i < last; ++i) {
+        entries.clear();
+        float terminal = 0.0f;
+        for (uint32_t k = 0; k < K; ++k) {
+          const size_t it = (i - first) * static_cast<size_t>(K) + k;
+          if (ends[it] == HoldEnd::goal) {
+            terminal += inv_k * r_goal;
+            ++goal;
+            continue;
+          }
+          if (ends[it] == HoldEnd::out) {
+            terminal += inv_k * r_out;
+            ++outside;
+            continue;
+          }
+          const Folded f = fold(g, &fin[it * kMaxAxes]);
+          bool off_grid = f.status == Status::invalid;
+          uint32_t base = 0;
+          float frac[kMaxAxes] = {0, 0, 0, 0};
+          for (uint32_t d = 0; d < dims && !off_grid; ++d) {
+            const AxisCell c = locate(g.axis[d], f.x[d], &off_grid);
+            base += static_cast<uint32_t>(c.cell + static_cast<int32_t>(e.offset[d])) * e.stride[d];
+            frac[d] = c.frac;
+          }
+          (void)off_grid;  // the hold already ended lanes leaving the velocity range
+          for (uint32_t c = 0; c < (1u << dims); ++c) {
+            float w = inv_k;
+            uint32_t idx = base;
+            for (uint32_t d = 0; d < dims; ++d) {
+              const bool up = (c >> (dims - 1 - d)) & 1u;
+              w *= up ? frac[d] : 1.0f - frac[d];
+              idx += up ? e.stride[d] : 0u;
+            }
+            if (w > 0.0f) entries.emplace_back(idx, w);
+          }
+        }
+        std::sort(entries.begin(), entries.end(),
+                  [](const auto& x, const auto& y) { return x.first < y.first; });
+        uint32_t len = 0;
+        for (size_t j = 0; j < entries.size(); ++j) {
+          if (len > 0 && br.corner.back() == entries[j].first) {
+            br.weight.back() += entries[j].second;
+          } else {
+            br.corner.push_back(entries[j].first);
+            br.weight.push_back(entries[j].second);
+            ++len;
+          }
+        }
+        br.len.push_back(len);
+        br.terminal.push_back(terminal);
+      }
+    }
+  }
+  // Stitch the blocks' rows in node order. Each block stored its rows action-major
+  // (all nodes for action 0, then 1, then 2); the table is node-major.
+  SparseTransitions t;
+  t.row.assign(static_cast<size_t>(n) * kActions + 1, 0);
+  t.terminal.assign(static_cast<size_t>(n) * kActions, 0.0f);
+  uint64_t total = 0;
+  for (const auto& br : out) total += br.corner.size();
+  t.corner.reserve(total);
+  t.weight.reserve(total);
+  for (uint32_t b = 0; b < blocks; ++b) {
+    BlockRows& br = out[b];
+    const uint32_t first = b * kBlock, nodes_in = std::min(n, first + kBlock) - first;
+    std::vector<uint64_t> start_of(br.len.size() + 1, 0);
+    for (size_t j = 0; j < br.len.size(); ++j) start_of[j + 1] = start_of[j] + br.len[j];
+    for (uint32_t i = 0; i < nodes_in; ++i)
+      for (int a = 0; a < kActions; ++a) {
+        const size_t j = static_cast<size_t>(a) * nodes_in + i, r = static_cast<size_t>(first + i) * kActions + static_cast<size_t>(a);
+        t.row[r] = t.corner.size();
+        t.terminal[r] = br.terminal[j];
+        t.corner.insert(t.corner.end(), br.corner.begin() + static_cast<int64_t>(start_of[j]),
+                        br.corner.begin() + static_cast<int64_t>(start_of[j + 1]));
+        t.weight.insert(t.weight.end(), br.weight.begin() + static_cast<int64_t>(start_of[j]),
+                        br.weight.begin() + static_cast<int64_t>(start_of[j + 1]));
+      }
+    br = BlockRows{};  // release as we go
+  }
+  t.row.back() = t.corner.size();
+  t.stats.transitions = static_cast<uint64_t>(n) * kActions * K;
+  t.stats.goal = goal;
+  t.stats.out = outside;
+  t.stats.substeps_total = sub_total;
+  t.stats.substeps_max = sub_max;
+  t.stats.seconds = since(t0);
+  if (opt.on_phase) opt.on_phase("transitions", 1.0);
+  return t;
+}
+
 SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   validate(spec);
   const auto t0 = Clock::now();
@@ -285,30 +484,44 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
   const auto plant = make_plant(spec);
+  const bool stochastic = spec.samples_per_cell > 1;
 
   SolveResult r;
   if (opt.on_phase) opt.on_phase("transitions", 0.0);
-  Transitions t = compute_transitions(spec, *plant, opt);
-  r.transition_stats = t.stats;
+  Transitions t;
+  SparseTransitions st;
+  if (stochastic) {
+    st = compute_sparse_transitions(spec, *plant, opt);
+    r.transition_stats = st.stats;
+  } else {
+    t = compute_transitions(spec, *plant, opt);
+    r.transition_stats = t.stats;
+  }
 
   // Nodes whose every successor is terminal have a fixed value: set it once and
-  // sweep only the others, their successors packed to the front of the table.
+  // sweep only the others (deterministic table: their successors packed to the front).
   const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
   HugeBuffer<float> v_old(e.size), v_new(e.size);
   v_old.fill(0.0f);
   r.policy.assign(n, 0);
   std::vector<uint32_t> nodes, ext_of;
   for (uint32_t i = 0; i < n; ++i) {
-    const Successor* s = &t.succ[static_cast<size_t>(i) * kActions];
     bool dynamic = false;
     float q[kActions];
     for (int a = 0; a < kActions; ++a) {
-      dynamic |= s[a].base < kSuccGoal;
-      q[a] = s[a].base == kSuccGoal ? r_goal : r_out;
+      const size_t row = static_cast<size_t>(i) * kActions + static_cast<size_t>(a);
+      if (stochastic) {
+        dynamic |= st.row[row + 1] > st.row[row];
+        q[a] = st.terminal[row];
+      } else {
+        dynamic |= t.succ[row].base < kSuccGoal;
+        q[a] = t.succ[row].base == kSuccGoal ? r_goal : r_out;
+      }
     }
     if (dynamic) {
-      const size_t k = nodes.size();
-      for (int a = 0; a < kActions; ++a) t.succ[k * kActions + static_cast<size_t>(a)] = s[a];
+      if (!stochastic)
+        for (int a = 0; a < kActions; ++a)
+          t.succ[nodes.size() * kActions + static_cast<size_t>(a)] = t.succ[static_cast<size_t>(i) * kActions + static_cast<size_t>(a)];
       nodes.push_back(i);
       ext_of.push_back(extended_index(g, e, i));
     } else {
@@ -319,13 +532,16 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const auto ghosts = ghost_map(g, e);
   for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
   std::copy(v_old.data(), v_old.data() + e.size, v_new.data());
+  auto backup = [&](const float* from, float* to) {
+    return stochastic ? sparse_sweep(spec, nodes, ext_of, st, from, to, r.policy.data())
+                      : run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), from, to, r.policy.data());
+  };
 
   const int saved_threads = omp_get_max_threads();
   omp_set_num_threads(threads);
   for (uint32_t k = 1; k <= spec.max_sweeps; ++k) {
     const auto ts = Clock::now();
-    const SweepOut out = run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), v_old.data(), v_new.data(),
-                                   r.policy.data());
+    const SweepOut out = backup(v_old.data(), v_new.data());
     for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
     std::swap(v_old, v_new);
     SweepProgress p;
@@ -344,7 +560,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
-  run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), v_old.data(), v_new.data(), r.policy.data());
+  backup(v_old.data(), v_new.data());
   omp_set_num_threads(saved_threads);
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
   r.values.resize(n);

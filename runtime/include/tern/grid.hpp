@@ -22,6 +22,8 @@ inline constexpr float kTwoPi = 6.28318530717958647692f;
 // Angles beyond this magnitude (radians, ~16,000 turns) cannot be wrapped with
 // float precision worth having; they are reported as invalid input.
 inline constexpr float kMaxAngle = 1.0e5f;
+// Tolerance, in node units, for a bounded coordinate on the grid's edge.
+inline constexpr float kEdgeSlack = 1.0e-4f;
 
 enum class AxisKind : uint8_t {
   bounded = 0,   // a velocity: values outside [min, max] are clamped (status clamped)
@@ -148,12 +150,14 @@ inline constexpr uint32_t nearest_index(const Axis& a, float x, bool* clamped) {
     const uint32_t i = static_cast<uint32_t>(r);
     return i >= a.count ? 0u : i;
   }
+  // A state exactly on an edge node can land a few ulps outside after the mirror
+  // fold's negation: that is not clamping. kEdgeSlack is in node units.
   if (t <= 0.0f) {
-    if (a.kind == AxisKind::bounded && t < 0.0f) *clamped = true;
+    if (a.kind == AxisKind::bounded && t < -kEdgeSlack) *clamped = true;
     return 0u;
   }
   if (t >= top) {
-    if (a.kind == AxisKind::bounded && t > top) *clamped = true;
+    if (a.kind == AxisKind::bounded && t > top + kEdgeSlack) *clamped = true;
     return a.count - 1;
   }
   return static_cast<uint32_t>(detail::floor_small(t + 0.5f));

@@ -60,6 +60,23 @@ struct Transitions {
   TransitionStats stats;
 };
 
+// Stochastic backups (samples_per_cell K > 1): each node stands for its whole cell,
+// so a backup averages over K sample points spread over the cell, each integrated
+// over the hold. Samples that land on the same corners have their weights merged,
+// so a (node, action) keeps one sparse row of (corner, weight) pairs whatever K is.
+struct SparseTransitions {
+  std::vector<uint64_t> row;       // [node * kActions + action] -> first entry; size n*kActions+1
+  std::vector<uint32_t> corner;    // extended value index
+  std::vector<float> weight;       // probability mass on that corner
+  std::vector<float> terminal;     // [node * kActions + action]: expected terminal reward
+  TransitionStats stats;
+};
+
+// K sample offsets in units of one grid step, each coordinate in (-0.5, 0.5):
+// sub-cell centres when K = 2^m (m <= D, axes split in order), else a Halton set.
+std::vector<float> sample_offsets(uint32_t dims, uint32_t k);
+
+
 // Node coordinates (radians, rad/s) of a flat node index.
 void node_state(const GridSpec& g, uint32_t node, float* x);
 
@@ -92,6 +109,7 @@ struct SolveResult {
 uint64_t solve_memory_bytes(const ProblemSpec& spec);
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
+SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
 SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt = {});
 
 // Greedy action with symmetric tie-breaking: exact ties prefer 0, and a tie between

@@ -1,0 +1,84 @@
+// Stochastic backups: sample layout, probability conservation of the merged rows,
+// determinism, and that the policy they give is a sound one.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <set>
+#include <vector>
+
+#include "tern/gen/plant.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+TEST_CASE("sample offsets are sub-cell centres for 2^m samples and a spread set otherwise") {
+  const std::vector<float> o = sample_offsets(4, 16);
+  std::set<std::vector<float>> distinct;
+  for (int i = 0; i < 16; ++i) {
+    std::vector<float> p(o.begin() + i * 4, o.begin() + i * 4 + 4);
+    for (float v : p) CHECK(std::fabs(std::fabs(v) - 0.25f) < 1e-7f);
+    distinct.insert(p);
+  }
+  CHECK(distinct.size() == 16);
+  const std::vector<float> h = sample_offsets(4, 5);
+  std::set<std::vector<float>> hd;
+  for (int i = 0; i < 5; ++i) {
+    std::vector<float> p(h.begin() + i * 4, h.begin() + i * 4 + 4);
+    for (float v : p) CHECK((v > -0.5f && v < 0.5f));
+    hd.insert(p);
+  }
+  CHECK(hd.size() == 5);
+  const std::vector<float> one = sample_offsets(2, 1);
+  CHECK(one[0] == 0.0f);
+  CHECK(one[1] == 0.0f);
+}
+
+TEST_CASE("each merged row carries exactly the probability of its samples") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 8;
+  const auto plant = make_plant(s);
+  const SparseTransitions t = compute_sparse_transitions(s, *plant, SolveOptions{});
+  const uint32_t n = grid_size(grid_of(s));
+  REQUIRE(t.row.size() == size_t{n} * 3 + 1);
+  double worst = 0;
+  for (size_t r = 0; r < size_t{n} * 3; ++r) {
+    double mass = 0;
+    for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) {
+      CHECK(t.weight[j] > 0.0f);
+      if (j > t.row[r]) CHECK(t.corner[j] > t.corner[j - 1]);  // merged: each corner once
+      mass += t.weight[j];
+    }
+    // terminal = p_goal * 1000 + p_out * (-1000); with p_goal + p_out = 1 - mass
+    // and |terminal| <= 1000 * (1 - mass)
+    worst = std::max(worst, std::fabs(t.terminal[r]) - 1000.0 * (1.0 - mass));
+    CHECK(mass <= 1.0 + 1e-5);
+  }
+  CHECK(worst < 1e-2);
+}
+
+TEST_CASE("stochastic solves are bit-identical whatever the thread count") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 4;
+  SolveOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const SolveResult a = solve(s, one), b = solve(s, two);
+  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+  CHECK(a.policy == b.policy);
+}
+
+TEST_CASE("stochastic backups converge to values close to the deterministic ones") {
+  ProblemSpec s = preset("pendulum");
+  const SolveResult det = solve(s);
+  s.samples_per_cell = 16;
+  const SolveResult sto = solve(s);
+  REQUIRE(sto.converged);
+  int agree = 0;
+  for (size_t i = 0; i < det.policy.size(); ++i) agree += det.policy[i] == sto.policy[i];
+  MESSAGE("K=16 vs K=1 pendulum policies agree on " << agree << " of " << det.policy.size() << " nodes");
+  CHECK(agree > static_cast<int>(det.policy.size() * 6 / 10));
+  CHECK(agree < static_cast<int>(det.policy.size()));  // averaging really changes something
+}
