@@ -68,7 +68,8 @@ endif()
 # ${TERN_FWSIM_TEST_DIR}; test_closed_loop_header includes that header and compares
 # it with the in-memory path; tern_fw_sim_test_pendulum is the firmware controller
 # built against it (embedded flags, -Werror) and test closed_loop_header_vs_tern_sim
-# checks that its --csv equals `tern sim --csv` byte for byte.
+# checks that its --csv equals `tern sim --csv` byte for byte; closed_loop_firmware_symbols
+# checks (nm) that the firmware objects reference no heap, exceptions, guards or atexit.
 set(TERN_FWSIM_TEST_DIR ${CMAKE_CURRENT_BINARY_DIR}/fwsim)
 set(TERN_FWSIM_TEST_TERN ${TERN_FWSIM_TEST_DIR}/pendulum.tern)
 set(TERN_FWSIM_TEST_HEADER ${TERN_FWSIM_TEST_DIR}/fwsim_pendulum_policy.hpp)
@@ -96,4 +97,7 @@ add_test(NAME closed_loop_header_vs_tern_sim
           -DARTIFACT=${TERN_FWSIM_TEST_TERN} -DOUT=${TERN_FWSIM_TEST_DIR}/compare
           "-DARGS=--trials;200;--seed;5;--rate;50;--lookup;vote;--noise-angle;0.5;--noise-velocity;2;--delay-ticks;1"
           -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/compare_sim.cmake)
+add_test(NAME closed_loop_firmware_symbols
+  COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<TARGET_OBJECTS:tern_fw_sim_test_pendulum_firmware>"
+          -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/check_symbols.cmake)
 # ---- end of the firmware_sim block ----

@@ -17,10 +17,15 @@ using namespace tern;
 
 namespace {
 
+// The preset as shipped, and (for the faster control rates) the same grid with every
+// hold integrated finely: a policy solved with coarse sub-steps is still right at its
+// own 5 Hz but can be wrong near the goal for rates it was not solved for.
 struct Fixture {
-  gen::ProblemSpec spec = gen::preset("pendulum");
+  gen::ProblemSpec spec;
   std::vector<int8_t> policy;
-  Fixture() {
+  explicit Fixture(double max_substep_angle) : spec(gen::preset("pendulum")) {
+    if (max_substep_angle > 0) spec.max_substep_angle = max_substep_angle;
+    gen::validate(spec);
     gen::SolveOptions opt;
     opt.threads = 1;
     const gen::SolveResult r = gen::solve(spec, opt);
@@ -29,8 +34,13 @@ struct Fixture {
   }
 };
 
-const Fixture& fixture() {
-  static const Fixture f;
+const Fixture& fixture() {  // the preset
+  static const Fixture f(0);
+  return f;
+}
+
+const Fixture& fine_fixture() {  // holds integrated with sub-steps of at most 0.05 rad
+  static const Fixture f(0.05);
   return f;
 }
 
@@ -44,9 +54,9 @@ fw::SimSettings protocol(uint32_t trials, double hz, LookupMode mode = LookupMod
   return s;
 }
 
-fw::Summary run(const std::vector<int8_t>& policy, const fw::SimSettings& s) {
-  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, policy);
-  const fw::Simulator sim(fixture().spec);
+fw::Summary run(const std::vector<int8_t>& policy, const fw::SimSettings& s, const Fixture& f = fixture()) {
+  const fw::PolicyImage image = fw::make_policy_image(f.spec, policy);
+  const fw::Simulator sim(f.spec);
   const fw::RunResult r = sim.run(image.view(), s);
   MESSAGE(s.trials << " trials, " << std::string(fw::lookup_name(s.lookup)) << " " << s.rate_hz << " Hz, noise "
                    << s.noise_angle << " rad / " << s.noise_velocity << " rad/s, delay " << s.delay_ticks
@@ -101,19 +111,27 @@ TEST_CASE("the solved pendulum policy swings up from seeded random starts") {
     const fw::Summary m = run(fixture().policy, protocol(100, 5.0, LookupMode::vote));
     CHECK(m.successes >= 95u);
   }
-  SUBCASE("50 Hz: reaches and holds within 10 degrees of upright") {
-    const fw::Summary m = run(fixture().policy, protocol(100, 50.0));
+  SUBCASE("50 Hz (finely integrated holds): reaches and holds within 10 degrees of upright") {
+    const fw::Summary m = run(fine_fixture().policy, protocol(100, 50.0), fine_fixture());
     CHECK(m.successes >= 95u);
     CHECK(m.hold >= 95u);
     CHECK(m.ticks == 100u * 500u);
   }
-  SUBCASE("50 Hz with sensor noise (0.5 deg, 2 deg/s), a 4096-count encoder and one tick of delay") {
+  SUBCASE("5 Hz with sensor noise (0.5 deg, 2 deg/s) and a 4096-count encoder") {
+    fw::SimSettings s = protocol(100, 5.0);
+    s.noise_angle = 0.5 * M_PI / 180;
+    s.noise_velocity = 2.0 * M_PI / 180;
+    s.encoder_counts = 4096;
+    const fw::Summary m = run(fixture().policy, s);
+    CHECK(m.successes >= 95u);
+  }
+  SUBCASE("50 Hz (finely integrated holds) with noise, a 4096-count encoder and one tick of delay") {
     fw::SimSettings s = protocol(100, 50.0);
     s.noise_angle = 0.5 * M_PI / 180;
     s.noise_velocity = 2.0 * M_PI / 180;
     s.encoder_counts = 4096;
     s.delay_ticks = 1;
-    const fw::Summary m = run(fixture().policy, s);
+    const fw::Summary m = run(fine_fixture().policy, s, fine_fixture());
     CHECK(m.successes >= 95u);
   }
 }

@@ -131,6 +131,16 @@ const Registrar reg(40, [](CLI::App& app) {
                 "Exit with code 1 when the (first) success rate is below this fraction")
       ->check(CLI::Range(0.0, 1.0));
   c->add_flag("-q,--quiet", args->quiet, "Only the table");
+  c->footer(
+      "Metrics, on the true state at t = 0 and after every plant step (RK4, double, <= 1 ms):\n"
+      "  success         the goal set of the spec (Plant::in_goal): pendulum |theta - 180 deg| <= 5 deg and\n"
+      "                  |theta_dot| <= 5 deg/s; acrobot tip >= h and |theta1_dot|, |theta2_dot| <= 10 deg/s\n"
+      "  height only     (acrobot) tip height >= h at some step, velocities ignored\n"
+      "  reach and hold  (pendulum) success, and from then to the end of the trial |theta - 180 deg| <= 10 deg\n"
+      "  t_goal          first time in the goal set; median and 90th percentile over successful trials\n"
+      "  missed deadlines  control steps whose wall time exceeded --budget-us, plus releases skipped\n"
+      "Trial i's start and noise come from (seed, i) alone: results do not depend on --threads.\n"
+      "Exit codes: 0 ok, 1 success rate below --require-success, 2 usage, 3 bad artifact, 4 I/O error.");
   c->callback([args] { run(*args); });
 });
 
