@@ -90,6 +90,7 @@ void run(const SolveArgs& args) {
   a.converged = r.converged;
   a.values = r.values;
   a.policy = r.policy;
+  a.admissible = r.admissible;
   a.log = r.log;
   try {
     gen::write_artifact(a, args.output);

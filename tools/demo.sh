@@ -4,9 +4,9 @@
 #   policies into C++ headers -> build the firmware controller against those headers
 #   -> simulate it in closed loop by the report's protocol -> figures.
 #
-# Usage: tools/demo.sh [--quick] [--resolve] [--out DIR] [--build DIR]
-#   --quick    skip the acrobot (its solve takes minutes); also TERN_DEMO_QUICK=1
-#   --resolve  solve the acrobot again even if DIR/acrobot.tern is newer than the tern binary
+# Usage: tools/demo.sh [--quick] [--reuse] [--out DIR] [--build DIR]
+#   --quick    skip the acrobot (its solve takes a minute or more); also TERN_DEMO_QUICK=1
+#   --reuse    use DIR/acrobot.tern when it exists and reads as a valid artifact, instead of solving
 #   --out      where the outputs go (default: out/)
 #   --build    the build folder (default: build/)
 # Environment: TERN_DEMO_SKIP_SETUP=1 skips tools/setup.sh (the build is current);
@@ -14,13 +14,13 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 quick="${TERN_DEMO_QUICK:-0}"
-resolve=0
+reuse=0
 out="$here/out"
 build="$here/build"
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) quick=1 ;;
-    --resolve) resolve=1 ;;
+    --reuse) reuse=1 ;;
     --out) out="$2"; shift ;;
     --build) build="$2"; shift ;;
     -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
@@ -49,10 +49,10 @@ plants=(pendulum)
 step "solve"
 "$tern" solve --preset pendulum -o "$out/pendulum.tern"
 if [ "$quick" != 1 ]; then
-  if [ "$resolve" = 0 ] && [ -f "$out/acrobot.tern" ] && [ "$out/acrobot.tern" -nt "$tern" ]; then
-    echo "reusing $out/acrobot.tern (newer than $tern; --resolve to solve it again)"
+  if [ "$reuse" = 1 ] && [ -f "$out/acrobot.tern" ] && "$tern" inspect "$out/acrobot.tern" >/dev/null 2>&1; then
+    echo "reusing $out/acrobot.tern (--reuse)"
   else
-    echo "solving the acrobot (30.2 M states; a few minutes on 2 cores; --quick skips it)"
+    echo "solving the acrobot (30.2 M states; a minute or more on 2 cores; --quick skips it)"
     "$tern" solve --preset acrobot -o "$out/acrobot.tern"
   fi
 fi

@@ -101,6 +101,32 @@ struct SweepOut {
   uint32_t changed;
 };
 
+// Q-values of one node from the deterministic table.
+template <int D>
+inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, float gamma, float r_goal, float r_out,
+                    float* q) {
+  for (int a = 0; a < kActions; ++a) {
+    const uint32_t base = s[a].base;
+    q[a] = base == kSuccOut ? r_out : base == kSuccGoal ? r_goal : gamma * interpolate<D>(v, e, s[a]);
+  }
+}
+
+// Q-values of one node from the sparse (stochastic) table.
+inline void q_sparse(const SparseTransitions& t, size_t node, const float* v, float gamma, float* q) {
+  for (int a = 0; a < kActions; ++a) {
+    const size_t r = node * kActions + static_cast<size_t>(a);
+    float acc = 0.0f;
+    for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) acc += t.weight[j] * v[t.corner[j]];
+    q[a] = t.terminal[r] + gamma * acc;
+  }
+}
+
+inline uint8_t admissible_bits(const float* q, float delta) {
+  const float best = std::max(q[0], std::max(q[1], q[2]));
+  return static_cast<uint8_t>((q[0] >= best - delta ? kAdmitNeg : 0) | (q[1] >= best - delta ? kAdmitZero : 0) |
+                              (q[2] >= best - delta ? kAdmitPos : 0));
+}
+
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
 // (the others keep the value their terminal rewards give them).
 template <int D>
@@ -118,10 +144,7 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
     // The gathers are latency-bound: fetch the corners of a node a few ahead.
     if (kPrefetch && k + kPrefetchAhead < count) prefetch_corners<D>(v_old, e, s + kPrefetchAhead * kActions);
     float q[kActions];
-    for (int a = 0; a < kActions; ++a) {
-      const uint32_t base = s[a].base;
-      q[a] = base == kSuccOut ? r_out : base == kSuccGoal ? r_goal : gamma * interpolate<D>(v_old, e, s[a]);
-    }
+    q_dense<D>(s, e, v_old, gamma, r_goal, r_out, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
@@ -158,12 +181,7 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
   for (int64_t k = 0; k < count; ++k) {
     const size_t node = nodes[static_cast<size_t>(k)];
     float q[kActions];
-    for (int a = 0; a < kActions; ++a) {
-      const size_t r = node * kActions + static_cast<size_t>(a);
-      float acc = 0.0f;
-      for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) acc += t.weight[j] * v_old[t.corner[j]];
-      q[a] = t.terminal[r] + gamma * acc;
-    }
+    q_sparse(t, node, v_old, gamma, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
@@ -175,6 +193,20 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
     }
   }
   return SweepOut{max_delta, static_cast<uint32_t>(changed)};
+}
+
+// Admissible actions of the swept nodes under the final values.
+template <int D>
+void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+                      const Successor* succ, const float* v, uint8_t* adm) {
+  const float gamma = static_cast<float>(spec.gamma), delta = static_cast<float>(spec.admissible_delta);
+  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+#pragma omp parallel for schedule(static)
+  for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
+    float q[kActions];
+    q_dense<D>(succ + k * kActions, e, v, gamma, r_goal, r_out, q);
+    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+  }
 }
 
 }  // namespace
@@ -504,6 +536,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   HugeBuffer<float> v_old(e.size), v_new(e.size);
   v_old.fill(0.0f);
   r.policy.assign(n, 0);
+  r.admissible.assign(n, 0);
   std::vector<uint32_t> nodes, ext_of;
   for (uint32_t i = 0; i < n; ++i) {
     bool dynamic = false;
@@ -527,6 +560,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     } else {
       v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
       r.policy[i] = greedy_action(q);
+      r.admissible[i] = admissible_bits(q, static_cast<float>(spec.admissible_delta));
     }
   }
   const auto ghosts = ghost_map(g, e);
@@ -561,6 +595,22 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
   backup(v_old.data(), v_new.data());
+  if (stochastic) {
+    const float gamma = static_cast<float>(spec.gamma), delta = static_cast<float>(spec.admissible_delta);
+#pragma omp parallel for schedule(static)
+    for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
+      float q[kActions];
+      q_sparse(st, nodes[static_cast<size_t>(k)], v_old.data(), gamma, q);
+      r.admissible[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+    }
+  } else {
+    switch (g.dims) {
+      case 1: dense_admissible<1>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
+      case 2: dense_admissible<2>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
+      case 3: dense_admissible<3>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
+      default: dense_admissible<4>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
+    }
+  }
   omp_set_num_threads(saved_threads);
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
   r.values.resize(n);

@@ -352,6 +352,10 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   if (s.samples_per_cell < 1 || s.samples_per_cell > kMaxSamplesPerCell)
     r.fail("solver.samples_per_cell", "must be between 1 and " + std::to_string(kMaxSamplesPerCell) + " (got " +
                                           std::to_string(s.samples_per_cell) + ")");
+  require_finite(r, "solver.admissible_delta", s.admissible_delta);
+  if (!(s.admissible_delta >= 0))
+    r.fail("solver.admissible_delta", "must be >= 0 (got " + shortest(s.admissible_delta) +
+                                          "); actions whose Q is within this of the best are admissible");
   require_finite(r, "rewards.goal", s.reward_goal);
   require_finite(r, "rewards.out", s.reward_out);
   if (!(s.reward_goal > s.reward_out))
@@ -512,11 +516,12 @@ class Parser {
       number(*t, "max_substep_angle", "dynamics.max_substep_angle", s.max_substep_angle);
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
-      check_keys(*t, "solver", {"gamma", "epsilon", "max_sweeps", "samples_per_cell"}, "keys");
+      check_keys(*t, "solver", {"gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta"}, "keys");
       number(*t, "gamma", "solver.gamma", s.gamma);
       number(*t, "epsilon", "solver.epsilon", s.epsilon);
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
+      number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
     }
     if (const toml::table* t = table(root, "rewards", "rewards")) {
       check_keys(*t, "rewards", {"goal", "out"}, "keys");
@@ -725,6 +730,7 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "epsilon = " + toml_float(s.epsilon));
   line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
+  line(out, "admissible_delta = " + toml_float(s.admissible_delta), "Q within this of the best: admissible");
   out += '\n';
   line(out, "[rewards]");
   line(out, "goal = " + toml_float(s.reward_goal));

@@ -96,6 +96,7 @@ struct SolveOptions {
 struct SolveResult {
   std::vector<float> values;     // per node
   std::vector<int8_t> policy;    // per node: -1, 0, +1
+  std::vector<uint8_t> admissible;  // per node: kAdmit* bits (Q within admissible_delta of the best)
   std::vector<SweepRecord> log;
   std::vector<double> sweep_seconds;
   TransitionStats transition_stats;

@@ -56,6 +56,9 @@ struct ProblemSpec {
   double reward_goal = 1000.0;
   double reward_out = -1000.0;  // leaving the velocity range: terminal
   uint32_t samples_per_cell = 1;
+  // Actions whose Q-value is within this of the best are admissible: the policy
+  // compiler may pick any of them (e.g. the one that compresses best).
+  double admissible_delta = 1.0;
 
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
   double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)
