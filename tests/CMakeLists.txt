@@ -101,3 +101,7 @@ add_test(NAME closed_loop_firmware_symbols
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<TARGET_OBJECTS:tern_fw_sim_test_pendulum_firmware>"
           -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/check_symbols.cmake)
 # ---- end of the firmware_sim block ----
+
+# ---- solver robustness (lead) ----
+add_test(NAME solve_killed_and_resumed_is_byte_identical
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)

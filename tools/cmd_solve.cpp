@@ -1,5 +1,9 @@
 // tern solve: spec -> value iteration -> .tern artifact.
+#include <signal.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
 
 #include <cmath>
 #include <cstdio>
@@ -18,8 +22,18 @@ struct SolveArgs {
   std::string preset, spec_file, output, log_file, npy;
   int threads = 0;
   double max_memory_gb = 0;
-  bool quiet = false;
+  double checkpoint_seconds = 60;
+  bool quiet = false, resume = false;
 };
+
+std::atomic<int> g_interrupts{0};
+
+// First Ctrl-C (or SIGTERM): finish the sweep, checkpoint, stop. Second: stop now.
+extern "C" void on_interrupt(int) {
+  if (g_interrupts.fetch_add(1) >= 1) _exit(kInterrupted);
+  const char msg[] = "\ntern: stopping after this sweep with a checkpoint (Ctrl-C again to abort now)\n";
+  (void)!write(STDERR_FILENO, msg, sizeof msg - 1);
+}
 
 gen::ProblemSpec load_problem(const std::string& preset, const std::string& spec_file) {
   if (!preset.empty() && !spec_file.empty()) throw CommandError{kUsage, "give --preset or --spec, not both"};
@@ -79,7 +93,41 @@ void run(const SolveArgs& args) {
                    eta_text);
     };
   }
+  const std::string ckpt = args.output + ".ckpt";
+  gen::SolveState resumed;
+  if (args.resume) {
+    if (access(ckpt.c_str(), F_OK) == 0) {
+      try {
+        resumed = gen::read_checkpoint(ckpt);
+      } catch (const gen::ArtifactError& e) {
+        throw CommandError{kBadInput, e.what()};
+      }
+      if (resumed.spec_hash != gen::spec_hash(spec))
+        throw CommandError{kBadInput, ckpt + " was written for another spec (hash differs); delete it or solve that spec"};
+      opt.resume = &resumed;
+      std::fprintf(stderr, "resuming from %s after sweep %u\n", ckpt.c_str(), resumed.sweeps);
+    } else {
+      std::fprintf(stderr, "no checkpoint at %s: solving from the start\n", ckpt.c_str());
+    }
+  }
+  opt.checkpoint_seconds = args.checkpoint_seconds;
+  opt.on_checkpoint = [&](const gen::SolveState& st) {
+    try {
+      gen::write_checkpoint(st, ckpt);
+    } catch (const std::exception& e) {
+      throw CommandError{kIoError, e.what()};
+    }
+  };
+  opt.stop_requested = [] { return g_interrupts.load() > 0; };
+  struct sigaction sa {};
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   const gen::SolveResult r = gen::solve(spec, opt);
+  if (r.interrupted)
+    throw CommandError{kInterrupted, "interrupted after sweep " + std::to_string(r.sweeps) + "; checkpoint in " + ckpt +
+                                         "; run the same command with --resume to continue"};
 
   gen::Artifact a;
   a.generator_version = TERN_VERSION;
@@ -103,6 +151,7 @@ void run(const SolveArgs& args) {
       csv += line;
     }
     gen::write_file_atomic(log_path, csv.data(), csv.size());
+    std::remove(ckpt.c_str());  // the artifact supersedes it
     if (!args.npy.empty()) {
       std::vector<uint32_t> shape;
       for (const auto& ax : spec.axes) shape.push_back(ax.count());
@@ -137,6 +186,9 @@ const Registrar reg(20, [](CLI::App& app) {
   c->add_option("--log", args->log_file, "Per-sweep log CSV (default: OUTPUT.log.csv)");
   c->add_option("--values-npy", args->npy, "Also write the value function as a numpy .npy file");
   c->add_option("--max-memory", args->max_memory_gb, "Refuse grids that need more than this many GB (default: RAM)");
+  c->add_option("--checkpoint-every", args->checkpoint_seconds,
+                 "Write OUTPUT.ckpt every this many seconds of sweeping (0: never; default 60)");
+  c->add_flag("--resume", args->resume, "Continue from OUTPUT.ckpt (left by a killed or interrupted solve)");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
   c->callback([args] { run(*args); });
 });

@@ -565,7 +565,32 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   const auto ghosts = ghost_map(g, e);
   for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
+  uint32_t first_sweep = 1;
+  if (opt.resume) {
+    const SolveState& rs = *opt.resume;
+    if (rs.spec_hash != spec_hash(spec) || rs.values.size() != e.size || rs.policy.size() != n ||
+        rs.log.size() != rs.sweeps)
+      throw std::runtime_error("the checkpoint does not belong to this spec (different spec hash or grid); "
+                               "delete it or solve the spec it was made for");
+    std::copy(rs.values.begin(), rs.values.end(), v_old.data());
+    r.policy = rs.policy;
+    r.log = rs.log;
+    r.sweep_seconds.assign(rs.sweeps, 0.0);
+    r.sweeps = rs.sweeps;
+    first_sweep = rs.sweeps + 1;
+    r.converged = !r.log.empty() && r.log.back().max_delta < static_cast<float>(spec.epsilon);
+  }
   std::copy(v_old.data(), v_old.data() + e.size, v_new.data());
+  auto snapshot = [&] {
+    SolveState cs;
+    cs.spec_hash = spec_hash(spec);
+    cs.sweeps = r.sweeps;
+    cs.values.assign(v_old.data(), v_old.data() + e.size);
+    cs.policy = r.policy;
+    cs.log = r.log;
+    opt.on_checkpoint(cs);
+  };
+  auto last_checkpoint = Clock::now();
   auto backup = [&](const float* from, float* to) {
     return stochastic ? sparse_sweep(spec, nodes, ext_of, st, from, to, r.policy.data())
                       : run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), from, to, r.policy.data());
@@ -573,7 +598,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
 
   const int saved_threads = omp_get_max_threads();
   omp_set_num_threads(threads);
-  for (uint32_t k = 1; k <= spec.max_sweeps; ++k) {
+  for (uint32_t k = first_sweep; k <= spec.max_sweeps && !r.converged; ++k) {
     const auto ts = Clock::now();
     const SweepOut out = backup(v_old.data(), v_new.data());
     for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
@@ -587,15 +612,23 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     r.sweep_seconds.push_back(p.seconds);
     r.sweeps = k;
     if (opt.on_sweep) opt.on_sweep(p);
-    if (out.max_delta < static_cast<float>(spec.epsilon)) {
-      r.converged = true;
+    if (out.max_delta < static_cast<float>(spec.epsilon)) r.converged = true;
+    const bool stop = opt.stop_requested && opt.stop_requested();
+    if (opt.on_checkpoint && !r.converged &&
+        (stop || (opt.checkpoint_seconds > 0 && since(last_checkpoint) >= opt.checkpoint_seconds))) {
+      snapshot();
+      last_checkpoint = Clock::now();
+    }
+    if (stop && !r.converged) {
+      r.interrupted = true;
       break;
     }
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
-  backup(v_old.data(), v_new.data());
-  if (stochastic) {
+  if (!r.interrupted) backup(v_old.data(), v_new.data());
+  if (r.interrupted) {
+  } else if (stochastic) {
     const float gamma = static_cast<float>(spec.gamma), delta = static_cast<float>(spec.admissible_delta);
 #pragma omp parallel for schedule(static)
     for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
@@ -612,6 +645,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     }
   }
   omp_set_num_threads(saved_threads);
+  if (r.interrupted) {
+    r.total_seconds = since(t0);
+    return r;
+  }
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
   r.values.resize(n);
   for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[extended_index(g, e, i)];

@@ -87,10 +87,31 @@ struct SweepProgress {
   uint32_t max_sweeps = 0;
 };
 
+// Everything a solve needs to continue after sweep `sweeps`: with the same spec,
+// a resumed solve ends bit-identical to an uninterrupted one.
+struct SolveState {
+  uint64_t spec_hash = 0;
+  uint32_t sweeps = 0;
+  std::vector<float> values;    // the ghost-extended value array after `sweeps`
+  std::vector<int8_t> policy;   // greedy actions of the last sweep (for the changed counts)
+  std::vector<SweepRecord> log;
+};
+
+// Checkpoint files: versioned, checksummed, zstd-compressed; written atomically.
+void write_checkpoint(const SolveState& s, const std::string& path);
+SolveState read_checkpoint(const std::string& path);  // throws ArtifactError when unusable
+
 struct SolveOptions {
   int threads = 0;  // 0: all cores
   std::function<void(const char* phase, double fraction)> on_phase;
   std::function<void(const SweepProgress&)> on_sweep;
+  // Resume from this state (its spec_hash must match the spec).
+  const SolveState* resume = nullptr;
+  // Called after a sweep when checkpoint_seconds have passed since the last call,
+  // and when stop_requested() turns true (the solve then returns, interrupted).
+  double checkpoint_seconds = 0;  // 0: never
+  std::function<void(const SolveState&)> on_checkpoint;
+  std::function<bool()> stop_requested;
 };
 
 struct SolveResult {
@@ -103,6 +124,7 @@ struct SolveResult {
   uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
   uint32_t sweeps = 0;
   bool converged = false;
+  bool interrupted = false;  // stop_requested() ended the solve early; values are partial
   double total_seconds = 0;
 };
 
