@@ -93,7 +93,7 @@ const char* const kPendulum =
     "gamma = 0.9\n"                  // 35
     "epsilon = 0.001\n"              // 36
     "max_sweeps = 1000\n"            // 37
-    "samples_per_cell = 1\n"         // 38
+    "samples_per_cell = 16\n"         // 38
     "\n"                             // 39
     "[rewards]\n"                    // 40
     "goal = 1000.0\n"                // 41

@@ -72,6 +72,7 @@ TEST_CASE("stochastic solves are bit-identical whatever the thread count") {
 
 TEST_CASE("stochastic backups converge to values close to the deterministic ones") {
   ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
   const SolveResult det = solve(s);
   s.samples_per_cell = 16;
   const SolveResult sto = solve(s);

@@ -38,6 +38,7 @@ ProblemSpec integrator_1d() {
 
 ProblemSpec coarse_pendulum(bool mirrored) {
   ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
   s.name = mirrored ? "pendulum-mirror" : "pendulum-full";
   if (!mirrored) {
     s.axes[0].kind = AxisKind::periodic;
@@ -65,6 +66,7 @@ TEST_CASE("1-D minimum time: V = 1000 * gamma^(steps - 1) and the policy points 
 
 TEST_CASE("sweeps agree with a brute-force Bellman iteration using the runtime's corners") {
   ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;  // the brute force below is the deterministic backup
   s.max_sweeps = 30;
   s.epsilon = 1e-9;
   const SolveResult r = solve(s);

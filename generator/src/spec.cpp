@@ -560,6 +560,10 @@ ProblemSpec make_preset(std::string_view name) {
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10),
               deg_axis("theta_dot", AxisKind::bounded, -355, 355, 10)};
     s.goal_params = {{"angle_tolerance", 5.0}, {"velocity_tolerance", 5.0}};
+    // 16 samples per cell: the goal box (5 deg, 5 deg/s) is smaller than a cell, and
+    // deterministic backups then fail at 50 Hz (63% vs 100%, `tern sim --compare`);
+    // the solve still takes well under 0.1 s.
+    s.samples_per_cell = 16;
   } else if (name == "pendulum-4d") {  // report Table 1; x2 and x4 are passive
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
