@@ -34,8 +34,9 @@ function(tern_add_firmware_sim target)
   get_filename_component(header_dir "${header}" DIRECTORY)
   get_filename_component(header_file "${header}" NAME)
   # The firmware: controller + compiled-in policy, built with the embedded flags.
-  add_library(${target}_firmware OBJECT ${TERN_FWSIM_DIR}/header_build/firmware.cpp ${header})
-  set_source_files_properties(${header} PROPERTIES HEADER_FILE_ONLY ON GENERATED ON)
+  # (The header is not listed as a source: a header generated at build time is made by
+  # the DEPENDS target alone, and the compiler's dependency scan tracks its content.)
+  add_library(${target}_firmware OBJECT ${TERN_FWSIM_DIR}/header_build/firmware.cpp)
   target_include_directories(${target}_firmware PRIVATE ${header_dir} ${TERN_FWSIM_DIR}/include)
   target_link_libraries(${target}_firmware PRIVATE tern::runtime)
   target_compile_definitions(${target}_firmware PRIVATE TERN_POLICY_HEADER="${header_file}"

@@ -199,7 +199,8 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   const double period = static_cast<double>(period_ns) * 1e-9;
   const uint64_t per_tick = static_cast<uint64_t>(std::max(1.0, std::ceil(period / s.plant_step - 1e-9)));
   const double h = period / static_cast<double>(per_tick);
-  const uint64_t steps = static_cast<uint64_t>(std::llround(std::ceil(s.duration / h - 1e-9)));
+  // Steps to cover the duration (within 1 us: the period is rounded to whole ns).
+  const uint64_t steps = static_cast<uint64_t>(std::llround(std::max(1.0, std::ceil((s.duration - 1e-6) / h))));
   const double res = s.encoder_counts ? kTwoPiD / static_cast<double>(s.encoder_counts) : 0.0;
 
   Controller controller(policy, s.lookup);

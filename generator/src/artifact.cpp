@@ -493,7 +493,10 @@ Artifact parse_artifact(const std::vector<uint8_t>& bytes, const std::string& or
     fail(origin, std::string("the embedded spec does not parse: ") + e.what() + "; " +
                      kRegenerate);
   }
-  a.spec_hash = spec_hash(a.spec);
+  // The hash is that of the stored text (spec_hash = FNV-1a of to_toml at write time),
+  // not of today's canonical form: an artifact stays readable when a later tern adds
+  // a spec key (with a default) and so prints the canonical TOML differently.
+  a.spec_hash = fnv1a64(reinterpret_cast<const uint8_t*>(a.spec_toml.data()), a.spec_toml.size());
   if (a.spec_hash != meta_hash)
     fail(origin, "spec hash in meta (" + hex64(meta_hash) + ") does not match the embedded "
                  "spec (" + hex64(a.spec_hash) + "; file corrupted or edited); " + kRegenerate);

@@ -18,8 +18,9 @@
 //   velocity beyond the grid (any finite value, 1e38 included)
 //                      -> clamped to the edge node (nearest) or edge cell (vote);
 //                         the action there, Status::clamped
-//   table code 11 (reserved) at the chosen node (nearest) or at a corner carrying
-//   weight (vote)      -> counts as action 0, Status::reserved_code
+//   table code 11 (reserved), or a corrupt entry of a compressed table, at the
+//   chosen node (nearest) or at a corner carrying weight (vote)
+//                      -> counts as action 0, Status::reserved_code
 //   unusable view (null pointers, dims not 1..4, unknown encoding, table shorter
 //   than the grid, axis data that could make the index math overflow), or an
 //   unknown LookupMode -> sign 0, torque 0, Status::invalid (check_view says why)
@@ -30,6 +31,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tern/formats.hpp"
 #include "tern/grid.hpp"
 
 // The layout of generated headers. A header generated for another format refuses
@@ -40,13 +42,19 @@ namespace tern {
 
 inline constexpr uint32_t kFormatVersion = TERN_FORMAT_VERSION;
 
-// How the table stores one action per node. More encodings come later; every
-// decoder is one case of the switch in detail::decode().
+// How the table stores one action per node; every decoder is one case of the switch
+// in detail::decode(). Values are never renumbered (generated headers name them).
 enum class Encoding : uint8_t {
   // 2 bits per node: 00 = 0, 01 = +1, 10 = -1, 11 = reserved (decodes as 0, with
   // Status::reserved_code). Node i lives in byte i / 4, bits 2*(i % 4) and up (LSB
   // first); unused bits of the last byte are 0.
   packed2 = 1,
+  // 5 nodes per byte: node i is base-3 digit i % 5 of byte i / 5, codes as packed2
+  // (0 = 0, 1 = +1, 2 = -1); bytes above 242 are reserved (tern/formats.hpp).
+  base3 = 2,
+  // A multi-level block dictionary: a tree over the grid, uniform sub-boxes cut off,
+  // identical sub-boxes stored once; self-describing header (tern/formats.hpp).
+  blocks = 3,
 };
 
 // The packed2 codes and bit positions, shared by the generator's encoder.
@@ -58,9 +66,13 @@ inline constexpr uint8_t packed2_code(int8_t sign) {
 }
 
 // Bytes a table of `nodes` actions takes in an encoding (0 for an unknown encoding).
+// For blocks, whose size depends on the policy, the least a table can take (its
+// header declares the full size: see encoded_table_bytes below).
 inline constexpr uint64_t table_bytes_for(Encoding e, uint64_t nodes) {
   switch (e) {
     case Encoding::packed2: return (nodes + 3u) / 4u;
+    case Encoding::base3: return fmt::base3_bytes(nodes);
+    case Encoding::blocks: return nodes != 0u ? fmt::kBlocksMinBytes : 0u;
   }
   return 0u;
 }
@@ -155,19 +167,51 @@ inline constexpr bool grid_consistent(const GridSpec& g) {
   return true;
 }
 
-// The action stored for a node (index < nodes, checked by the caller).
-inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserved) {
+// Per-axis indices of a flat node index (unused axes 0).
+inline constexpr void unflatten(const GridSpec& g, uint32_t node, uint32_t* idx) {
+  for (uint32_t d = g.dims; d-- > 0u;) {
+    idx[d] = node % g.axis[d].count;
+    node /= g.axis[d].count;
+  }
+}
+
+inline constexpr int8_t sign_of_code(uint32_t code, bool* reserved) {
+  if (code == kCodePos) return 1;
+  if (code == kCodeNeg) return -1;
+  if (code != kCodeZero) *reserved = true;
+  return 0;
+}
+
+// The action stored for a node (index < nodes, checked by the caller). idx holds the
+// node's per-axis indices (formats addressed by them, blocks) or is null (computed
+// from node then).
+inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserved, const uint32_t* idx = nullptr) {
   switch (v.encoding) {
     case Encoding::packed2: {
       const uint32_t code = (static_cast<uint32_t>(v.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
-      if (code == kCodePos) return 1;
-      if (code == kCodeNeg) return -1;
-      if (code == kCodeReserved) *reserved = true;
-      return 0;
+      return sign_of_code(code, reserved);
+    }
+    case Encoding::base3: return sign_of_code(fmt::base3_code(v.table, node), reserved);
+    case Encoding::blocks: {
+      uint32_t own[kMaxAxes] = {0u, 0u, 0u, 0u};
+      if (idx == nullptr) {
+        unflatten(*v.grid, node, own);
+        idx = own;
+      }
+      return sign_of_code(fmt::blocks_code(v.table, v.table_bytes, idx), reserved);
     }
   }
   *reserved = true;  // unreachable for a usable view
   return 0;
+}
+
+// The size the table says it has (blocks: from its header; 0 when that is invalid).
+inline constexpr uint64_t declared_bytes(const PolicyView& v) {
+  const GridSpec& g = *v.grid;
+  if (v.encoding != Encoding::blocks) return table_bytes_for(v.encoding, grid_size(g));
+  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
+  for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
+  return fmt::blocks_declared_bytes(v.table, v.table_bytes, g.dims, count);
 }
 
 inline constexpr Action make_action(int sign, float torque, Status status) {
@@ -184,12 +228,26 @@ inline constexpr Action no_action(Status status) { return Action{0, 0.0f, status
 // non-finite min or max, or (angles) a step under 1e-5 rad, a min beyond one turn
 // or a span over two turns; there is more than one mirror axis; the grid breaks
 // the mirror contract of grid.hpp (tolerance 1e-3 step); the node count exceeds
-// 2^32 - 1; the encoding is unknown; table_bytes is below what the grid needs.
-// lookup() itself re-checks only what memory safety needs (not the contract).
+// 2^32 - 1; the encoding is unknown; table_bytes is below what the grid needs; a
+// blocks table's header is not valid for the grid or declares more bytes than
+// table_bytes (see fmt::blocks_declared_bytes).
+// lookup() itself re-checks only what memory safety needs (not the contract): its
+// decoders check every read against table_bytes, so a corrupt table gives
+// Status::reserved_code, never an out-of-bounds read.
 inline constexpr Status check_view(const PolicyView& v) noexcept {
   if (!detail::view_usable(v)) return Status::bad_table;
   if (!detail::grid_consistent(*v.grid)) return Status::bad_table;
+  const uint64_t declared = detail::declared_bytes(v);
+  if (declared == 0u || declared > v.table_bytes) return Status::bad_table;
   return Status::ok;
+}
+
+// The number of bytes a table declares (packed2, base3: what the grid needs; blocks:
+// what its header says), 0 for an unusable view: generated headers static_assert
+// that it equals kTableBytes.
+inline constexpr uint64_t encoded_table_bytes(const PolicyView& v) noexcept {
+  if (!detail::view_usable(v)) return 0u;
+  return detail::declared_bytes(v);
 }
 
 // The action for a state (see the top of this file for edge inputs).
@@ -200,11 +258,25 @@ inline constexpr Action lookup(const PolicyView& v, const float* state,
   const uint32_t nodes = grid_size(g);
   bool reserved = false;
 
-  if (mode == LookupMode::nearest) {
+  if (mode == LookupMode::nearest && v.encoding != Encoding::blocks) {
     const NodeRef r = nearest_node(g, state);
     if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
     const int a = detail::decode(v, r.index, &reserved) * r.sign;
     return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
+  }
+  if (mode == LookupMode::nearest) {  // nearest_node(), keeping the per-axis indices
+    const Folded f = fold(g, state);
+    if (f.status == Status::invalid) return detail::no_action(Status::invalid);
+    bool clamped = false;
+    uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
+    uint32_t index = 0;
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      idx[d] = nearest_index(g.axis[d], f.x[d], &clamped);
+      index = index * g.axis[d].count + idx[d];
+    }
+    if (index >= nodes) return detail::no_action(Status::invalid);
+    const int a = detail::decode(v, index, &reserved, idx) * f.sign;
+    return detail::make_action(a, v.torque, reserved ? Status::reserved_code : (clamped ? Status::clamped : Status::ok));
   }
   if (mode != LookupMode::vote) return detail::no_action(Status::invalid);
 

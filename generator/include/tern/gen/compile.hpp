@@ -39,11 +39,78 @@ const char* table_form_name(TableForm f);
 std::optional<TableForm> parse_table_form(std::string_view text);  // "auto", "array", "string", "incbin"
 TableForm resolve_table_form(TableForm requested, size_t table_bytes);  // automatic -> array or string
 
+// ---- Table formats (`tern compile --format`); the encoders live in encode_*.cpp ----
+//
+//   packed2      2 bits per node (lossless), the reference.
+//   base3        5 nodes per byte (lossless, 1.6 bits per node).
+//   blocks       a multi-level block dictionary (Encoding::blocks): a 2^k-ary tree over
+//                the grid, uniform sub-boxes cut off, identical sub-boxes stored once;
+//                the level shapes are searched for the smallest table.
+//   blocks-flat  the same encoding with two levels only: one index of block ids over the
+//                grid and a dictionary of distinct packed blocks (the classic block
+//                dictionary; kept for comparison).
+//   auto         the smallest of the above.
+// Unless lossless is asked for, every encoder may give a node any action of its
+// admissible set (the artifact's kAdmit* bits: Q within admissible_delta of the best),
+// and picks the ones that compress best ("determinisation"); base3 and packed2 store
+// the policy's own actions.
+enum class TableFormat : uint8_t { automatic = 0, packed2 = 1, base3 = 2, blocks = 3, blocks_flat = 4 };
+
+const char* table_format_name(TableFormat f);                     // "auto", "packed2", ...
+std::optional<TableFormat> parse_table_format(std::string_view text);
+std::vector<TableFormat> concrete_table_formats();                // every format but auto
+Encoding encoding_of(TableFormat f);                              // automatic: throws std::invalid_argument
+
+// Per node, the actions an encoder may store (kAdmit* bits). The artifact's admissible
+// sets (each must hold the policy's own action: std::invalid_argument otherwise), or,
+// when `admissible` is empty or `lossless` is set, just the policy's action.
+std::vector<uint8_t> action_masks(const std::vector<int8_t>& policy, const std::vector<uint8_t>& admissible,
+                                  bool lossless);
+
+// The shape of a blocks table: levels (1..fmt::kBlocksMaxLevels), and per level the
+// bits of each axis it takes (level 0 first, the leaf level last).
+struct BlocksShape {
+  uint32_t levels = 0;
+  uint8_t shift[fmt::kBlocksMaxLevels][kMaxAxes] = {};
+};
+std::string describe(const BlocksShape& s, uint32_t dims);  // e.g. "4 levels: 2x2x2x3 / 1x1x1x1 / ... (leaf)"
+
+struct EncodedTable {
+  TableFormat format = TableFormat::packed2;
+  Encoding encoding = Encoding::packed2;
+  std::vector<uint8_t> bytes;
+  bool exact = true;        // decodes to the policy itself at every node
+  std::string layout;       // one line for the header comment and `tern bench`
+};
+
+// Encodes and then decodes every node with the runtime's decoder, checking that it
+// gives an action of masks[node] (and, for lossless formats, the policy's action):
+// a failure is an internal error (std::logic_error). automatic: the smallest format.
+EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, const std::vector<uint8_t>& masks,
+                          TableFormat format);
+
+// base3: node i is digit i % 5 of byte i / 5 (codes as packed2). Throws std::invalid_argument
+// for an action other than -1, 0, +1.
+std::vector<uint8_t> encode_base3(const std::vector<int8_t>& policy);
+// blocks with a given shape (std::invalid_argument when it does not fit the grid), and
+// the search over shapes: flat = two levels only. *shape_out gets the shape used.
+std::vector<uint8_t> encode_blocks(const GridSpec& g, const std::vector<uint8_t>& masks, const BlocksShape& shape);
+std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uint8_t>& masks, bool flat,
+                                        BlocksShape* shape_out = nullptr);
+
+// Every node's action through the runtime's decoder (tern/policy.hpp), for any encoding.
+// *bad counts nodes that decode to the reserved code (a corrupt table).
+std::vector<int8_t> decode_table(const GridSpec& g, Encoding e, const std::vector<uint8_t>& bytes,
+                                 size_t* bad = nullptr);
+
 struct CompileOptions {
   // C identifier naming namespace tern_policy_<name>: a letter, then letters, digits
   // and single underscores, at most 48 characters. Empty: derived from spec.name.
   std::string name;
   TableForm table_form = TableForm::automatic;
+  // The table's format (see TableFormat); lossless: no admissible freedom.
+  TableFormat format = TableFormat::packed2;
+  bool lossless = false;
   // incbin only: the .bin file name the .S refers to (looked up on the assembler's
   // include path). Empty: "policy_<name>.bin".
   std::string incbin_file;
@@ -66,6 +133,10 @@ struct CompiledPolicy {
   std::string name;            // validated identifier
   TableForm form = TableForm::array;  // resolved, never automatic
   uint32_t nodes = 0;
+  TableFormat format = TableFormat::packed2;  // resolved, never automatic
+  Encoding encoding = Encoding::packed2;
+  bool exact = true;           // the table decodes to the artifact's policy itself
+  std::string layout;          // what encode_table said about the table
   std::vector<uint8_t> table;  // the encoded table (the .bin content for incbin)
   std::string header;          // the C++ header
   std::string assembly;        // incbin only: the .S that defines the table symbol
