@@ -87,7 +87,7 @@ const char* const kPendulum =
     "dt = 0.2\n"                     // 29
     "substeps_min = 4\n"             // 30
     "substeps_max = 64\n"            // 31
-    "max_substep_angle = 0.15\n"     // 32
+    "max_substep_angle = 0.1\n"     // 32
     "\n"                             // 33
     "[solver]\n"                     // 34
     "gamma = 0.9\n"                  // 35
@@ -160,7 +160,7 @@ const std::string kExtraAxis = "\n[[axis]]\nname = \"x5\"\nkind = \"bounded\"\nm
 const std::vector<BadCase>& bad_cases() {
   static const std::vector<BadCase> cases = {
       {"TOML syntax error", kPendulum, 26, 26, "torque = = 5", "", 26, "TOML syntax error"},
-      {"unknown key with hint", kPendulum, 32, 32, "max_substep_angel = 0.15", "dynamics.max_substep_angel", 32,
+      {"unknown key with hint", kPendulum, 32, 32, "max_substep_angel = 0.1", "dynamics.max_substep_angel", 32,
        "did you mean 'max_substep_angle'?"},
       {"unknown table with hint", kPendulum, 34, 34, "[solvr]", "solvr", 34, "did you mean 'solver'?"},
       {"unknown top-level key", kPendulum, 2, 2, "plant = \"pendulum\"\nplnt = 3", "plnt", 3, "did you mean 'plant'?"},
@@ -286,7 +286,7 @@ TEST_CASE("to_toml round-trips every preset exactly") {
                "unit = \"deg\"                 # deg (deg or deg/s) | rad ; default deg\n"
                "min = 5.0\nmax = 175.0\nstep = 10.0\n") != std::string::npos);
   CHECK(t.find("[dynamics]\ndt = 0.2                     # hold time [s]\nsubsteps_min = 4\nsubsteps_max = 64\n"
-               "max_substep_angle = 0.15     # [rad]\n") != std::string::npos);
+               "max_substep_angle = 0.1      # [rad]\n") != std::string::npos);
   CHECK(t.find("[rewards]\ngoal = 1000.0\nout = -1000.0\n") != std::string::npos);
 }
 

@@ -15,7 +15,8 @@ namespace tern::cli {
 namespace {
 
 struct CompileArgs {
-  std::string artifact, output, name, table_form = "auto";
+  std::string artifact, output, name, table_form = "auto", format = "packed2";
+  bool lossless = false;
 };
 
 // HEADER with its extension (if any) replaced: policy_x.hpp -> policy_x.bin.
@@ -42,6 +43,9 @@ void write(const std::string& path, const void* data, size_t size) {
 void run(const CompileArgs& args) {
   const std::optional<gen::TableForm> form = gen::parse_table_form(args.table_form);
   if (!form) throw CommandError{kUsage, "--table-form must be auto, array, string or incbin (got \"" + args.table_form + "\")"};
+  const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
+  if (!format)
+    throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto (got \"" + args.format + "\")"};
   if (!args.name.empty()) {
     try {
       gen::validate_policy_name(args.name);
@@ -62,6 +66,8 @@ void run(const CompileArgs& args) {
   gen::CompileOptions opt;
   opt.name = args.name;
   opt.table_form = *form;
+  opt.format = *format;
+  opt.lossless = args.lossless;
   const std::string bin = sibling(args.output, ".bin"), asm_file = sibling(args.output, ".S");
   opt.incbin_file = base_name(bin);
   gen::CompiledPolicy c;
@@ -81,7 +87,8 @@ void run(const CompileArgs& args) {
   }
   write(args.output, c.header.data(), c.header.size());
   std::string note = args.output + ": policy tern_policy_" + c.name + ", " + std::to_string(c.nodes) + " nodes, table " +
-                     std::to_string(c.table.size()) + " bytes (" + gen::table_form_name(c.form) + " form)";
+                     std::to_string(c.table.size()) + " bytes (" + gen::table_format_name(c.format) + ", " +
+                     gen::table_form_name(c.form) + " form" + (c.exact ? "" : ", determinised") + ")";
   if (c.form == gen::TableForm::incbin)
     note += "; add " + asm_file + " to the build, with the folder of " + bin + " on the include path (-I)";
   std::fprintf(stderr, "%s\n", note.c_str());
@@ -98,6 +105,12 @@ const Registrar reg(30, [](CLI::App& app) {
                 "auto (array up to 64 KiB, else string), array, string, or incbin (writes HEADER's .bin and .S "
                 "beside it; add the .S to the build)")
       ->capture_default_str();
+  c->add_option("--format", args->format,
+                "Table encoding: packed2 (2 bits per node), base3 (5 nodes per byte), blocks (multi-level block "
+                "dictionary), blocks-flat (one-level block dictionary), or auto (the smallest)")
+      ->capture_default_str();
+  c->add_flag("--lossless", args->lossless,
+              "Store the artifact's own actions (default: any admissible action, chosen to compress)");
   c->callback([args] { run(*args); });
 });
 

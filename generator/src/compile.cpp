@@ -116,6 +116,26 @@ std::string pad(std::string s, size_t width) {
 
 const char kHexDigits[] = "0123456789abcdef";
 
+const char* encoding_name(Encoding e) {
+  switch (e) {
+    case Encoding::packed2: return "packed2";
+    case Encoding::base3: return "base3";
+    case Encoding::blocks: return "blocks";
+  }
+  throw CompileError("internal error: unknown encoding");
+}
+
+std::string table_comment(Encoding e) {
+  switch (e) {
+    case Encoding::packed2: return "// packed2: node i in byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.\n";
+    case Encoding::base3: return "// base3: node i is base-3 digit i%5 (least significant first) of byte i/5; 0 = 0, 1 = +1, 2 = -1.\n";
+    case Encoding::blocks:
+      return "// blocks: header, level descriptors, then each level's entries (tern/formats.hpp); entries\n"
+             "// 0 = 0, 1 = +1, 2 = -1 for a uniform sub-box, 3 + k for record k of the next level.\n";
+  }
+  throw CompileError("internal error: unknown encoding");
+}
+
 void verify(const Artifact& a, const GridSpec& g, uint64_t nodes, const std::string& name) {
   const std::string who = "artifact '" + a.spec.name + "'";
   if (nodes == 0 || nodes > std::numeric_limits<uint32_t>::max())
@@ -153,8 +173,8 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   h += "// DO NOT EDIT: regenerate it from its artifact instead (tern compile ARTIFACT -o HEADER --name " + c.name +
        ").\n";
   h += "//\n";
-  h += "// Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding packed2, spec hash " + hex64(hash).substr(0, 18) +
-       ",\n";
+  h += "// Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding " + table_format_name(c.format) +
+       ", spec hash " + hex64(hash).substr(0, 18) + ",\n";
   h += "// solved by tern " + comment_safe(a.generator_version) + " (" + dec(a.sweeps) + " sweeps, " +
        (a.converged ? "converged" : "NOT converged") + ").\n";
   std::string shape;
@@ -173,6 +193,12 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   }
   h += "// Actions: -torque, 0, +torque with torque = " + num(a.spec.torque) + ". Table: " + dec(c.table.size()) +
        " bytes (" + table_form_name(c.form) + " form).\n";
+  if (c.format != TableFormat::packed2) {
+    h += "// Encoding: " + comment_safe(c.layout) + " (see tern/formats.hpp).\n";
+    h += c.exact ? "// Every node decodes to the artifact's own action.\n"
+                 : "// Every node decodes to one of its admissible actions (Q within admissible_delta of the best),\n"
+                   "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n";
+  }
   h += "//\n";
   h += "// Use:  const tern::Action a = tern::lookup(" + ns + "::kView, state);\n";
   h += "//   state[i] is axis i in rad (angles) or rad/s (velocities); a.sign is -1, 0 or +1, a.torque is\n";
@@ -232,14 +258,14 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   h += "}};\n";
   h += "inline constexpr float kTorque = " + hex_float_literal(static_cast<float>(a.spec.torque)) + ";  // " +
        num(a.spec.torque) + "\n";
-  h += "inline constexpr tern::Encoding kEncoding = tern::Encoding::packed2;\n";
+  h += std::string("inline constexpr tern::Encoding kEncoding = tern::Encoding::") + encoding_name(c.encoding) + ";\n";
   h += "inline constexpr uint32_t kNodes = " + dec(c.nodes) + "u;\n";
   h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n\n";
 
   const std::vector<uint8_t>& t = c.table;
   switch (c.form) {
     case TableForm::array: {
-      h += "// packed2: node i in byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.\n";
+      h += table_comment(c.encoding);
       h += "alignas(16) inline constexpr uint8_t kTable[kTableBytes] = {\n";
       std::string line;
       for (size_t i = 0; i < t.size(); ++i) {
@@ -254,7 +280,7 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
       break;
     }
     case TableForm::string: {
-      h += "// packed2: node i in byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.\n";
+      h += table_comment(c.encoding);
       h += "// One string literal (read-only data, fast to compile); the array holds one more byte than\n";
       h += "// kTableBytes, the literal's terminating NUL.\n";
       h += "alignas(16) inline constexpr uint8_t kTable[kTableBytes + 1u] =\n";
@@ -281,12 +307,25 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   h += "\n";
   h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
   h += "static_assert(tern::grid_size(kGrid) == kNodes, \"" + ns + ": kGrid and kNodes disagree; regenerate this header\");\n";
-  h += "static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,\n";
-  h += "              \"" + ns + ": kTableBytes does not fit kNodes; regenerate this header\");\n";
+  // A blocks table declares its size in its own header, which a static_assert can read
+  // only when the table is in this header (not incbin).
+  const bool reads_table = c.encoding == Encoding::blocks;
+  if (!reads_table) {
+    h += "static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,\n";
+    h += "              \"" + ns + ": kTableBytes does not fit kNodes; regenerate this header\");\n";
+  } else if (c.form != TableForm::incbin) {
+    h += "static_assert(tern::encoded_table_bytes(kView) == kTableBytes,\n";
+    h += "              \"" + ns + ": the table's own header disagrees with kTableBytes; regenerate this header\");\n";
+  }
   if (c.form == TableForm::string)
     h += "static_assert(sizeof(kTable) == kTableBytes + 1u, \"" + ns + ": the table literal has the wrong length; regenerate this header\");\n";
-  h += "static_assert(tern::check_view(kView) == tern::Status::ok,\n";
-  h += "              \"" + ns + ": the runtime cannot use this policy (tern::check_view); regenerate this header\");\n\n";
+  if (!reads_table || c.form != TableForm::incbin) {
+    h += "static_assert(tern::check_view(kView) == tern::Status::ok,\n";
+    h += "              \"" + ns + ": the runtime cannot use this policy (tern::check_view); regenerate this header\");\n\n";
+  } else {
+    h += "// The table is outside this header, so its own header cannot be checked at compile time:\n";
+    h += "// call tern::check_view(kView) once at start-up (Status::ok, or do not use the policy).\n\n";
+  }
   h += "}  // namespace " + ns + "\n\n";
   h += "#endif  // TERN_FORMAT_VERSION == " + std::to_string(TERN_FORMAT_VERSION) + "\n";
   h += "#endif  // TERN_POLICY_" + c.name + "_HPP\n";
@@ -300,7 +339,7 @@ std::string assembly(const Artifact& a, const CompiledPolicy& c, uint64_t hash) 
   std::string s;
   s += "/* " + sym + ": the table of the ternary policy " + comment_safe(c_string(a.spec.name)) + ",\n";
   s += "   generated by tern " TERN_VERSION " (`tern compile --table-form incbin`). DO NOT EDIT.\n";
-  s += "   Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding packed2, spec hash " +
+  s += "   Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding " + table_format_name(c.format) + ", spec hash " +
        hex64(hash).substr(0, 18) + ", " + n + " bytes.\n";
   s += "   Assemble with the folder of " + c.incbin_file + " on the include path (-I DIR); the table\n";
   s += "   lands in a read-only section (flash), aligned to 16 bytes. */\n";
@@ -442,7 +481,22 @@ CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) 
   const uint64_t nodes = node_count(a.spec);
   verify(a, g, nodes, c.name);
   c.nodes = static_cast<uint32_t>(nodes);
-  c.table = encode_packed2(a.policy);
+  if (options.format == TableFormat::packed2) {
+    c.table = encode_packed2(a.policy);  // the reference path, as before
+  } else {
+    std::vector<uint8_t> masks;
+    try {
+      masks = action_masks(a.policy, a.admissible, options.lossless);
+    } catch (const std::invalid_argument& e) {
+      throw CompileError("artifact '" + a.spec.name + "': " + e.what());
+    }
+    EncodedTable t = encode_table(g, a.policy, masks, options.format);
+    c.format = t.format;
+    c.encoding = t.encoding;
+    c.exact = t.exact;
+    c.layout = t.layout;
+    c.table = std::move(t.bytes);
+  }
   c.form = resolve_table_form(options.table_form, c.table.size());
   if (c.form == TableForm::incbin) {
     c.incbin_file = options.incbin_file.empty() ? "policy_" + c.name + ".bin" : options.incbin_file;

@@ -48,7 +48,7 @@ struct ProblemSpec {
   // clamp(ceil(dt * fastest_speed / max_substep_angle), substeps_min, substeps_max).
   uint32_t substeps_min = 4;
   uint32_t substeps_max = 64;
-  double max_substep_angle = 0.15;  // [rad] travelled by the fastest joint in one sub-step
+  double max_substep_angle = 0.1;  // [rad] travelled by the fastest joint in one sub-step
 
   double gamma = 0.9;
   double epsilon = 0.001;     // stop when max |V_{k+1} - V_k| < epsilon
