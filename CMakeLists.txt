@@ -10,6 +10,18 @@ endif()
 
 option(TERN_BUILD_TESTS "Build the test suite" ON)
 option(TERN_NATIVE "Optimise the generator for this machine's CPU (-march=native)" ON)
+option(TERN_FUZZ "Build only the libFuzzer targets (clang), with ASan and UBSan" OFF)
+option(TERN_SANITIZE "Build everything with ASan and UBSan (tools/sanitize.sh)" OFF)
+
+if(TERN_FUZZ OR TERN_SANITIZE)
+  # NDEBUG: Debian's toml++ 3.3 asserts on some malformed input instead of throwing.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
+                      -DNDEBUG)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TERN_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link -Wno-pass-failed)
+endif()
 
 # The runtime: header-only, no dependencies, freestanding-clean.
 add_subdirectory(runtime)
@@ -22,6 +34,10 @@ find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_subdirectory(generator)
+if(TERN_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(firmware_sim)
 add_subdirectory(tools)
 

@@ -105,3 +105,6 @@ add_test(NAME closed_loop_firmware_symbols
 # ---- solver robustness (lead) ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
+add_test(NAME fuzz_spec_artifact_lookup_briefly
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/fuzz.sh 15 ${PROJECT_BINARY_DIR}/fuzz)
+set_tests_properties(fuzz_spec_artifact_lookup_briefly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

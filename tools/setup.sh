@@ -6,7 +6,8 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build}"
 
 packages=(g++ cmake make libeigen3-dev libzstd-dev doctest-dev libcli11-dev libtomlplusplus-dev
-          python3-matplotlib python3-numpy)
+          python3-matplotlib python3-numpy
+          clang-14 libfuzzer-14-dev libomp-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
