@@ -7,6 +7,7 @@
 #include <cstring>
 #include <vector>
 
+#include "tern/gen/compile.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
@@ -170,4 +171,39 @@ TEST_CASE("the pendulum converges and its policy uses all three actions") {
   CHECK(count[0] > 0);
   CHECK(count[1] > 0);
   CHECK(count[2] > 0);
+}
+
+TEST_CASE("nodes on the mirror seams obey u(Mx) = -u(x) and the compiler checks it") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
+  s.axes[0].min = 0.0;  // nodes on theta = 0 and 180 deg: they meet their reflections
+  s.axes[0].max = 180.0;
+  validate(s);
+  const SolveResult r = solve(s);
+  const GridSpec g = grid_of(s);
+  int pairs = 0;
+  for (uint32_t i = 0; i < grid_size(g); ++i) {
+    const int64_t m = mirror_partner(g, i);
+    if (m < 0) continue;
+    ++pairs;
+    CHECK(r.policy[static_cast<size_t>(m)] == -r.policy[i]);
+  }
+  // theta = 0 for every velocity; at 180 deg float rounding may fold the reflection
+  // back onto the node itself, which the runtime then negates on its own
+  CHECK(pairs >= 72);
+
+  Artifact a;
+  a.generator_version = "test";
+  a.spec = s;
+  a.values = r.values;
+  a.policy = r.policy;
+  CompileOptions o;
+  o.name = "seam";
+  CHECK_NOTHROW(compile_policy(a, o));
+  for (uint32_t i = 0; i < grid_size(g); ++i)
+    if (mirror_partner(g, i) > static_cast<int64_t>(i) && a.policy[i] != 0) {
+      a.policy[i] = static_cast<int8_t>(-a.policy[i]);  // now equal to its reflection's: broken
+      break;
+    }
+  CHECK_THROWS_WITH_AS(compile_policy(a, o), doctest::Contains("mirror contract"), CompileError);
 }

@@ -5,6 +5,7 @@
 // snprintf conversions of integers), so the same input gives byte-identical output.
 
 #include "tern/gen/compile.hpp"
+#include "tern/gen/solver.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -153,6 +154,15 @@ void verify(const Artifact& a, const GridSpec& g, uint64_t nodes, const std::str
     throw CompileError(who + ": the policy holds " + dec(bad) + " action(s) outside -1, 0, +1 (the first at node " +
                        dec(first) + ": " + std::to_string(static_cast<int>(a.policy[first])) +
                        "); a ternary policy cannot encode them: solve the artifact again");
+  for (uint32_t i = 0; i < nodes; ++i) {
+    const int64_t m = mirror_partner(g, i);
+    if (m >= 0 && a.policy[static_cast<size_t>(m)] != -a.policy[i])
+      throw CompileError(who + ": the policy breaks the mirror contract u(Mx) = -u(x): node " + dec(i) + " has " +
+                         std::to_string(static_cast<int>(a.policy[i])) + " and its reflection, node " +
+                         dec(static_cast<uint64_t>(m)) + ", has " +
+                         std::to_string(static_cast<int>(a.policy[static_cast<size_t>(m)])) +
+                         "; the lookup would steer differently on either side of the seam: solve it again");
+  }
   const float torque = static_cast<float>(a.spec.torque);
   if (!(std::isfinite(torque) && torque > 0.0f))
     throw CompileError(who + ": torque " + num(a.spec.torque) + " is not a positive finite float; fix the spec");

@@ -246,6 +246,17 @@ void node_state(const GridSpec& g, uint32_t node, float* x) {
   }
 }
 
+int64_t mirror_partner(const GridSpec& g, uint32_t node) {
+  if (mirror_axis(g) < 0) return -1;
+  float x[kMaxAxes] = {0, 0, 0, 0}, y[kMaxAxes] = {0, 0, 0, 0};
+  node_state(g, node, x);
+  const float t = x[mirror_axis(g)], seam = 1e-5f;
+  if (t > seam && t < kPi - seam) return -1;  // off the seams: its reflection is folded back
+  for (uint32_t d = 0; d < g.dims; ++d) y[d] = -x[d];
+  const NodeRef r = nearest_node(g, y);
+  return r.sign > 0 && r.status == Status::ok ? static_cast<int64_t>(r.index) : -1;
+}
+
 Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x) {
   Successor s{kSuccOut, {0, 0, 0, 0}};
   const Folded f = fold(g, x);
@@ -645,6 +656,25 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     }
   }
   omp_set_num_threads(saved_threads);
+  if (!r.interrupted) {
+    // Nodes on the seams (theta1 = 0 or pi) meet their reflections inside the stored
+    // half; float rounding may split near-ties differently on the two, so the first
+    // of each pair decides for both and a node that is its own mirror takes 0.
+    for (uint32_t i = 0; i < n; ++i) {
+      const int64_t m = mirror_partner(g, i);
+      if (m < 0 || m < static_cast<int64_t>(i)) continue;
+      const size_t j = static_cast<size_t>(m);
+      if (j == i) {
+        r.policy[i] = 0;
+        r.admissible[i] |= kAdmitZero;
+      } else {
+        r.policy[j] = static_cast<int8_t>(-r.policy[i]);
+        const uint8_t b = r.admissible[i];
+        r.admissible[j] = static_cast<uint8_t>((b & kAdmitZero) | ((b & kAdmitNeg) ? kAdmitPos : 0) |
+                                               ((b & kAdmitPos) ? kAdmitNeg : 0));
+      }
+    }
+  }
   if (r.interrupted) {
     r.total_seconds = since(t0);
     return r;

@@ -61,9 +61,11 @@ std::optional<TableFormat> parse_table_format(std::string_view text);
 std::vector<TableFormat> concrete_table_formats();                // every format but auto
 Encoding encoding_of(TableFormat f);                              // automatic: throws std::invalid_argument
 
-// Per node, the actions an encoder may store (kAdmit* bits). The artifact's admissible
-// sets (each must hold the policy's own action: std::invalid_argument otherwise), or,
-// when `admissible` is empty or `lossless` is set, just the policy's action.
+// Per node, the actions an encoder may store (kAdmit* bits): the artifact's admissible
+// sets (std::invalid_argument for an empty one), or, when `admissible` is empty or
+// `lossless` is set, just the policy's action. An admissible set need not hold the
+// policy's action: on an exact tie of -torque and +torque the solver's greedy rule
+// picks 0 (mirror symmetry), admissible or not.
 std::vector<uint8_t> action_masks(const std::vector<int8_t>& policy, const std::vector<uint8_t>& admissible,
                                   bool lossless);
 

@@ -77,6 +77,11 @@ struct SparseTransitions {
 std::vector<float> sample_offsets(uint32_t dims, uint32_t k);
 
 
+// The stored node that node's reflection Mx lands on without being folded back, or
+// -1. Only nodes on theta1 = 0 or pi (grids with nodes there) have one; the mirror
+// contract then requires policy[partner] = -policy[node] (a self-mirror node: 0).
+int64_t mirror_partner(const GridSpec& g, uint32_t node);
+
 // Node coordinates (radians, rad/s) of a flat node index.
 void node_state(const GridSpec& g, uint32_t node, float* x);
 

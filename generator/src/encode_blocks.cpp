@@ -1,0 +1,402 @@
+// The blocks encoder: a multi-level block dictionary (a DAG over the 4-D grid) with
+// determinisation by admissible sets. The layout is documented in tern/formats.hpp.
+//
+// Bottom-up, level by level (the leaf level first):
+//   - a box whose nodes (or sub-boxes) share an admissible action is uniform: it is
+//     not stored, its parent holds the code directly (the set of actions it could
+//     take, the AND of its masks, stays open until the parent is stored);
+//   - any other box becomes a record: every still-open entry takes the action most of
+//     the record's open entries admit (ties: 0, +1, -1), which makes records repeat;
+//   - identical records are stored once (hash-consing), numbered in scan order.
+// Everything is a pure function of the masks and the shape: same input, same bytes.
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "tern/formats.hpp"
+#include "tern/gen/compile.hpp"
+
+namespace tern::gen {
+namespace {
+
+// Code c (0: action 0, 1: +1, 2: -1) <-> admissible bit.
+constexpr uint8_t kCodeBit[3] = {kAdmitZero, kAdmitPos, kAdmitNeg};
+constexpr uint32_t kRef = 8;  // items >= kRef are record ids + kRef; below: an open mask 1..7
+
+uint32_t bits_for(uint64_t max_value) {  // bits to hold 0..max_value
+  uint32_t b = 0;
+  while (b < 64 && (max_value >> b) != 0) ++b;
+  return b;
+}
+
+struct Geometry {
+  uint32_t dims = 0;
+  uint32_t count[kMaxAxes] = {1, 1, 1, 1};
+  uint32_t total[kMaxAxes] = {0, 0, 0, 0};  // B_d
+  uint32_t levels = 0;
+  uint32_t s[fmt::kBlocksMaxLevels][kMaxAxes] = {};
+  uint32_t below[fmt::kBlocksMaxLevels + 1][kMaxAxes] = {};  // bits covered by a level-l box
+  uint32_t boxes[fmt::kBlocksMaxLevels][kMaxAxes] = {};      // level-l boxes per axis over the grid
+};
+
+Geometry geometry(const GridSpec& g, const BlocksShape& shape) {
+  Geometry G;
+  G.dims = g.dims;
+  G.levels = shape.levels;
+  if (g.dims < 1 || g.dims > static_cast<uint32_t>(kMaxAxes))
+    throw std::invalid_argument("encode_blocks: the grid has " + std::to_string(g.dims) + " axes");
+  if (shape.levels < 1 || shape.levels > fmt::kBlocksMaxLevels)
+    throw std::invalid_argument("encode_blocks: " + std::to_string(shape.levels) + " levels (1 to 16)");
+  for (uint32_t d = 0; d < g.dims; ++d) G.count[d] = g.axis[d].count;
+  for (uint32_t l = 0; l < shape.levels; ++l) {
+    uint32_t fan = 0;
+    for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) {
+      G.s[l][d] = shape.shift[l][d];
+      if (d >= g.dims && G.s[l][d] != 0) throw std::invalid_argument("encode_blocks: a shift on an unused axis");
+      fan += G.s[l][d];
+    }
+    if (fan > fmt::kBlocksMaxFanoutBits) throw std::invalid_argument("encode_blocks: a level of more than 2^24 entries");
+  }
+  for (uint32_t l = shape.levels; l-- > 0;)
+    for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) G.below[l][d] = G.below[l + 1][d] + G.s[l][d];
+  for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) {
+    G.total[d] = G.below[0][d];
+    if (G.total[d] > fmt::kBlocksMaxAxisBits || ((uint64_t{G.count[d]} - 1) >> G.total[d]) != 0)
+      throw std::invalid_argument("encode_blocks: axis " + std::to_string(d) + " of " + std::to_string(G.count[d]) +
+                                  " nodes does not fit " + std::to_string(G.total[d]) + " bits (at most 15)");
+    for (uint32_t l = 0; l < shape.levels; ++l)
+      G.boxes[l][d] = static_cast<uint32_t>((uint64_t{G.count[d]} + (uint64_t{1} << G.below[l][d]) - 1) >> G.below[l][d]);
+  }
+  return G;
+}
+
+// Distinct records of one level: entries are codes 0..2 or 3 + record of the next level.
+struct Dictionary {
+  uint32_t fan = 0;
+  std::vector<uint32_t> entries;  // records * fan
+  std::unordered_map<uint64_t, uint32_t> head;
+  std::vector<uint32_t> next;     // chain of records with the same hash
+  uint32_t records = 0;
+
+  // Records grouped by their skeleton: where their entries point to records of the
+  // next level, and which (entries holding codes 0..2 are "open" in the skeleton).
+  std::unordered_map<uint64_t, std::vector<uint32_t>> groups;
+
+  static uint64_t mix(uint64_t h, uint64_t v) { return h ^ (v + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2)); }
+
+  // A record that agrees with `in` (items: open masks < kRef, or refs): the same refs
+  // at the same entries, and at every open entry a code the mask admits. The first
+  // such record in creation order, or UINT32_MAX. Scans at most kMaxScan records.
+  static constexpr size_t kMaxScan = 4096;
+  uint32_t find_compatible(const uint32_t* in, uint64_t skeleton) const {
+    auto it = groups.find(skeleton);
+    if (it == groups.end()) return UINT32_MAX;
+    size_t scanned = 0;
+    for (uint32_t r : it->second) {
+      if (++scanned > kMaxScan) break;
+      const uint32_t* e = &entries[size_t{r} * fan];
+      bool ok = true;
+      for (uint32_t k = 0; k < fan && ok; ++k) {
+        if (in[k] >= kRef) ok = e[k] == in[k] - kRef + 3;
+        else ok = e[k] < 3 && (in[k] & kCodeBit[e[k]]) != 0;
+      }
+      if (ok) return r;
+    }
+    return UINT32_MAX;
+  }
+
+  uint64_t skeleton_of(const uint32_t* in) const {
+    uint64_t h = 0x51ED270B27A7C3A5ull ^ fan;
+    for (uint32_t k = 0; k < fan; ++k) h = mix(h, in[k] >= kRef ? in[k] : 0);
+    return h;
+  }
+
+  uint32_t add(const uint32_t* in, const uint32_t* closed) {
+    const uint32_t r = find_or_add(closed);
+    if (r + 1 == records) groups[skeleton_of(in)].push_back(r);
+    return r;
+  }
+
+  uint32_t find_or_add(const uint32_t* e) {
+    uint64_t h = 0x9E3779B97F4A7C15ull ^ fan;
+    for (uint32_t k = 0; k < fan; ++k) {
+      h ^= e[k] + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+    }
+    auto it = head.find(h);
+    if (it != head.end()) {
+      for (uint32_t r = it->second; r != UINT32_MAX; r = next[r])
+        if (std::memcmp(&entries[size_t{r} * fan], e, sizeof(uint32_t) * fan) == 0) return r;
+    }
+    const uint32_t r = records++;
+    entries.insert(entries.end(), e, e + fan);
+    next.push_back(it != head.end() ? it->second : UINT32_MAX);
+    head[h] = r;
+    return r;
+  }
+};
+
+// Gives every open entry (< kRef) a code: the action most open entries admit first.
+void close_entries(const uint32_t* in, uint32_t fan, uint32_t* out) {
+  uint32_t votes[3] = {0, 0, 0};
+  for (uint32_t k = 0; k < fan; ++k)
+    if (in[k] < kRef)
+      for (int c = 0; c < 3; ++c) votes[c] += (in[k] & kCodeBit[c]) != 0;
+  int order[3] = {0, 1, 2};
+  std::stable_sort(order, order + 3, [&](int a, int b) { return votes[a] > votes[b]; });
+  for (uint32_t k = 0; k < fan; ++k) {
+    const uint32_t v = in[k];
+    if (v >= kRef) {
+      out[k] = v - kRef + 3;
+      continue;
+    }
+    uint32_t code = 0;
+    for (int c : order)
+      if (v & kCodeBit[c]) {
+        code = static_cast<uint32_t>(c);
+        break;
+      }
+    out[k] = code;
+  }
+}
+
+struct Built {
+  Geometry geo;
+  std::vector<Dictionary> dict;  // per level
+};
+
+// Level l's items from its children's (the grid's masks for the leaf level).
+std::vector<uint32_t> build_level(const Geometry& G, uint32_t l, const std::vector<uint32_t>& child, const uint32_t* cbound,
+                                  Dictionary& dict, bool force_record) {
+  const uint32_t* s = G.s[l];
+  const uint32_t fan = 1u << (s[0] + s[1] + s[2] + s[3]);
+  dict.fan = fan;
+  uint64_t cstride[kMaxAxes];
+  cstride[3] = 1;
+  for (int d = 2; d >= 0; --d) cstride[d] = cstride[d + 1] * cbound[d + 1];
+  // Per entry: its digit along each axis and its offset in the child array.
+  std::vector<uint32_t> jd(size_t{fan} * kMaxAxes);
+  std::vector<uint64_t> off(fan);
+  for (uint32_t e = 0; e < fan; ++e) {
+    uint32_t rest = e;
+    uint64_t o = 0;
+    for (int d = kMaxAxes - 1; d >= 0; --d) {
+      const uint32_t j = rest & ((1u << s[d]) - 1u);
+      rest >>= s[d];
+      jd[size_t{e} * kMaxAxes + d] = j;
+      o += j * cstride[d];
+    }
+    off[e] = o;
+  }
+  const uint32_t* nb = G.boxes[l];
+  std::vector<uint32_t> items(size_t{nb[0]} * nb[1] * nb[2] * nb[3]);
+  std::vector<uint32_t> in(fan), out(fan);
+  size_t item = 0;
+  uint32_t b[kMaxAxes];
+  for (b[0] = 0; b[0] < nb[0]; ++b[0])
+    for (b[1] = 0; b[1] < nb[1]; ++b[1])
+      for (b[2] = 0; b[2] < nb[2]; ++b[2])
+        for (b[3] = 0; b[3] < nb[3]; ++b[3]) {
+          uint64_t base = 0;
+          bool edge = false;
+          for (int d = 0; d < kMaxAxes; ++d) {
+            const uint64_t lo = uint64_t{b[d]} << s[d];
+            base += lo * cstride[d];
+            if (lo + (1u << s[d]) > cbound[d]) edge = true;
+          }
+          uint32_t all = 7;
+          bool refs = false;
+          for (uint32_t e = 0; e < fan; ++e) {
+            uint32_t v = 7;  // padding beyond the grid: any action
+            bool inside = true;
+            if (edge)
+              for (int d = 0; d < kMaxAxes; ++d)
+                if ((b[d] << s[d]) + jd[size_t{e} * kMaxAxes + d] >= cbound[d]) inside = false;
+            if (inside) v = child[base + off[e]];
+            in[e] = v;
+            if (v >= kRef) refs = true;
+            else all &= v;
+          }
+          if (!refs && all != 0 && !force_record) {
+            items[item++] = all;
+            continue;
+          }
+          const uint32_t match = dict.find_compatible(in.data(), dict.skeleton_of(in.data()));
+          if (match != UINT32_MAX) {
+            items[item++] = match + kRef;
+            continue;
+          }
+          close_entries(in.data(), fan, out.data());
+          items[item++] = dict.add(in.data(), out.data()) + kRef;
+        }
+  return items;
+}
+
+void put_bits(std::vector<uint8_t>& out, uint64_t bit, uint32_t value, uint32_t width) {
+  for (uint32_t k = 0; k < width; ++k, ++bit)
+    if ((value >> k) & 1u) out[bit >> 3] |= static_cast<uint8_t>(1u << (bit & 7u));
+}
+
+Built build(const GridSpec& g, const std::vector<uint8_t>& masks, const BlocksShape& shape) {
+  Built B;
+  B.geo = geometry(g, shape);
+  const Geometry& G = B.geo;
+  if (masks.size() != grid_size(g))
+    throw std::invalid_argument("encode_blocks: " + std::to_string(masks.size()) + " masks for " +
+                                std::to_string(grid_size(g)) + " nodes");
+  B.dict.resize(G.levels);
+  std::vector<uint32_t> items(masks.begin(), masks.end());
+  for (uint8_t m : masks)
+    if (m == 0 || m > 7) throw std::invalid_argument("encode_blocks: a node with no admissible action");
+  const uint32_t* bound = G.count;
+  for (uint32_t l = G.levels; l-- > 0;) {
+    items = build_level(G, l, items, bound, B.dict[l], l == 0);
+    bound = G.boxes[l];
+  }
+  return B;
+}
+
+uint64_t level_width(const Built& B, uint32_t l) {
+  if (l + 1 == B.geo.levels) return 2;
+  return std::max<uint32_t>(2, bits_for(uint64_t{B.dict[l + 1].records} + 2));
+}
+
+uint64_t built_bytes(const Built& B) {
+  uint64_t n = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * B.geo.levels;
+  for (uint32_t l = 0; l < B.geo.levels; ++l)
+    n += (uint64_t{B.dict[l].records} * B.dict[l].fan * level_width(B, l) + 7) / 8;
+  return n;
+}
+
+std::vector<uint8_t> serialize(const Built& B) {
+  const Geometry& G = B.geo;
+  std::vector<uint8_t> t(built_bytes(B), 0);
+  t[0] = fmt::kBlocksMagic0;
+  t[1] = fmt::kBlocksMagic1;
+  t[2] = fmt::kBlocksVersion;
+  t[3] = static_cast<uint8_t>(G.levels);
+  t[4] = static_cast<uint8_t>(G.dims);
+  t[5] = 0;
+  uint32_t total = 0;
+  for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) total |= G.total[d] << (4 * d);
+  t[6] = static_cast<uint8_t>(total);
+  t[7] = static_cast<uint8_t>(total >> 8);
+  size_t base = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * G.levels;
+  for (uint32_t l = 0; l < G.levels; ++l) {
+    const Dictionary& D = B.dict[l];
+    if (D.records >= (1u << 24)) throw std::invalid_argument("encode_blocks: a level of more than 2^24 records");
+    uint8_t* d = &t[fmt::kBlocksHeader + fmt::kBlocksLevelBytes * l];
+    uint32_t sh = 0;
+    for (uint32_t a = 0; a < static_cast<uint32_t>(kMaxAxes); ++a) sh |= G.s[l][a] << (4 * a);
+    const uint32_t width = static_cast<uint32_t>(level_width(B, l));
+    d[0] = static_cast<uint8_t>(sh);
+    d[1] = static_cast<uint8_t>(sh >> 8);
+    d[2] = static_cast<uint8_t>(width);
+    d[3] = static_cast<uint8_t>(D.records);
+    d[4] = static_cast<uint8_t>(D.records >> 8);
+    d[5] = static_cast<uint8_t>(D.records >> 16);
+    std::vector<uint8_t> level((uint64_t{D.records} * D.fan * width + 7) / 8, 0);
+    for (size_t k = 0; k < D.entries.size(); ++k) put_bits(level, k * width, D.entries[k], width);
+    std::copy(level.begin(), level.end(), t.begin() + static_cast<std::ptrdiff_t>(base));
+    base += level.size();
+  }
+  return t;
+}
+
+// Candidate shapes: a leaf block of `leaf` bits per axis, then inner levels taking
+// `step` bits each (from the axes with the most bits left; ties: the later axis),
+// then the root with the rest. Inner levels are added while they pay.
+BlocksShape make_shape(uint32_t dims, const uint32_t* total, const uint32_t* leaf, uint32_t inner, uint32_t step) {
+  BlocksShape sh;
+  uint32_t rem[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < dims; ++d) rem[d] = total[d] - leaf[d];
+  std::vector<std::vector<uint32_t>> levels;  // bottom-up
+  levels.push_back({leaf[0], leaf[1], leaf[2], leaf[3]});
+  for (uint32_t k = 0; k < inner; ++k) {
+    std::vector<uint32_t> s(kMaxAxes, 0);
+    for (uint32_t q = 0; q < step; ++q) {
+      int best = -1;
+      for (int d = static_cast<int>(dims) - 1; d >= 0; --d)
+        if (rem[d] > 0 && (best < 0 || rem[d] - s[d] > rem[best] - s[best])) best = d;
+      if (best < 0 || rem[best] - s[best] == 0) break;
+      ++s[best];
+    }
+    for (uint32_t d = 0; d < dims; ++d) rem[d] -= s[d];
+    levels.push_back(s);
+  }
+  levels.push_back({rem[0], rem[1], rem[2], rem[3]});
+  sh.levels = static_cast<uint32_t>(levels.size());
+  for (uint32_t l = 0; l < sh.levels; ++l)
+    for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d)
+      sh.shift[l][d] = static_cast<uint8_t>(levels[sh.levels - 1 - l][d]);
+  return sh;
+}
+
+}  // namespace
+
+BlocksShape blocks_shape_for_search(uint32_t dims, const uint32_t* total, const uint32_t* leaf, uint32_t inner, uint32_t step) {
+  return make_shape(dims, total, leaf, inner, step);
+}
+
+std::string describe(const BlocksShape& s, uint32_t dims) {
+  std::string out = std::to_string(s.levels) + " level" + (s.levels == 1 ? "" : "s") + ":";
+  for (uint32_t l = 0; l < s.levels; ++l) {
+    out += l ? " / " : " ";
+    for (uint32_t d = 0; d < dims; ++d) out += (d ? "x" : "") + std::to_string(1u << s.shift[l][d]);
+  }
+  return out + " (root first, leaf blocks last)";
+}
+
+std::vector<uint8_t> encode_blocks(const GridSpec& g, const std::vector<uint8_t>& masks, const BlocksShape& shape) {
+  return serialize(build(g, masks, shape));
+}
+
+std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uint8_t>& masks, bool flat,
+                                        BlocksShape* shape_out) {
+  if (g.dims < 1 || g.dims > static_cast<uint32_t>(kMaxAxes))
+    throw std::invalid_argument("encode_blocks: the grid has " + std::to_string(g.dims) + " axes");
+  uint32_t total[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < g.dims; ++d) total[d] = bits_for(uint64_t{g.axis[d].count} - 1);
+  // Leaf blocks of 2^2 .. 2^7 nodes, at most 2^2 along an axis.
+  std::vector<std::vector<uint32_t>> leaves;
+  uint32_t cap[kMaxAxes];
+  for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) cap[d] = d < g.dims ? std::min<uint32_t>(2, total[d]) : 0;
+  for (uint32_t a = 0; a <= cap[0]; ++a)
+    for (uint32_t b = 0; b <= cap[1]; ++b)
+      for (uint32_t c = 0; c <= cap[2]; ++c)
+        for (uint32_t e = 0; e <= cap[3]; ++e) {
+          const uint32_t sum = a + b + c + e;
+          uint32_t all = 0;
+          for (uint32_t d = 0; d < g.dims; ++d) all += total[d];
+          if ((sum >= 2 && sum <= 7) || sum == all) leaves.push_back({a, b, c, e});
+        }
+  std::vector<uint8_t> best;
+  BlocksShape best_shape;
+  for (const auto& leaf : leaves) {
+    for (uint32_t step = 1; step <= (flat ? 1u : 4u); ++step) {
+      for (uint32_t inner = 0; inner <= (flat ? 0u : fmt::kBlocksMaxLevels - 2); ++inner) {
+        const BlocksShape sh = make_shape(g.dims, total, leaf.data(), inner, step);
+        bool ok = true, empty_inner = false;
+        for (uint32_t l = 0; l < sh.levels; ++l) {
+          uint32_t fan = 0;
+          for (uint32_t d = 0; d < g.dims; ++d) fan += sh.shift[l][d];
+          if (fan > fmt::kBlocksMaxFanoutBits) ok = false;
+          if (fan == 0 && l > 0 && l + 1 < sh.levels) empty_inner = true;
+        }
+        if (!ok) continue;
+        if (empty_inner) break;  // no bits left for more inner levels
+        std::vector<uint8_t> t = encode_blocks(g, masks, sh);
+        if (best.empty() || t.size() < best.size()) {
+          best = std::move(t);
+          best_shape = sh;
+        }
+      }
+    }
+  }
+  if (shape_out) *shape_out = best_shape;
+  return best;
+}
+
+}  // namespace tern::gen

@@ -1,0 +1,147 @@
+// Table formats: names, admissible masks, encode_table (encode + verify through the
+// runtime's decoder) and decode_table.
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tern/gen/compile.hpp"
+#include "tern/policy.hpp"
+
+namespace tern::gen {
+
+const char* table_format_name(TableFormat f) {
+  switch (f) {
+    case TableFormat::automatic: return "auto";
+    case TableFormat::packed2: return "packed2";
+    case TableFormat::base3: return "base3";
+    case TableFormat::blocks: return "blocks";
+    case TableFormat::blocks_flat: return "blocks-flat";
+  }
+  return "unknown";
+}
+
+std::vector<TableFormat> concrete_table_formats() {
+  return {TableFormat::packed2, TableFormat::base3, TableFormat::blocks_flat, TableFormat::blocks};
+}
+
+std::optional<TableFormat> parse_table_format(std::string_view text) {
+  if (text == "auto") return TableFormat::automatic;
+  for (TableFormat f : concrete_table_formats())
+    if (text == table_format_name(f)) return f;
+  return std::nullopt;
+}
+
+Encoding encoding_of(TableFormat f) {
+  switch (f) {
+    case TableFormat::packed2: return Encoding::packed2;
+    case TableFormat::base3: return Encoding::base3;
+    case TableFormat::blocks:
+    case TableFormat::blocks_flat: return Encoding::blocks;
+    case TableFormat::automatic: break;
+  }
+  throw std::invalid_argument("encoding_of: the automatic format has no encoding of its own");
+}
+
+namespace {
+uint8_t bit_of(int8_t a) { return a > 0 ? kAdmitPos : (a < 0 ? kAdmitNeg : kAdmitZero); }
+}  // namespace
+
+std::vector<uint8_t> action_masks(const std::vector<int8_t>& policy, const std::vector<uint8_t>& admissible,
+                                  bool lossless) {
+  const bool use = !lossless && !admissible.empty();
+  if (use && admissible.size() != policy.size())
+    throw std::invalid_argument("action_masks: " + std::to_string(admissible.size()) + " admissible sets for " +
+                                std::to_string(policy.size()) + " nodes");
+  std::vector<uint8_t> m(policy.size());
+  for (size_t i = 0; i < policy.size(); ++i) {
+    const int8_t p = policy[i];
+    if (p < -1 || p > 1)
+      throw std::invalid_argument("action_masks: action " + std::to_string(static_cast<int>(p)) + " at node " +
+                                  std::to_string(i) + " is not -1, 0 or +1");
+    m[i] = bit_of(p);
+    if (use) {
+      // Not necessarily holding the policy's action: the solver's greedy rule gives 0
+      // on an exact tie of -torque and +torque, even when 0 itself is not admissible.
+      if (admissible[i] == 0 || admissible[i] > 7)
+        throw std::invalid_argument("action_masks: node " + std::to_string(i) + " has admissible bits " +
+                                    std::to_string(admissible[i]) + "; the artifact is inconsistent: solve it again");
+      m[i] = admissible[i];
+    }
+  }
+  return m;
+}
+
+std::vector<int8_t> decode_table(const GridSpec& g, Encoding e, const std::vector<uint8_t>& bytes, size_t* bad) {
+  const PolicyView v{&g, 1.0f, e, bytes.data(), static_cast<uint32_t>(bytes.size())};
+  if (bytes.empty() || check_view(v) != Status::ok)
+    throw std::invalid_argument(std::string("decode_table: the table fails check_view"));
+  const uint32_t n = grid_size(g);
+  std::vector<int8_t> out(n);
+  uint32_t idx[kMaxAxes] = {0, 0, 0, 0};
+  size_t reserved_nodes = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    bool reserved = false;
+    out[i] = detail::decode(v, i, &reserved, idx);
+    reserved_nodes += reserved;
+    for (uint32_t d = g.dims; d-- > 0;) {  // next node: last axis fastest
+      if (++idx[d] < g.axis[d].count) break;
+      idx[d] = 0;
+    }
+  }
+  if (bad) *bad = reserved_nodes;
+  return out;
+}
+
+EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, const std::vector<uint8_t>& masks,
+                          TableFormat format) {
+  if (format == TableFormat::automatic) {
+    EncodedTable best;
+    bool have = false;
+    for (TableFormat f : concrete_table_formats()) {
+      EncodedTable t = encode_table(g, policy, masks, f);
+      if (!have || t.bytes.size() < best.bytes.size()) best = std::move(t), have = true;
+    }
+    return best;
+  }
+  if (masks.size() != policy.size() || policy.size() != grid_size(g))
+    throw std::invalid_argument("encode_table: " + std::to_string(policy.size()) + " actions and " +
+                                std::to_string(masks.size()) + " masks for a grid of " + std::to_string(grid_size(g)) +
+                                " nodes");
+  EncodedTable t;
+  t.format = format;
+  t.encoding = encoding_of(format);
+  switch (format) {
+    case TableFormat::packed2:
+      t.bytes = encode_packed2(policy);
+      t.layout = "packed2: 4 nodes per byte";
+      break;
+    case TableFormat::base3:
+      t.bytes = encode_base3(policy);
+      t.layout = "base3: 5 nodes per byte";
+      break;
+    case TableFormat::blocks:
+    case TableFormat::blocks_flat: {
+      BlocksShape shape;
+      t.bytes = encode_blocks_best(g, masks, format == TableFormat::blocks_flat, &shape);
+      t.layout = std::string(table_format_name(format)) + ": " + describe(shape, g.dims);
+      break;
+    }
+    case TableFormat::automatic: break;
+  }
+  size_t bad = 0;
+  const std::vector<int8_t> back = decode_table(g, t.encoding, t.bytes, &bad);
+  if (bad) throw std::logic_error("encode_table: " + std::to_string(bad) + " nodes decode to the reserved code");
+  bool exact = true;
+  for (size_t i = 0; i < back.size(); ++i) {
+    if ((bit_of(back[i]) & masks[i]) == 0)
+      throw std::logic_error(std::string("encode_table: ") + table_format_name(format) + " decodes node " +
+                             std::to_string(i) + " to an action outside its admissible set (internal error)");
+    if (back[i] != policy[i]) exact = false;
+  }
+  if ((format == TableFormat::packed2 || format == TableFormat::base3) && !exact)
+    throw std::logic_error("encode_table: a lossless format does not decode to the policy (internal error)");
+  t.exact = exact;
+  return t;
+}
+
+}  // namespace tern::gen
