@@ -41,6 +41,25 @@ endif()
 add_subdirectory(firmware_sim)
 add_subdirectory(tools)
 
+# tern_add_policy() in this build tree, and the installed package (find_package(tern)).
+set(TERN_EXECUTABLE "$<TARGET_FILE:tern>")
+set(TERN_EXECUTABLE_TARGET tern)
+include(cmake/TernPolicy.cmake)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set_target_properties(tern_runtime PROPERTIES EXPORT_NAME runtime)
+install(TARGETS tern RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS tern_runtime EXPORT ternTargets)
+install(DIRECTORY runtime/include/tern DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT ternTargets NAMESPACE tern:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
+configure_package_config_file(cmake/ternConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake
+              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
+
 if(TERN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

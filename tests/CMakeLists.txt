@@ -108,3 +108,5 @@ add_test(NAME solve_killed_and_resumed_is_byte_identical
 add_test(NAME fuzz_spec_artifact_lookup_briefly
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/fuzz.sh 15 ${PROJECT_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_spec_artifact_lookup_briefly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+add_test(NAME install_find_package_and_tern_add_policy
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_and_use.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_and_use)

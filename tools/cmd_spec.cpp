@@ -46,6 +46,24 @@ void run_check(const std::string& path) {
               static_cast<unsigned long long>(gen::node_count(s)), hex64(gen::spec_hash(s)).c_str());
 }
 
+// The spec hash alone, for build systems that cache artifacts by it (tern_add_policy).
+void run_hash(const std::string& path, const std::string& preset_name) {
+  if (path.empty() == preset_name.empty()) throw CommandError{kUsage, "give a spec FILE or --preset NAME"};
+  gen::ProblemSpec s;
+  if (!preset_name.empty()) {
+    s = gen::preset(preset_name);
+  } else {
+    try {
+      s = gen::load_spec_file(path);
+    } catch (const gen::SpecError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      throw CommandError{kIoError, e.what()};
+    }
+  }
+  std::printf("%s\n", hex64(gen::spec_hash(s)).c_str());
+}
+
 const Registrar registrar(10, [](CLI::App& app) {
   CLI::App* spec = app.add_subcommand("spec", "Problem specs: list the presets, print one as TOML, check a file");
   spec->require_subcommand(1);
@@ -63,6 +81,13 @@ const Registrar registrar(10, [](CLI::App& app) {
   CLI::App* check = spec->add_subcommand("check", "Parse and validate a spec file without solving it");
   check->add_option("FILE", *file, "Spec file (TOML)")->required();
   check->callback([file] { run_check(*file); });
+
+  auto hash_file = std::make_shared<std::string>();
+  auto hash_preset = std::make_shared<std::string>();
+  CLI::App* hash = spec->add_subcommand("hash", "Print the spec hash (hex) of a spec file or a preset");
+  hash->add_option("FILE", *hash_file, "Spec file (TOML)");
+  hash->add_option("--preset", *hash_preset, "Preset name");
+  hash->callback([hash_file, hash_preset] { run_hash(*hash_file, *hash_preset); });
 });
 
 }  // namespace
