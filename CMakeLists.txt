@@ -15,9 +15,15 @@ option(TERN_SANITIZE "Build everything with ASan and UBSan (tools/sanitize.sh)" 
 
 if(TERN_FUZZ OR TERN_SANITIZE)
   # NDEBUG: Debian's toml++ 3.3 asserts on some malformed input instead of throwing.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g
-                      -DNDEBUG)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow: the runtime's float -> int conversions on huge inputs.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g -DNDEBUG)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC's null checks make address comparisons non-constant, which breaks the generated
+    # headers' static_asserts; ASan still catches null dereferences.
+    add_compile_options(-fno-sanitize=null,nonnull-attribute,returns-nonnull-attribute)
+  endif()
 endif()
 if(TERN_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link -Wno-pass-failed)

@@ -1,5 +1,7 @@
 // tern solve: spec -> value iteration -> .tern artifact.
+#include <omp.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -9,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <optional>
+#include <string>
 
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
@@ -19,7 +22,7 @@ namespace tern::cli {
 namespace {
 
 struct SolveArgs {
-  std::string preset, spec_file, output, log_file, npy;
+  std::string preset, spec_file, output, log_file, npy, json;
   int threads = 0;
   double max_memory_gb = 0;
   double checkpoint_seconds = 60;
@@ -162,6 +165,38 @@ void run(const SolveArgs& args) {
   }
   const auto& st = r.transition_stats;
   const double sweep_total = r.total_seconds - st.seconds;
+  if (!args.json.empty()) {  // the summary, machine-readable (read by `tern bench`)
+    struct rusage ru {};
+    getrusage(RUSAGE_SELF, &ru);
+    std::string name;  // JSON string escapes for the free-text spec name
+    for (const char ch : spec.name) {
+      char e[8];
+      std::snprintf(e, sizeof e, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(ch)));
+      name += ch == '"' || ch == '\\' || static_cast<unsigned char>(ch) < 0x20 ? std::string(e) : std::string(1, ch);
+    }
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "  \"nodes\": %zu,\n  \"dynamic_nodes\": %u,\n  \"threads\": %d,\n"
+                  "  \"transitions\": %llu,\n  \"transitions_seconds\": %.6f,\n  \"sweeps\": %u,\n  \"converged\": %s,\n"
+                  "  \"sweeps_seconds\": %.6f,\n  \"updates_per_second\": %.6g,\n  \"total_seconds\": %.6f,\n"
+                  "  \"last_max_delta\": %.9g,\n  \"peak_rss_bytes\": %lld,\n  \"sweep_seconds\": [",
+                  r.values.size(), r.dynamic_nodes, args.threads > 0 ? args.threads : omp_get_max_threads(),
+                  static_cast<unsigned long long>(st.transitions), st.seconds, r.sweeps, r.converged ? "true" : "false",
+                  sweep_total, sweep_total > 0 ? static_cast<double>(st.transitions) * r.sweeps / sweep_total : 0.0,
+                  r.total_seconds, r.log.empty() ? 0.0 : static_cast<double>(r.log.back().max_delta),
+                  static_cast<long long>(ru.ru_maxrss) * 1024);
+    std::string json = "{\n  \"spec\": \"" + name + "\",\n" + buf;
+    for (size_t i = 0; i < r.sweep_seconds.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%s%.6f", i ? ", " : "", r.sweep_seconds[i]);
+      json += buf;
+    }
+    json += "]\n}\n";
+    try {
+      gen::write_file_atomic(args.json, json.data(), json.size());
+    } catch (const std::exception& e) {
+      throw CommandError{kIoError, e.what()};
+    }
+  }
   std::fprintf(stderr,
                "%s: %s %u nodes (%u swept), %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal, "
                "%.1f sub-steps per hold), "
@@ -189,6 +224,8 @@ const Registrar reg(20, [](CLI::App& app) {
   c->add_option("--checkpoint-every", args->checkpoint_seconds,
                  "Write OUTPUT.ckpt every this many seconds of sweeping (0: never; default 60)");
   c->add_flag("--resume", args->resume, "Continue from OUTPUT.ckpt (left by a killed or interrupted solve)");
+  c->add_option("--json", args->json,
+                 "Also write the summary as JSON (threads, transitions and per-sweep seconds, updates/s, peak memory)");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
   c->callback([args] { run(*args); });
 });

@@ -357,46 +357,76 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
                                         BlocksShape* shape_out) {
   if (g.dims < 1 || g.dims > static_cast<uint32_t>(kMaxAxes))
     throw std::invalid_argument("encode_blocks: the grid has " + std::to_string(g.dims) + " axes");
+  const uint32_t D = g.dims;
   uint32_t total[kMaxAxes] = {0, 0, 0, 0};
-  for (uint32_t d = 0; d < g.dims; ++d) total[d] = bits_for(uint64_t{g.axis[d].count} - 1);
-  // Leaf blocks of 2^2 .. 2^7 nodes, at most 2^2 along an axis.
-  std::vector<std::vector<uint32_t>> leaves;
-  uint32_t cap[kMaxAxes];
-  for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) cap[d] = d < g.dims ? std::min<uint32_t>(2, total[d]) : 0;
-  for (uint32_t a = 0; a <= cap[0]; ++a)
-    for (uint32_t b = 0; b <= cap[1]; ++b)
-      for (uint32_t c = 0; c <= cap[2]; ++c)
-        for (uint32_t e = 0; e <= cap[3]; ++e) {
-          const uint32_t sum = a + b + c + e;
-          uint32_t all = 0;
-          for (uint32_t d = 0; d < g.dims; ++d) all += total[d];
-          if ((sum >= 2 && sum <= 7) || sum == all) leaves.push_back({a, b, c, e});
-        }
-  std::vector<uint8_t> best;
+  uint32_t all = 0;
+  for (uint32_t d = 0; d < D; ++d) all += total[d] = bits_for(uint64_t{g.axis[d].count} - 1);
+  // Leaf blocks: a few small shapes over the last (fastest) axes, measured to be where
+  // the candidates that win lie; then inner levels of `step` bits while they pay.
+  static const uint32_t kLeaves[][kMaxAxes] = {{0, 0, 0, 1}, {0, 0, 1, 1}, {0, 0, 0, 2}, {0, 0, 1, 2},
+                                              {0, 0, 2, 2}, {0, 1, 1, 1}, {1, 1, 1, 1}, {0, 0, 2, 3}};
+  uint64_t best_bytes = UINT64_MAX;
   BlocksShape best_shape;
-  for (const auto& leaf : leaves) {
-    for (uint32_t step = 1; step <= (flat ? 1u : 4u); ++step) {
-      for (uint32_t inner = 0; inner <= (flat ? 0u : fmt::kBlocksMaxLevels - 2); ++inner) {
-        const BlocksShape sh = make_shape(g.dims, total, leaf.data(), inner, step);
-        bool ok = true, empty_inner = false;
-        for (uint32_t l = 0; l < sh.levels; ++l) {
-          uint32_t fan = 0;
-          for (uint32_t d = 0; d < g.dims; ++d) fan += sh.shift[l][d];
-          if (fan > fmt::kBlocksMaxFanoutBits) ok = false;
-          if (fan == 0 && l > 0 && l + 1 < sh.levels) empty_inner = true;
+  for (const auto& pattern : kLeaves) {
+    uint32_t leaf[kMaxAxes] = {0, 0, 0, 0};
+    uint32_t leaf_bits = 0;
+    for (uint32_t d = 0; d < D; ++d) {
+      leaf[d] = std::min(total[d], pattern[kMaxAxes - D + d]);
+      leaf_bits += leaf[d];
+    }
+    if (leaf_bits == 0 && all > 0) continue;
+    for (uint32_t step = 1; step <= (flat ? 1u : 3u); ++step) {
+      const uint32_t max_inner = flat ? 0u : fmt::kBlocksMaxLevels - 2;
+      const BlocksShape full = make_shape(D, total, leaf, max_inner, step);
+      const Geometry G = geometry(g, full);
+      // Bottom-up over `full`; after the leaf level and after each inner level, the
+      // cost of closing with a root that takes every bit left.
+      std::vector<uint32_t> items(masks.begin(), masks.end());
+      const uint32_t* bound = G.count;
+      uint64_t bytes_below = 0, prev_records = 0;
+      uint32_t rem[kMaxAxes];
+      for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) rem[d] = total[d];
+      for (uint32_t k = 0; k + 1 < full.levels; ++k) {  // k = levels built so far, minus 1
+        const uint32_t l = full.levels - 1 - k;
+        uint32_t fan_bits = 0;
+        for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) fan_bits += G.s[l][d], rem[d] -= G.s[l][d];
+        if (k > 0 && fan_bits == 0) break;
+        Dictionary dict;
+        items = build_level(G, l, items, bound, dict, false);
+        bound = G.boxes[l];
+        const uint64_t width = k == 0 ? 2 : std::max<uint32_t>(2, bits_for(prev_records + 2));
+        bytes_below += (uint64_t{dict.records} * dict.fan * width + 7) / 8;
+        prev_records = dict.records;
+        uint32_t root_bits = 0;
+        for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) root_bits += rem[d];
+        if (root_bits > fmt::kBlocksMaxFanoutBits) continue;
+        const uint64_t root_width = std::max<uint32_t>(2, bits_for(prev_records + 2));
+        const uint64_t bytes = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * (k + 2) + bytes_below +
+                               ((uint64_t{1} << root_bits) * root_width + 7) / 8;
+        if (bytes < best_bytes) {
+          best_bytes = bytes;
+          best_shape = make_shape(D, total, leaf, k, step);
         }
-        if (!ok) continue;
-        if (empty_inner) break;  // no bits left for more inner levels
-        std::vector<uint8_t> t = encode_blocks(g, masks, sh);
-        if (best.empty() || t.size() < best.size()) {
-          best = std::move(t);
-          best_shape = sh;
+        if (dict.records == 0) break;  // everything above is uniform
+      }
+      // The whole grid as one leaf record (tiny grids).
+      if (all <= 8 && step == 1) {
+        const uint64_t bytes = fmt::kBlocksMinBytes + ((uint64_t{1} << all) * 2 + 7) / 8;
+        if (bytes < best_bytes) {
+          best_bytes = bytes;
+          BlocksShape one;
+          one.levels = 1;
+          for (uint32_t d = 0; d < D; ++d) one.shift[0][d] = static_cast<uint8_t>(total[d]);
+          best_shape = one;
         }
       }
     }
   }
+  if (best_bytes == UINT64_MAX) throw std::invalid_argument("encode_blocks: no shape fits the grid");
+  std::vector<uint8_t> t = encode_blocks(g, masks, best_shape);
+  if (t.size() != best_bytes) throw std::logic_error("encode_blocks: the size estimate disagrees with the table");
   if (shape_out) *shape_out = best_shape;
-  return best;
+  return t;
 }
 
 }  // namespace tern::gen
