@@ -363,11 +363,15 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
   for (uint32_t d = 0; d < D; ++d) all += total[d] = bits_for(uint64_t{g.axis[d].count} - 1);
   // Leaf blocks: a few small shapes over the last (fastest) axes, measured to be where
   // the candidates that win lie; then inner levels of `step` bits while they pay.
-  static const uint32_t kLeaves[][kMaxAxes] = {{0, 0, 0, 1}, {0, 0, 1, 1}, {0, 0, 0, 2}, {0, 0, 1, 2},
-                                              {0, 0, 2, 2}, {0, 1, 1, 1}, {1, 1, 1, 1}, {0, 0, 2, 3}};
+  // A flat table (root index + one level of blocks) wants bigger blocks.
+  static const std::vector<std::vector<uint32_t>> kLeaves = {{0, 0, 0, 1}, {0, 0, 1, 1}, {0, 0, 0, 2}, {0, 0, 1, 2},
+                                                             {0, 0, 2, 2}, {0, 1, 1, 1}, {1, 1, 1, 1}, {0, 0, 2, 3}};
+  static const std::vector<std::vector<uint32_t>> kFlatLeaves = {
+      {0, 0, 2, 2}, {0, 1, 2, 2}, {1, 1, 2, 2}, {1, 2, 2, 2}, {2, 2, 2, 2}, {1, 1, 1, 2},
+      {0, 0, 2, 3}, {0, 1, 2, 3}, {1, 1, 2, 3}, {1, 2, 2, 3}, {0, 1, 1, 2}, {2, 2, 2, 3}};
   uint64_t best_bytes = UINT64_MAX;
   BlocksShape best_shape;
-  for (const auto& pattern : kLeaves) {
+  for (const auto& pattern : flat ? kFlatLeaves : kLeaves) {
     uint32_t leaf[kMaxAxes] = {0, 0, 0, 0};
     uint32_t leaf_bits = 0;
     for (uint32_t d = 0; d < D; ++d) {
