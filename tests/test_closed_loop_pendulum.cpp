@@ -217,3 +217,23 @@ TEST_CASE("the metrics follow their definitions on recorded trajectories") {
     }
   }
 }
+
+TEST_CASE("disturbances and model error are seeded, and strong ones defeat the controller") {
+  const gen::ProblemSpec& spec = fixture().spec;
+  const fw::PolicyImage image = fw::make_policy_image(spec, fixture().policy);
+  fw::Simulator sim(spec);
+  fw::SimSettings s = fw::default_settings(spec);
+  s.trials = 60;
+  s.seed = 11;
+  const double clean = sim.run(image.view(), s).summary.success_rate();
+  s.param_error = 0.05;
+  s.disturbance_rate = 0.5;
+  s.disturbance_torque = 1.0;
+  const fw::RunResult mild = sim.run(image.view(), s), again = sim.run(image.view(), s);
+  for (size_t i = 0; i < mild.trials.size(); ++i) CHECK(fw::same_outcome(mild.trials[i], again.trials[i]));
+  MESSAGE("pendulum, 60 trials: clean " << clean << ", 5% model error + 1 N m pulses " << mild.summary.success_rate());
+  CHECK(mild.summary.success_rate() >= 0.9);
+  s.disturbance_rate = 20;  // a 20 N m pulse train: four times the motor's torque
+  s.disturbance_torque = 20;
+  CHECK(sim.run(image.view(), s).summary.success_rate() < 0.5);
+}

@@ -112,3 +112,27 @@ TEST_CASE("the float hold integrator matches a 2000-step double RK4 to a small f
   CHECK(mean < 0.01);
   CHECK(p99 < 0.1);
 }
+
+TEST_CASE("work done by constant joint torques equals the energy gained (both acrobot joints)") {
+  // dE/dt = e1 * q1' + u * q2', so with constant torques E(T) - E(0) = e1 dq1 + u dq2.
+  const auto plant = make_plant(preset("acrobot"));
+  const double e1 = 1.5, u = -2.0, h = 1e-4;
+  double x[4] = {0.7, -0.4, 0.3, 1.1};
+  const double e0 = plant->energy(x), q1 = x[0], q2 = x[1];
+  for (int s = 0; s < 20000; ++s) {  // 2 s of RK4 with both torques held
+    double k1[4], k2[4], k3[4], k4[4], y[4];
+    plant->deriv_disturbed(x, u, e1, k1);
+    for (int d = 0; d < 4; ++d) y[d] = x[d] + 0.5 * h * k1[d];
+    plant->deriv_disturbed(y, u, e1, k2);
+    for (int d = 0; d < 4; ++d) y[d] = x[d] + 0.5 * h * k2[d];
+    plant->deriv_disturbed(y, u, e1, k3);
+    for (int d = 0; d < 4; ++d) y[d] = x[d] + h * k3[d];
+    plant->deriv_disturbed(y, u, e1, k4);
+    for (int d = 0; d < 4; ++d) x[d] += h / 6 * (k1[d] + 2 * k2[d] + 2 * k3[d] + k4[d]);
+  }
+  CHECK(plant->energy(x) - e0 == doctest::Approx(e1 * (x[0] - q1) + u * (x[1] - q2)).epsilon(1e-6));
+  double a[4], b[4];
+  plant->deriv(x, u, a);
+  plant->deriv_disturbed(x, u, 0.0, b);
+  for (int d = 0; d < 4; ++d) CHECK(a[d] == b[d]);
+}

@@ -61,6 +61,10 @@ std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, do
   j += ", \"encoder_counts\": " + std::to_string(s.encoder_counts);
   j += ", \"delay_ticks\": " + std::to_string(s.delay_ticks);
   j += ", \"budget_us\": " + num9(s.budget * 1e6);
+  j += ", \"disturbance_rate_hz\": " + num9(s.disturbance_rate);
+  j += ", \"disturbance_torque_nm\": " + num9(s.disturbance_torque);
+  j += ", \"disturbance_duration_s\": " + num9(s.disturbance_duration);
+  j += ", \"param_error\": " + num9(s.param_error);
   j += ", \"hold_angle_deg\": " + num9(s.hold_angle * kDegPerRad);
   j += ", \"threads\": " + std::to_string(s.threads);
   j += ", \"initial_state\": [";
@@ -207,6 +211,10 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
   out += s.encoder_counts ? ", encoder " + std::to_string(s.encoder_counts) + " counts/rev" : ", ideal angles";
   out += "; actuation delay " + std::to_string(s.delay_ticks) + " tick(s); step budget " + fmt("%g", s.budget * 1e6) +
          " us\n";
+  if (s.disturbance_rate > 0 && s.disturbance_torque != 0)
+    out += "  disturbance: " + fmt("%g", s.disturbance_rate) + " pulses/s of +-" + fmt("%g", s.disturbance_torque) +
+           " N m for " + fmt("%g", s.disturbance_duration * 1e3) + " ms on a random joint\n";
+  if (s.param_error > 0) out += "  model error: masses and lengths within +-" + fmt("%g", s.param_error * 100) + "%\n";
   return out;
 }
 

@@ -83,15 +83,17 @@ struct HostClock {
   }
 };
 
-void rk4(const gen::Plant& p, uint32_t n, double* x, double u, double h) {
+// e1: external torque on joint 1 (0 without a disturbance there).
+void rk4(const gen::Plant& p, uint32_t n, double* x, double u, double h, double e1 = 0.0) {
   double k1[kMaxAxes], k2[kMaxAxes], k3[kMaxAxes], k4[kMaxAxes], y[kMaxAxes];
-  p.deriv(x, u, k1);
+  auto f = [&](const double* s, double* k) { e1 == 0.0 ? p.deriv(s, u, k) : p.deriv_disturbed(s, u, e1, k); };
+  f(x, k1);
   for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k1[d];
-  p.deriv(y, u, k2);
+  f(y, k2);
   for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k2[d];
-  p.deriv(y, u, k3);
+  f(y, k3);
   for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + h * k3[d];
-  p.deriv(y, u, k4);
+  f(y, k4);
   for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
 }
 
@@ -155,6 +157,12 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
     bad("noise levels must be finite and >= 0");
   if (s.delay_ticks > kMaxDelayTicks) bad("--delay-ticks must be at most " + std::to_string(kMaxDelayTicks));
   if (!(s.budget > 0)) bad("the step budget must be > 0");
+  if (!(s.disturbance_rate >= 0) || !std::isfinite(s.disturbance_rate) || s.disturbance_rate > 1e3)
+    bad("--disturbance-rate must be in [0, 1000] pulses/s");
+  if (!std::isfinite(s.disturbance_torque) || std::fabs(s.disturbance_torque) > 1e3)
+    bad("--disturbance-torque must be finite, |torque| <= 1000 N m");
+  if (!(s.disturbance_duration > 0) || s.disturbance_duration > 10) bad("--disturbance-duration must be in (0, 10] s");
+  if (!(s.param_error >= 0 && s.param_error < 0.5)) bad("--param-error must be in [0, 0.5)");
 }
 
 bool same_outcome(const TrialResult& a, const TrialResult& b) {
@@ -187,7 +195,29 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
 
   TrialResult r;
   r.trial = index;
-  Rng init(s.seed, index, 0), noise(s.seed, index, 1);
+  Rng init(s.seed, index, 0), noise(s.seed, index, 1), model(s.seed, index, 2), pulses(s.seed, index, 3);
+  // The true plant: the nominal one, or with every mass and length off by a factor.
+  std::unique_ptr<gen::Plant> perturbed;
+  if (s.param_error > 0) {
+    gen::ProblemSpec truth = spec_;
+    for (auto& [name, value] : truth.plant_params)
+      if (name != "g") value *= 1.0 + s.param_error * (2.0 * model.uniform() - 1.0);
+    perturbed = gen::make_plant(truth);
+  }
+  const gen::Plant& plant = perturbed ? *perturbed : *plant_;
+  // Disturbance pulses: (start, end, joint 1 or 2, signed torque), Poisson arrivals.
+  struct Pulse { double t0, t1; bool shoulder; double torque; };
+  std::vector<Pulse> schedule;
+  if (s.disturbance_rate > 0 && s.disturbance_torque != 0) {
+    for (double t = 0;;) {
+      t += -std::log(1.0 - pulses.uniform()) / s.disturbance_rate;
+      if (t >= s.duration) break;
+      const bool shoulder = dims == 4 ? pulses.uniform() < 0.5 : true;
+      const double sign = pulses.uniform() < 0.5 ? -1.0 : 1.0;
+      schedule.push_back(Pulse{t, t + s.disturbance_duration, shoulder, sign * s.disturbance_torque});
+    }
+  }
+  size_t next_pulse = 0;
   double x[kMaxAxes] = {0, 0, 0, 0};
   for (uint32_t d = 0; d < dims; ++d) {
     const double lo = s.init_lo[d], hi = s.init_hi[d];
@@ -212,9 +242,9 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   float y[kMaxAxes] = {0, 0, 0, 0};
 
   auto note = [&](double t, const double* xs) {
-    const bool in = plant_->in_goal(xs);
+    const bool in = plant.in_goal(xs);
     if (in && !r.success) r.success = true, r.t_goal = t, r.hold = has_hold_;
-    if (has_height_ && !r.height_only && plant_->tip_height(xs) >= height_) r.height_only = true, r.t_height = t;
+    if (has_height_ && !r.height_only && plant.tip_height(xs) >= height_) r.height_only = true, r.t_height = t;
     if (has_hold_ && r.success && std::fabs(wrap_pi(xs[0] - kPiD)) > s.hold_angle) r.hold = false;
     return in;
   };
@@ -245,18 +275,24 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     if (traj) {
       TrajectorySample ts{static_cast<double>(step) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};
       for (uint32_t d = 0; d < dims; ++d) ts.x[d] = x[d], ts.measured[d] = y[d];
-      ts.in_goal = plant_->in_goal(x);
-      ts.tip_height = plant_->tip_height(x);
+      ts.in_goal = plant.in_goal(x);
+      ts.tip_height = plant.tip_height(x);
       traj->push_back(ts);
     }
-    rk4(*plant_, dims, x, static_cast<double>(u), h);
+    // Pulses active at the start of this plant step act over the whole step.
+    double e1 = 0.0, e2 = 0.0;
+    const double t_now = static_cast<double>(step) * h;
+    while (next_pulse < schedule.size() && schedule[next_pulse].t1 <= t_now) ++next_pulse;
+    for (size_t p = next_pulse; p < schedule.size() && schedule[p].t0 <= t_now; ++p)
+      if (t_now < schedule[p].t1) (schedule[p].shoulder ? e1 : e2) += schedule[p].torque;
+    rk4(plant, dims, x, static_cast<double>(u) + e2, h, e1);
     note(static_cast<double>(step + 1) * h, x);
   }
   if (traj) {
     TrajectorySample ts{static_cast<double>(steps) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};
     for (uint32_t d = 0; d < dims; ++d) ts.x[d] = x[d], ts.measured[d] = y[d];
-    ts.in_goal = plant_->in_goal(x);
-    ts.tip_height = plant_->tip_height(x);
+    ts.in_goal = plant.in_goal(x);
+    ts.tip_height = plant.tip_height(x);
     traj->push_back(ts);
   }
   for (uint32_t d = 0; d < dims; ++d) r.x_end[d] = x[d];

@@ -26,12 +26,13 @@ struct Pendulum {
   static constexpr int kVel = Dims / 2;  // index of theta_dot
   double m, l, g, angle_tol, vel_tol;
 
+  // e1: an external torque on the (only) joint, added to the motor's.
   template <class T>
-  void deriv(const T* x, T u, T* dx) const {
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
     const T ml2 = static_cast<T>(m * l * l), mgl = static_cast<T>(m * g * l);
     for (int d = 0; d < Dims; ++d) dx[d] = T(0);
     dx[0] = x[kVel];
-    dx[kVel] = (u - mgl * sin_t(x[0])) / ml2;
+    dx[kVel] = (u + e1 - mgl * sin_t(x[0])) / ml2;
   }
   template <class T>
   bool in_goal(const T* x) const {
@@ -50,8 +51,11 @@ struct Acrobot {
   static constexpr int kDims = 4;
   double m1, l1, lc1, m2, l2, lc2, g, height, vel_tol;
 
+  // e1: an external torque on the shoulder (unactuated) joint; the elbow's external
+  // torque just adds to u. Eq. 3 is the e1 = 0 case of solving
+  //   d1 q1'' + d2 q2'' + phi1 = e1,   d2 q1'' + d22 q2'' + h2 + phi2 = u.
   template <class T>
-  void deriv(const T* x, T u, T* dx) const {
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
     const T I1 = static_cast<T>(m1 * l1 * l1 / 12.0), I2 = static_cast<T>(m2 * l2 * l2 / 12.0);
     const T a = static_cast<T>(m2 * l1 * lc2);
     T s2, c2, s1, c1, s12, c12;
@@ -66,10 +70,10 @@ struct Acrobot {
     const T phi1 = -a * x[3] * x[3] * s2 - T(2) * a * x[3] * x[2] * s2 +
                    static_cast<T>((m1 * lc1 + m2 * l1) * g) * s1 + phi2;
     const T den = static_cast<T>(m2 * lc2 * lc2) + I2 - d2 * d2 / d1;
-    const T dd2 = (u + d2 / d1 * phi1 - a * x[2] * x[2] * s2 - phi2) / den;
+    const T dd2 = (u - d2 / d1 * e1 + d2 / d1 * phi1 - a * x[2] * x[2] * s2 - phi2) / den;
     dx[0] = x[2];
     dx[1] = x[3];
-    dx[2] = -(d2 * dd2 + phi1) / d1;
+    dx[2] = (e1 - d2 * dd2 - phi1) / d1;
     dx[3] = dd2;
   }
   template <class T>
@@ -97,13 +101,13 @@ struct Integrator {
   static constexpr int kDims = Dims;
   double tol;
   template <class T>
-  void deriv(const T* x, T u, T* dx) const {
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
     if constexpr (Dims == 1) {
       (void)x;
-      dx[0] = u;
+      dx[0] = u + e1;
     } else {
       dx[0] = x[1];
-      dx[1] = u;
+      dx[1] = u + e1;
     }
   }
   template <class T>

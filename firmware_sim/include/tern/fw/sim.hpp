@@ -48,6 +48,15 @@ struct SimSettings {
   uint32_t delay_ticks = 0;       // actuation delay [control ticks]
   double budget = 100.0e-6;       // deadline for one control step's wall time [s]
   double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
+  // Disturbance: torque pulses of +-disturbance_torque [N m] lasting disturbance_duration [s],
+  // arriving as a Poisson process of disturbance_rate [1/s], each on a joint drawn at
+  // random (the acrobot's shoulder or elbow; the pendulum's joint). 0 rate: none.
+  double disturbance_rate = 0.0;
+  double disturbance_torque = 0.0;
+  double disturbance_duration = 0.05;
+  // Model error: every mass and length of the true plant is scaled by a factor drawn
+  // per trial from U[1 - param_error, 1 + param_error] (gravity is not). 0: exact model.
+  double param_error = 0.0;
   int threads = 0;                // 0: OpenMP's default
   // Initial state: axis d uniform in [init_lo[d], init_hi[d]) (constant when equal).
   double init_lo[kMaxAxes] = {0, 0, 0, 0};

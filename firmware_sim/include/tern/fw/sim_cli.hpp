@@ -24,6 +24,8 @@ struct SimCliOptions {
   int threads = 0;
   double plant_step_ms = 1.0;
   double budget_us = 100.0;
+  double disturbance_rate = 0, disturbance_torque = 0, disturbance_ms = 50;
+  double param_error_pct = 0;
 };
 
 inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
@@ -42,6 +44,15 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
   c->add_option("--delay-ticks", o.delay_ticks, "Actuation delay in control ticks (0..64)")->capture_default_str();
   c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
   c->add_option("--plant-step-ms", o.plant_step_ms, "Largest RK4 step of the plant [ms] (<= 1)")->capture_default_str();
+  c->add_option("--disturbance-rate", o.disturbance_rate,
+                 "Random torque pulses per second (Poisson), each on a random joint (0: none)")
+      ->capture_default_str();
+  c->add_option("--disturbance-torque", o.disturbance_torque, "Magnitude of each pulse [N m] (random sign)")
+      ->capture_default_str();
+  c->add_option("--disturbance-ms", o.disturbance_ms, "Duration of each pulse [ms]")->capture_default_str();
+  c->add_option("--param-error", o.param_error_pct,
+                "Masses and lengths of the true plant off by up to this many percent (drawn per trial)")
+      ->capture_default_str();
   c->add_option("--budget-us", o.budget_us, "Wall-time budget of one control step [us]: longer steps are overruns")
       ->capture_default_str();
 }
@@ -62,6 +73,10 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   s.threads = o.threads;
   s.plant_step = o.plant_step_ms * 1e-3;
   s.budget = o.budget_us * 1e-6;
+  s.disturbance_rate = o.disturbance_rate;
+  s.disturbance_torque = o.disturbance_torque;
+  s.disturbance_duration = o.disturbance_ms * 1e-3;
+  s.param_error = o.param_error_pct * 1e-2;
   return s;
 }
 

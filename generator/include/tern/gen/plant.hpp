@@ -39,6 +39,9 @@ class Plant {
 
   // Double-precision dynamics for the simulator.
   virtual void deriv(const double* x, double u, double* dx) const = 0;
+  // The same with an external torque e1 on the first joint (the acrobot's unactuated
+  // shoulder; the pendulum's only joint). A disturbance on the actuated joint adds to u.
+  virtual void deriv_disturbed(const double* x, double u, double e1, double* dx) const = 0;
   virtual bool in_goal(const double* x) const = 0;
   // Total mechanical energy (tests: conserved with zero torque).
   virtual double energy(const double* x) const = 0;

@@ -2,7 +2,7 @@
 //
 // A model type M provides:
 //   static constexpr int kDims;                  // state dimension
-//   template <class T> void deriv(const T* x, T u, T* dx) const;
+//   template <class T> void deriv(const T* x, T u, T* dx, T e1 = 0) const;  // e1: torque on joint 1
 //   template <class T> bool in_goal(const T* x) const;
 //   double energy(const double* x) const, tip_height(const double* x) const;
 // PlantModel<M> turns that into a Plant: RK4 sub-steps over a batch of states,
@@ -59,6 +59,7 @@ class PlantModel final : public Plant {
   }
 
   void deriv(const double* x, double u, double* dx) const override { m_.deriv(x, u, dx); }
+  void deriv_disturbed(const double* x, double u, double e1, double* dx) const override { m_.deriv(x, u, dx, e1); }
   bool in_goal(const double* x) const override { return m_.in_goal(x); }
   double energy(const double* x) const override { return m_.energy(x); }
   double tip_height(const double* x) const override { return m_.tip_height(x); }
