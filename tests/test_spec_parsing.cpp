@@ -226,8 +226,8 @@ const std::vector<BadCase>& bad_cases() {
 
 TEST_CASE("presets have the report's grids and validate") {
   const std::vector<std::string> names = preset_names();
-  REQUIRE(names == std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot"});
-  const uint64_t expected[] = {1296, 3359232, 30233088};
+  REQUIRE(names == std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small"});
+  const uint64_t expected[] = {1296, 3359232, 30233088, 1889568};  // acrobot-small: 16.0x fewer
   for (size_t i = 0; i < names.size(); ++i) {
     CAPTURE(names[i]);
     const ProblemSpec s = preset(names[i]);

@@ -18,12 +18,12 @@ std::string hex64(uint64_t v) {
 }
 
 void run_list() {
-  std::printf("%-12s %-10s %-22s %s\n", "preset", "plant", "grid", "nodes");
+  std::printf("%-14s %-10s %-22s %s\n", "preset", "plant", "grid", "nodes");
   for (const std::string& name : gen::preset_names()) {
     const gen::ProblemSpec s = gen::preset(name);
     std::string grid;
     for (const gen::AxisSpec& a : s.axes) grid += (grid.empty() ? "" : " x ") + std::to_string(a.count());
-    std::printf("%-12s %-10s %-22s %llu\n", name.c_str(), s.plant.c_str(), grid.c_str(),
+    std::printf("%-14s %-10s %-22s %llu\n", name.c_str(), s.plant.c_str(), grid.c_str(),
                 static_cast<unsigned long long>(gen::node_count(s)));
   }
 }

@@ -576,6 +576,15 @@ ProblemSpec make_preset(std::string_view name) {
               deg_axis("theta1_dot", AxisKind::bounded, -715, 715, 10),
               deg_axis("theta2_dot", AxisKind::bounded, -1615, 1615, 10)};
     s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
+  } else if (name == "acrobot-small") {  // 20 deg grid, 16x fewer nodes, stochastic backups
+    s.plant = "acrobot";
+    s.axes = {deg_axis("theta1", AxisKind::mirror, 10, 170, 20), deg_axis("theta2", AxisKind::periodic, 10, 350, 20),
+              deg_axis("theta1_dot", AxisKind::bounded, -710, 710, 20),
+              deg_axis("theta2_dot", AxisKind::bounded, -1610, 1610, 20)};
+    s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
+    // Chosen from the grid and samples studies (README): 400/400 at 5 and 50 Hz, where
+    // deterministic backups on this grid give 399/400 at 5 Hz.
+    s.samples_per_cell = 16;
   } else {
     throw SpecError("unknown preset '" + std::string(name) + "'; " + suggest(name, preset_names(), "presets"));
   }
@@ -689,7 +698,7 @@ ProblemSpec load_spec_file(const std::string& path) {
   return parse_spec(text, path);
 }
 
-std::vector<std::string> preset_names() { return {"pendulum", "pendulum-4d", "acrobot"}; }
+std::vector<std::string> preset_names() { return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small"}; }
 
 ProblemSpec preset(std::string_view name) {
   ProblemSpec s = make_preset(name);
