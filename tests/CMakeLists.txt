@@ -110,3 +110,29 @@ add_test(NAME fuzz_spec_artifact_lookup_briefly
 set_tests_properties(fuzz_spec_artifact_lookup_briefly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 add_test(NAME install_find_package_and_tern_add_policy
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_and_use.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_and_use)
+
+# ---- tern bench: the report's logic (owner: bench) ----
+# test_bench_report formats a fixed report, parses the tools' outputs, and runs a quick
+# bench of the pendulum through tern_bench_report with the real tern binary and lookup
+# executables (no time is asserted).
+if(TARGET test_bench_report AND TARGET tern_bench_report)
+  target_link_libraries(test_bench_report PRIVATE tern_bench_report)
+  add_dependencies(test_bench_report tern lookup_count)
+  set(TERN_BENCH_TEST_DEFS TERN_BENCH_TEST_TERN="$<TARGET_FILE:tern>"
+                           TERN_BENCH_TEST_LOOKUP_COUNT="$<TARGET_FILE:lookup_count>")
+  if(TARGET lookup_bench)
+    add_dependencies(test_bench_report lookup_bench)
+    list(APPEND TERN_BENCH_TEST_DEFS TERN_BENCH_TEST_LOOKUP_BENCH="$<TARGET_FILE:lookup_bench>")
+  endif()
+  target_compile_definitions(test_bench_report PRIVATE ${TERN_BENCH_TEST_DEFS})
+  set_tests_properties(test_bench_report PROPERTIES TIMEOUT 300)
+endif()
+# ---- end of the tern bench block ----
+
+# ---- compressed table formats (owner: compressed formats) ----
+# test_compressed_formats compiles the headers it generates in every format with the
+# compiler (firmware flags, -fsyntax-only): their static_asserts must hold.
+if(TARGET test_compressed_formats)
+  target_compile_definitions(test_compressed_formats PRIVATE TERN_CXX="${CMAKE_CXX_COMPILER}")
+endif()
+# ---- end of the compressed-formats block ----

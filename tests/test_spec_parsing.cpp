@@ -245,8 +245,9 @@ TEST_CASE("presets have the report's grids and validate") {
     CHECK(s.reward_out == -1000.0);
     CHECK(s.max_sweeps == 1000);
     CHECK(mirror_axis(g) == 0);
-    CHECK(g.axis[0].min == doctest::Approx(5.0 * M_PI / 180.0));
-    CHECK(g.axis[0].step == doctest::Approx(10.0 * M_PI / 180.0));
+    const double step_deg = names[i] == "acrobot-small" ? 20.0 : 10.0;
+    CHECK(g.axis[0].min == doctest::Approx(step_deg / 2 * M_PI / 180.0));
+    CHECK(g.axis[0].step == doctest::Approx(step_deg * M_PI / 180.0));
   }
   const ProblemSpec acro = preset("acrobot");
   CHECK(acro.goal_param("height") == 2.0);

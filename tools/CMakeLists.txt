@@ -2,3 +2,50 @@ file(GLOB TERN_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(tern ${TERN_TOOL_SOURCES})
 target_link_libraries(tern PRIVATE tern::generator tern_firmware_host CLI11::CLI11)
 target_compile_options(tern PRIVATE -Wall -Wextra)
+
+# ---- `tern bench`: the report and its lookup executables (owner: bench) ----
+# tools/bench_report.cpp holds the report's logic in a library that tern and
+# tests/test_bench_report.cpp share; it is taken out of the glob above so that it is
+# built once, with the paths `tern bench` needs at run time (compiler, size, nm,
+# valgrind, runtime headers). tools/bench/lookup_bench.cpp times lookups with Google
+# Benchmark (Debian's libbenchmark-dev; skipped when absent); tools/bench/lookup_count.cpp
+# performs exactly N lookups for callgrind. Both land beside tern, where `tern bench`
+# looks for them.
+get_target_property(TERN_BENCH_TERN_SOURCES tern SOURCES)
+list(REMOVE_ITEM TERN_BENCH_TERN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bench_report.cpp)
+set_property(TARGET tern PROPERTY SOURCES ${TERN_BENCH_TERN_SOURCES})
+find_program(TERN_BENCH_SIZE_TOOL NAMES size)
+find_program(TERN_BENCH_VALGRIND_TOOL NAMES valgrind)
+if(NOT TERN_BENCH_SIZE_TOOL)
+  set(TERN_BENCH_SIZE_TOOL size)  # a name: looked up on PATH when `tern bench` runs
+endif()
+if(NOT TERN_BENCH_VALGRIND_TOOL)
+  set(TERN_BENCH_VALGRIND_TOOL valgrind)
+endif()
+string(TOUPPER "${CMAKE_BUILD_TYPE}" TERN_BENCH_BUILD_TYPE)
+string(STRIP "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${TERN_BENCH_BUILD_TYPE}}" TERN_BENCH_FLAGS_TEXT)
+string(REGEX REPLACE "  +" " " TERN_BENCH_FLAGS_TEXT "${TERN_BENCH_FLAGS_TEXT}")
+add_library(tern_bench_report STATIC ${CMAKE_CURRENT_SOURCE_DIR}/bench_report.cpp)
+target_include_directories(tern_bench_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tern_bench_report PUBLIC tern::generator tern_firmware_host)
+target_compile_options(tern_bench_report PRIVATE -Wall -Wextra)
+target_compile_definitions(tern_bench_report PRIVATE
+  TERN_BENCH_CXX="${CMAKE_CXX_COMPILER}" TERN_BENCH_SIZE="${TERN_BENCH_SIZE_TOOL}" TERN_BENCH_NM="${CMAKE_NM}"
+  TERN_BENCH_VALGRIND="${TERN_BENCH_VALGRIND_TOOL}"
+  TERN_BENCH_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime/include" TERN_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  "TERN_BENCH_FLAGS=\"${TERN_BENCH_FLAGS_TEXT}\"")
+# tern solve --json reports the thread count (omp_get_max_threads).
+target_link_libraries(tern PRIVATE tern_bench_report OpenMP::OpenMP_CXX)
+
+add_executable(lookup_count ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_count.cpp)
+target_link_libraries(lookup_count PRIVATE tern::runtime)
+target_compile_options(lookup_count PRIVATE -Wall -Wextra)
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(lookup_bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_bench.cpp)
+  target_link_libraries(lookup_bench PRIVATE tern::generator benchmark::benchmark)
+  target_compile_options(lookup_bench PRIVATE -Wall -Wextra)
+else()
+  message(STATUS "Google Benchmark not found (libbenchmark-dev): `tern bench` will skip ns/lookup")
+endif()
+# ---- end of the `tern bench` block ----

@@ -14,6 +14,7 @@
 #include "tern/fw/sim.hpp"
 #include "tern/fw/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/compile.hpp"
 
 namespace tern::cli {
 namespace {
@@ -22,6 +23,8 @@ struct SimArgs {
   std::string artifact, json, csv, trajectory_csv;
   std::optional<uint32_t> trajectory;
   fw::SimCliOptions sim;
+  std::string format;  // --format: run over this encoding of the policy (tern compile --format)
+  bool lossless = false;
   bool compare = false;
   bool quiet = false;
   std::optional<double> require_success;
@@ -54,7 +57,22 @@ void run(const SimArgs& args) {
   } catch (const std::exception& e) {
     throw CommandError{kBadInput, args.artifact + ": " + e.what()};
   }
-  const PolicyView view = image.view();
+  PolicyView view = image.view();
+  gen::EncodedTable encoded;  // --format: the bytes `tern compile --format F` would write, viewed in memory
+  if (!args.format.empty()) {
+    const std::optional<gen::TableFormat> f = gen::parse_table_format(args.format);
+    if (!f) throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto"};
+    try {
+      encoded = gen::encode_table(image.grid, a.policy, gen::action_masks(a.policy, a.admissible, args.lossless), *f);
+    } catch (const std::exception& e) {
+      throw CommandError{kBadInput, args.artifact + ": " + e.what()};
+    }
+    view = PolicyView{&image.grid, image.torque, encoded.encoding, encoded.bytes.data(),
+                      static_cast<uint32_t>(encoded.bytes.size())};
+    if (!args.quiet)
+      std::printf("table: %s, %zu bytes%s\n", encoded.layout.c_str(), encoded.bytes.size(),
+                  encoded.exact ? "" : " (determinised: admissible actions)");
+  }
   if (check_view(view) != Status::ok)
     throw CommandError{kBadInput, args.artifact + ": the runtime cannot use this policy's grid (check_view)"};
 
@@ -124,6 +142,9 @@ const Registrar reg(40, [](CLI::App& app) {
   fw::add_sim_options(c, args->sim);
   c->add_option("--json", args->json, "Write the metrics as JSON (success_rate, successes, trials, times, settings)");
   c->add_option("--csv", args->csv, "Write one row per trial (initial state, success, t_goal, height_only, ...)");
+  c->add_option("--format", args->format,
+                "Run over the table encoded as `tern compile --format F` would (packed2, base3, blocks, blocks-flat, auto)");
+  c->add_flag("--lossless", args->lossless, "With --format: the artifact's own actions, no admissible freedom");
   c->add_flag("--compare", args->compare, "Run nearest/vote x {policy rate, 50 Hz} and print one table");
   c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
   c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");

@@ -1,10 +1,13 @@
 // Table formats: names, admissible masks, encode_table (encode + verify through the
 // runtime's decoder) and decode_table.
+#include <zstd.h>
+
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "tern/gen/compile.hpp"
+#include "tern/gen/solver.hpp"
 #include "tern/policy.hpp"
 
 namespace tern::gen {
@@ -107,6 +110,18 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
     throw std::invalid_argument("encode_table: " + std::to_string(policy.size()) + " actions and " +
                                 std::to_string(masks.size()) + " masks for a grid of " + std::to_string(grid_size(g)) +
                                 " nodes");
+  // Seam nodes (the mirror axis at 0 or pi) come in pairs that the mirror contract
+  // ties together, u(Mx) = -u(x): they keep the policy's own actions (which the solver
+  // made agree), so that no choice among admissible actions can break the contract.
+  std::vector<uint8_t> free = masks;
+  std::vector<std::pair<uint32_t, uint32_t>> seam;
+  if (mirror_axis(g) >= 0)
+    for (uint32_t i = 0; i < grid_size(g); ++i) {
+      const int64_t m = mirror_partner(g, i);
+      if (m < 0) continue;
+      free[i] = bit_of(policy[i]);
+      seam.emplace_back(i, static_cast<uint32_t>(m));
+    }
   EncodedTable t;
   t.format = format;
   t.encoding = encoding_of(format);
@@ -122,7 +137,7 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
     case TableFormat::blocks:
     case TableFormat::blocks_flat: {
       BlocksShape shape;
-      t.bytes = encode_blocks_best(g, masks, format == TableFormat::blocks_flat, &shape);
+      t.bytes = encode_blocks_best(g, free, format == TableFormat::blocks_flat, &shape);
       t.layout = std::string(table_format_name(format)) + ": " + describe(shape, g.dims);
       break;
     }
@@ -138,10 +153,57 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
                              std::to_string(i) + " to an action outside its admissible set (internal error)");
     if (back[i] != policy[i]) exact = false;
   }
+  for (const auto& [i, m] : seam)
+    if (back[m] != -back[i])
+      throw std::logic_error("encode_table: the table breaks the mirror contract at node " + std::to_string(i) +
+                             " (internal error)");
   if ((format == TableFormat::packed2 || format == TableFormat::base3) && !exact)
     throw std::logic_error("encode_table: a lossless format does not decode to the policy (internal error)");
   t.exact = exact;
   return t;
+}
+
+size_t zstd_size(const std::vector<uint8_t>& bytes, int level) {
+  std::vector<uint8_t> out(ZSTD_compressBound(bytes.size()));
+  const size_t n = ZSTD_compress(out.data(), out.size(), bytes.data(), bytes.size(), level);
+  if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
+  return n;
+}
+
+std::vector<uint8_t> blocks_path_lengths(const GridSpec& g, const std::vector<uint8_t>& t) {
+  const uint32_t n = grid_size(g);
+  std::vector<uint8_t> depth(n, 0);
+  if (t.size() < fmt::kBlocksMinBytes) return depth;
+  const uint32_t levels = t[3], total = fmt::detail::rd16(&t[6]);
+  uint32_t idx[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t i = 0; i < n; ++i) {
+    uint32_t rem[kMaxAxes] = {total & 15u, (total >> 4) & 15u, (total >> 8) & 15u, (total >> 12) & 15u};
+    uint64_t base = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * levels;
+    uint32_t record = 0, l = 0;
+    for (; l < levels; ++l) {
+      const uint8_t* d = &t[fmt::kBlocksHeader + fmt::kBlocksLevelBytes * l];
+      const uint32_t sh = fmt::detail::rd16(d), width = d[2], records = fmt::detail::rd24(d + 3);
+      uint32_t digit = 0, fan = 0;
+      for (uint32_t a = 0; a < 4; ++a) {
+        const uint32_t s = (sh >> (4 * a)) & 15u;
+        rem[a] -= s;
+        digit = (digit << s) | ((idx[a] >> rem[a]) & ((1u << s) - 1u));
+        fan += s;
+      }
+      bool bad = false;
+      const uint32_t v = fmt::detail::read_bits(t.data(), t.size(), base, ((uint64_t{record} << fan) | digit) * width,
+                                                width, &bad);
+      if (bad || v < 3 || l + 1 == levels) break;
+      record = v - 3;
+      base += fmt::detail::level_bytes(records, fan, width);
+    }
+    depth[i] = static_cast<uint8_t>(l + 1);
+    for (uint32_t d = g.dims; d-- > 0;) {
+      if (++idx[d] < g.axis[d].count) break;
+      idx[d] = 0;
+    }
+  }
+  return depth;
 }
 
 }  // namespace tern::gen

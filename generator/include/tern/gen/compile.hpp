@@ -105,6 +105,11 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
 std::vector<int8_t> decode_table(const GridSpec& g, Encoding e, const std::vector<uint8_t>& bytes,
                                  size_t* bad = nullptr);
 
+// zstd at `level` of some bytes: a size reference without random access (`tern bench`).
+size_t zstd_size(const std::vector<uint8_t>& bytes, int level);
+// Per node, how many levels a blocks lookup reads (1 .. levels), for timing the worst case.
+std::vector<uint8_t> blocks_path_lengths(const GridSpec& g, const std::vector<uint8_t>& table);
+
 struct CompileOptions {
   // C identifier naming namespace tern_policy_<name>: a letter, then letters, digits
   // and single underscores, at most 48 characters. Empty: derived from spec.name.
