@@ -42,20 +42,21 @@ TEST_CASE("each merged row carries exactly the probability of its samples") {
   const auto plant = make_plant(s);
   const SparseTransitions t = compute_sparse_transitions(s, *plant, SolveOptions{});
   const uint32_t n = grid_size(grid_of(s));
-  REQUIRE(t.row.size() == size_t{n} * 3 + 1);
   double worst = 0;
-  for (size_t r = 0; r < size_t{n} * 3; ++r) {
-    double mass = 0;
-    for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) {
-      CHECK(t.weight[j] > 0.0f);
-      if (j > t.row[r]) CHECK(t.corner[j] > t.corner[j - 1]);  // merged: each corner once
-      mass += t.weight[j];
+  for (size_t node = 0; node < n; ++node)
+    for (int a = 0; a < 3; ++a) {
+      const SparseTransitions::Row r = t.row(node, a);
+      double mass = 0;
+      for (uint32_t j = 0; j < r.size; ++j) {
+        CHECK(r.weight[j] > 0.0f);
+        if (j > 0) CHECK(r.corner[j] > r.corner[j - 1]);  // merged: each corner once
+        mass += r.weight[j];
+      }
+      // terminal = p_goal * 1000 + p_out * (-1000) with p_goal + p_out = 1 - mass,
+      // so |terminal| <= 1000 * (1 - mass)
+      worst = std::max(worst, std::fabs(r.terminal) - 1000.0 * (1.0 - mass));
+      CHECK(mass <= 1.0 + 1e-5);
     }
-    // terminal = p_goal * 1000 + p_out * (-1000); with p_goal + p_out = 1 - mass
-    // and |terminal| <= 1000 * (1 - mass)
-    worst = std::max(worst, std::fabs(t.terminal[r]) - 1000.0 * (1.0 - mass));
-    CHECK(mass <= 1.0 + 1e-5);
-  }
   CHECK(worst < 1e-2);
 }
 

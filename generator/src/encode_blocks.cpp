@@ -258,21 +258,76 @@ Built build(const GridSpec& g, const std::vector<uint8_t>& masks, const BlocksSh
   return B;
 }
 
-uint64_t level_width(const Built& B, uint32_t l) {
-  if (l + 1 == B.geo.levels) return 2;
-  return std::max<uint32_t>(2, bits_for(uint64_t{B.dict[l + 1].records} + 2));
+// How a level is stored: plain (fixed-width entries) or tagged (2-bit tags, then the
+// record numbers of the tag-3 entries; records grouped by that count), whichever is
+// smaller. The root and the leaf level are always plain.
+struct LevelPlan {
+  bool tagged = false;
+  uint32_t width = 2;
+  std::vector<uint32_t> order;        // tagged: new position -> record
+  std::vector<uint32_t> renumber;     // tagged: record -> new position (empty: identity)
+  std::vector<uint32_t> class_start;  // tagged: first record of class c = 1..E
+  uint64_t bytes = 0;                 // descriptor + array
+};
+
+LevelPlan plan_level(const Dictionary& D, uint64_t child_records, bool leaf, bool root) {
+  LevelPlan p;
+  const uint32_t fan = D.fan;
+  p.width = leaf ? 2 : std::max<uint32_t>(2, bits_for(child_records + 2));
+  p.bytes = fmt::kBlocksLevelBytes + (uint64_t{D.records} * fan * p.width + 7) / 8;
+  if (leaf || root || fan > (1u << fmt::kBlocksMaxTaggedFanoutBits) || child_records == 0) return p;
+  const uint32_t tw = std::max<uint32_t>(1, bits_for(child_records - 1));
+  std::vector<uint32_t> refs(D.records, 0);
+  uint64_t bits = 0;
+  for (uint32_t r = 0; r < D.records; ++r) {
+    for (uint32_t k = 0; k < fan; ++k) refs[r] += D.entries[size_t{r} * fan + k] >= 3;
+    bits += 2u * fan + uint64_t{refs[r]} * tw;
+  }
+  const uint64_t tagged = fmt::kBlocksLevelBytes + 3u * fan + (bits + 7) / 8;
+  if (tagged >= p.bytes) return p;
+  p.tagged = true;
+  p.width = tw;
+  p.bytes = tagged;
+  p.order.resize(D.records);
+  for (uint32_t r = 0; r < D.records; ++r) p.order[r] = r;
+  std::stable_sort(p.order.begin(), p.order.end(), [&](uint32_t a, uint32_t b) { return refs[a] < refs[b]; });
+  p.renumber.resize(D.records);
+  for (uint32_t i = 0; i < D.records; ++i) p.renumber[p.order[i]] = i;
+  // class_start[c - 1]: the first new position whose record has at least c refs.
+  p.class_start.assign(fan, D.records);
+  for (uint32_t c = 1; c <= fan; ++c)
+    for (uint32_t i = 0; i < D.records; ++i)
+      if (refs[p.order[i]] >= c) {
+        p.class_start[c - 1] = i;
+        break;
+      }
+  return p;
 }
 
-uint64_t built_bytes(const Built& B) {
-  uint64_t n = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * B.geo.levels;
-  for (uint32_t l = 0; l < B.geo.levels; ++l)
-    n += (uint64_t{B.dict[l].records} * B.dict[l].fan * level_width(B, l) + 7) / 8;
+std::vector<LevelPlan> plan(const Built& B) {
+  const uint32_t n = B.geo.levels;
+  std::vector<LevelPlan> plans(n);
+  for (uint32_t l = n; l-- > 0;)
+    plans[l] = plan_level(B.dict[l], l + 1 < n ? B.dict[l + 1].records : 0, l + 1 == n, l == 0);
+  return plans;
+}
+
+uint64_t built_bytes(const std::vector<LevelPlan>& plans) {
+  uint64_t n = fmt::kBlocksHeader;
+  for (const LevelPlan& p : plans) n += p.bytes;
   return n;
+}
+
+void put24(uint8_t* d, uint32_t v) {
+  d[0] = static_cast<uint8_t>(v);
+  d[1] = static_cast<uint8_t>(v >> 8);
+  d[2] = static_cast<uint8_t>(v >> 16);
 }
 
 std::vector<uint8_t> serialize(const Built& B) {
   const Geometry& G = B.geo;
-  std::vector<uint8_t> t(built_bytes(B), 0);
+  const std::vector<LevelPlan> plans = plan(B);
+  std::vector<uint8_t> t(built_bytes(plans), 0);
   t[0] = fmt::kBlocksMagic0;
   t[1] = fmt::kBlocksMagic1;
   t[2] = fmt::kBlocksVersion;
@@ -283,25 +338,54 @@ std::vector<uint8_t> serialize(const Built& B) {
   for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) total |= G.total[d] << (4 * d);
   t[6] = static_cast<uint8_t>(total);
   t[7] = static_cast<uint8_t>(total >> 8);
-  size_t base = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * G.levels;
+  size_t desc = fmt::kBlocksHeader, base = fmt::kBlocksHeader;  // base: where the arrays start
+  for (uint32_t l = 0; l < G.levels; ++l) base += fmt::kBlocksLevelBytes + (plans[l].tagged ? 3u * B.dict[l].fan : 0u);
+  if (base - fmt::kBlocksHeader > 0xFFFF) throw std::invalid_argument("encode_blocks: descriptors too long");
+  t[8] = static_cast<uint8_t>(base - fmt::kBlocksHeader);
+  t[9] = static_cast<uint8_t>((base - fmt::kBlocksHeader) >> 8);
   for (uint32_t l = 0; l < G.levels; ++l) {
     const Dictionary& D = B.dict[l];
+    const LevelPlan& P = plans[l];
+    const LevelPlan* child = l + 1 < G.levels ? &plans[l + 1] : nullptr;
     if (D.records >= (1u << 24)) throw std::invalid_argument("encode_blocks: a level of more than 2^24 records");
-    uint8_t* d = &t[fmt::kBlocksHeader + fmt::kBlocksLevelBytes * l];
+    uint8_t* d = &t[desc];
     uint32_t sh = 0;
     for (uint32_t a = 0; a < static_cast<uint32_t>(kMaxAxes); ++a) sh |= G.s[l][a] << (4 * a);
-    const uint32_t width = static_cast<uint32_t>(level_width(B, l));
     d[0] = static_cast<uint8_t>(sh);
     d[1] = static_cast<uint8_t>(sh >> 8);
-    d[2] = static_cast<uint8_t>(width);
-    d[3] = static_cast<uint8_t>(D.records);
-    d[4] = static_cast<uint8_t>(D.records >> 8);
-    d[5] = static_cast<uint8_t>(D.records >> 16);
-    std::vector<uint8_t> level((uint64_t{D.records} * D.fan * width + 7) / 8, 0);
-    for (size_t k = 0; k < D.entries.size(); ++k) put_bits(level, k * width, D.entries[k], width);
+    d[2] = static_cast<uint8_t>(P.width);
+    d[3] = P.tagged ? fmt::kBlocksTagged : fmt::kBlocksPlain;
+    put24(d + 4, D.records);
+    desc += fmt::kBlocksLevelBytes;
+    auto child_id = [&](uint32_t e) {  // entry (3 + record of the next level) -> stored number
+      const uint32_t r = e - 3;
+      return child && !child->renumber.empty() ? child->renumber[r] : r;
+    };
+    std::vector<uint8_t> level(P.bytes - fmt::kBlocksLevelBytes - (P.tagged ? 3u * D.fan : 0u), 0);
+    if (!P.tagged) {
+      for (size_t k = 0; k < D.entries.size(); ++k) {
+        const uint32_t e = D.entries[k];
+        put_bits(level, k * P.width, e < 3 ? e : 3 + child_id(e), P.width);
+      }
+    } else {
+      for (uint32_t c = 0; c < D.fan; ++c) put24(&t[desc + 3 * c], P.class_start[c]);
+      desc += 3u * D.fan;
+      uint64_t bit = 0;
+      for (uint32_t r : P.order) {
+        const uint32_t* e = &D.entries[size_t{r} * D.fan];
+        for (uint32_t k = 0; k < D.fan; ++k) put_bits(level, bit + 2 * k, e[k] < 3 ? e[k] : 3, 2);
+        bit += 2u * D.fan;
+        for (uint32_t k = 0; k < D.fan; ++k)
+          if (e[k] >= 3) {
+            put_bits(level, bit, child_id(e[k]), P.width);
+            bit += P.width;
+          }
+      }
+    }
     std::copy(level.begin(), level.end(), t.begin() + static_cast<std::ptrdiff_t>(base));
     base += level.size();
   }
+  if (base != t.size()) throw std::logic_error("encode_blocks: layout size mismatch (internal error)");
   return t;
 }
 
@@ -379,7 +463,7 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
       leaf_bits += leaf[d];
     }
     if (leaf_bits == 0 && all > 0) continue;
-    for (uint32_t step = 1; step <= (flat ? 1u : 3u); ++step) {
+    for (uint32_t step = 1; step <= (flat ? 1u : 4u); ++step) {
       const uint32_t max_inner = flat ? 0u : fmt::kBlocksMaxLevels - 2;
       const BlocksShape full = make_shape(D, total, leaf, max_inner, step);
       const Geometry G = geometry(g, full);
@@ -398,14 +482,13 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
         Dictionary dict;
         items = build_level(G, l, items, bound, dict, false);
         bound = G.boxes[l];
-        const uint64_t width = k == 0 ? 2 : std::max<uint32_t>(2, bits_for(prev_records + 2));
-        bytes_below += (uint64_t{dict.records} * dict.fan * width + 7) / 8;
+        bytes_below += plan_level(dict, prev_records, k == 0, false).bytes;
         prev_records = dict.records;
         uint32_t root_bits = 0;
         for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) root_bits += rem[d];
         if (root_bits > fmt::kBlocksMaxFanoutBits) continue;
         const uint64_t root_width = std::max<uint32_t>(2, bits_for(prev_records + 2));
-        const uint64_t bytes = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * (k + 2) + bytes_below +
+        const uint64_t bytes = fmt::kBlocksHeader + fmt::kBlocksLevelBytes + bytes_below +
                                ((uint64_t{1} << root_bits) * root_width + 7) / 8;
         if (bytes < best_bytes) {
           best_bytes = bytes;

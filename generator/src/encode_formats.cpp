@@ -173,31 +173,11 @@ size_t zstd_size(const std::vector<uint8_t>& bytes, int level) {
 std::vector<uint8_t> blocks_path_lengths(const GridSpec& g, const std::vector<uint8_t>& t) {
   const uint32_t n = grid_size(g);
   std::vector<uint8_t> depth(n, 0);
-  if (t.size() < fmt::kBlocksMinBytes) return depth;
-  const uint32_t levels = t[3], total = fmt::detail::rd16(&t[6]);
   uint32_t idx[kMaxAxes] = {0, 0, 0, 0};
   for (uint32_t i = 0; i < n; ++i) {
-    uint32_t rem[kMaxAxes] = {total & 15u, (total >> 4) & 15u, (total >> 8) & 15u, (total >> 12) & 15u};
-    uint64_t base = fmt::kBlocksHeader + fmt::kBlocksLevelBytes * levels;
-    uint32_t record = 0, l = 0;
-    for (; l < levels; ++l) {
-      const uint8_t* d = &t[fmt::kBlocksHeader + fmt::kBlocksLevelBytes * l];
-      const uint32_t sh = fmt::detail::rd16(d), width = d[2], records = fmt::detail::rd24(d + 3);
-      uint32_t digit = 0, fan = 0;
-      for (uint32_t a = 0; a < 4; ++a) {
-        const uint32_t s = (sh >> (4 * a)) & 15u;
-        rem[a] -= s;
-        digit = (digit << s) | ((idx[a] >> rem[a]) & ((1u << s) - 1u));
-        fan += s;
-      }
-      bool bad = false;
-      const uint32_t v = fmt::detail::read_bits(t.data(), t.size(), base, ((uint64_t{record} << fan) | digit) * width,
-                                                width, &bad);
-      if (bad || v < 3 || l + 1 == levels) break;
-      record = v - 3;
-      base += fmt::detail::level_bytes(records, fan, width);
-    }
-    depth[i] = static_cast<uint8_t>(l + 1);
+    uint32_t levels = 0;
+    fmt::blocks_walk(t.data(), t.size(), idx, &levels);  // the runtime's own walk
+    depth[i] = static_cast<uint8_t>(levels);
     for (uint32_t d = g.dims; d-- > 0;) {
       if (++idx[d] < g.axis[d].count) break;
       idx[d] = 0;

@@ -114,10 +114,10 @@ inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v,
 // Q-values of one node from the sparse (stochastic) table.
 inline void q_sparse(const SparseTransitions& t, size_t node, const float* v, float gamma, float* q) {
   for (int a = 0; a < kActions; ++a) {
-    const size_t r = node * kActions + static_cast<size_t>(a);
+    const SparseTransitions::Row r = t.row(node, a);
     float acc = 0.0f;
-    for (uint64_t j = t.row[r]; j < t.row[r + 1]; ++j) acc += t.weight[j] * v[t.corner[j]];
-    q[a] = t.terminal[r] + gamma * acc;
+    for (uint32_t j = 0; j < r.size; ++j) acc += r.weight[j] * v[r.corner[j]];
+    q[a] = r.terminal + gamma * acc;
   }
 }
 
@@ -281,6 +281,12 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
+  if (spec.samples_per_cell > 1) {
+    // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
+    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each).
+    const uint64_t per_row = std::min<uint64_t>(uint64_t{spec.samples_per_cell} << g.dims, 40);
+    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8;
+  }
   return n * kActions * sizeof(Successor)  // transitions
          + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
          + n * (sizeof(uint32_t) + 1)      // extended index map, policy
@@ -383,11 +389,9 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
   const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
   constexpr uint32_t kBlock = 64;  // nodes per work item; rows are stitched in block order
   const uint32_t blocks = (n + kBlock - 1) / kBlock;
-  struct BlockRows {
-    std::vector<uint32_t> len, corner;
-    std::vector<float> weight, terminal;
-  };
-  std::vector<BlockRows> out(blocks);
+  SparseTransitions t;
+  t.block_nodes = kBlock;
+  t.blocks.resize(blocks);
   uint64_t goal = 0, outside = 0, sub_total = 0;
   uint32_t sub_max = 0;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
@@ -413,7 +417,8 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
         }
       }
     }
-    BlockRows& br = out[static_cast<size_t>(b)];
+    SparseTransitions::Block& br = t.blocks[static_cast<size_t>(b)];
+    br.start.push_back(0);
     std::vector<HoldEnd> ends(items);
     std::vector<float> fin(items * kMaxAxes);
     std::vector<std::pair<uint32_t, float>> entries;
@@ -467,48 +472,23 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
         }
         std::sort(entries.begin(), entries.end(),
                   [](const auto& x, const auto& y) { return x.first < y.first; });
-        uint32_t len = 0;
+        const size_t row_start = br.corner.size();
         for (size_t j = 0; j < entries.size(); ++j) {
-          if (len > 0 && br.corner.back() == entries[j].first) {
+          if (br.corner.size() > row_start && br.corner.back() == entries[j].first) {
             br.weight.back() += entries[j].second;
           } else {
             br.corner.push_back(entries[j].first);
             br.weight.push_back(entries[j].second);
-            ++len;
           }
         }
-        br.len.push_back(len);
+        br.start.push_back(static_cast<uint32_t>(br.corner.size()));
         br.terminal.push_back(terminal);
       }
     }
+    // push_back leaves up to 2x capacity: trim what the block keeps for the solve.
+    br.corner.shrink_to_fit();
+    br.weight.shrink_to_fit();
   }
-  // Stitch the blocks' rows in node order. Each block stored its rows action-major
-  // (all nodes for action 0, then 1, then 2); the table is node-major.
-  SparseTransitions t;
-  t.row.assign(static_cast<size_t>(n) * kActions + 1, 0);
-  t.terminal.assign(static_cast<size_t>(n) * kActions, 0.0f);
-  uint64_t total = 0;
-  for (const auto& br : out) total += br.corner.size();
-  t.corner.reserve(total);
-  t.weight.reserve(total);
-  for (uint32_t b = 0; b < blocks; ++b) {
-    BlockRows& br = out[b];
-    const uint32_t first = b * kBlock, nodes_in = std::min(n, first + kBlock) - first;
-    std::vector<uint64_t> start_of(br.len.size() + 1, 0);
-    for (size_t j = 0; j < br.len.size(); ++j) start_of[j + 1] = start_of[j] + br.len[j];
-    for (uint32_t i = 0; i < nodes_in; ++i)
-      for (int a = 0; a < kActions; ++a) {
-        const size_t j = static_cast<size_t>(a) * nodes_in + i, r = static_cast<size_t>(first + i) * kActions + static_cast<size_t>(a);
-        t.row[r] = t.corner.size();
-        t.terminal[r] = br.terminal[j];
-        t.corner.insert(t.corner.end(), br.corner.begin() + static_cast<int64_t>(start_of[j]),
-                        br.corner.begin() + static_cast<int64_t>(start_of[j + 1]));
-        t.weight.insert(t.weight.end(), br.weight.begin() + static_cast<int64_t>(start_of[j]),
-                        br.weight.begin() + static_cast<int64_t>(start_of[j + 1]));
-      }
-    br = BlockRows{};  // release as we go
-  }
-  t.row.back() = t.corner.size();
   t.stats.transitions = static_cast<uint64_t>(n) * kActions * K;
   t.stats.goal = goal;
   t.stats.out = outside;
@@ -555,8 +535,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     for (int a = 0; a < kActions; ++a) {
       const size_t row = static_cast<size_t>(i) * kActions + static_cast<size_t>(a);
       if (stochastic) {
-        dynamic |= st.row[row + 1] > st.row[row];
-        q[a] = st.terminal[row];
+        const SparseTransitions::Row sr = st.row(i, a);
+        dynamic |= sr.size > 0;
+        q[a] = sr.terminal;
       } else {
         dynamic |= t.succ[row].base < kSuccGoal;
         q[a] = t.succ[row].base == kSuccGoal ? r_goal : r_out;

@@ -65,11 +65,37 @@ struct Transitions {
 // over the hold. Samples that land on the same corners have their weights merged,
 // so a (node, action) keeps one sparse row of (corner, weight) pairs whatever K is.
 struct SparseTransitions {
-  std::vector<uint64_t> row;       // [node * kActions + action] -> first entry; size n*kActions+1
-  std::vector<uint32_t> corner;    // extended value index
-  std::vector<float> weight;       // probability mass on that corner
-  std::vector<float> terminal;     // [node * kActions + action]: expected terminal reward
+  // Rows live in blocks of block_nodes consecutive nodes (each block filled by one
+  // work item and kept as it is, so no stitching copy doubles the memory); within a
+  // block, row j = action * nodes_in_block + local node.
+  struct Block {
+    std::vector<uint32_t> start;   // first entry of each row; size rows + 1
+    std::vector<uint32_t> corner;  // extended value index
+    std::vector<float> weight;     // probability mass on that corner
+    std::vector<float> terminal;   // per row: expected terminal reward
+  };
+  struct Row {
+    const uint32_t* corner;
+    const float* weight;
+    uint32_t size;
+    float terminal;
+  };
+  uint32_t block_nodes = 64;
+  std::vector<Block> blocks;
   TransitionStats stats;
+
+  Row row(size_t node, int action) const {
+    const Block& b = blocks[node / block_nodes];
+    const size_t nodes_in = b.terminal.size() / 3;
+    const size_t j = static_cast<size_t>(action) * nodes_in + node % block_nodes;
+    return Row{b.corner.data() + b.start[j], b.weight.data() + b.start[j], b.start[j + 1] - b.start[j],
+               b.terminal[j]};
+  }
+  uint64_t entries() const {
+    uint64_t e = 0;
+    for (const Block& b : blocks) e += b.corner.size();
+    return e;
+  }
 };
 
 // K sample offsets in units of one grid step, each coordinate in (-0.5, 0.5):
