@@ -53,16 +53,7 @@ void run(const CompileArgs& args) {
       throw CommandError{kUsage, std::string("--name: ") + e.what()};
     }
   }
-  gen::Artifact a;
-  try {
-    a = gen::read_artifact(args.artifact);
-  } catch (const gen::ArtifactError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const gen::SpecError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const std::exception& e) {  // the file could not be opened or read
-    throw CommandError{kIoError, e.what()};
-  }
+  const gen::Artifact a = load_artifact(args.artifact);
   gen::CompileOptions opt;
   opt.name = args.name;
   opt.table_form = *form;

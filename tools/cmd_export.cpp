@@ -75,16 +75,7 @@ std::vector<uint8_t> npy_int8(const std::vector<int8_t>& data, const std::vector
 }
 
 void run(const ExportArgs& args) {
-  gen::Artifact a;
-  try {
-    a = gen::read_artifact(args.artifact);
-  } catch (const gen::ArtifactError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const gen::SpecError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const std::exception& e) {
-    throw CommandError{kIoError, e.what()};
-  }
+  const gen::Artifact a = load_artifact(args.artifact);
   fw::PolicyImage image;
   try {
     image = fw::make_policy_image(a.spec, a.policy);

@@ -163,14 +163,7 @@ void print_json(const gen::Artifact& a, const InspectOptions& o, const Summary& 
 }
 
 void run_inspect(const InspectOptions& o) {
-  gen::Artifact a;
-  try {
-    a = gen::read_artifact(o.file);
-  } catch (const gen::ArtifactError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const std::runtime_error& e) {  // the file could not be opened or read
-    throw CommandError{kIoError, e.what()};
-  }
+  const gen::Artifact a = load_artifact(o.file);
   if (!o.values_npy.empty()) {
     // The grid descriptor's counts: read_artifact checked that they multiply to
     // the number of stored values.

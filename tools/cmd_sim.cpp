@@ -41,16 +41,7 @@ void write_text(const std::string& path, const std::string& text) {
 void run(const SimArgs& args) {
   if (args.trajectory.has_value() != !args.trajectory_csv.empty())
     throw CommandError{kUsage, "--trajectory TRIAL and --trajectory-csv FILE go together"};
-  gen::Artifact a;
-  try {
-    a = gen::read_artifact(args.artifact);
-  } catch (const gen::ArtifactError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const gen::SpecError& e) {
-    throw CommandError{kBadInput, e.what()};
-  } catch (const std::exception& e) {
-    throw CommandError{kIoError, e.what()};
-  }
+  const gen::Artifact a = load_artifact(args.artifact);
   fw::PolicyImage image;
   try {
     image = fw::make_policy_image(a.spec, a.policy);

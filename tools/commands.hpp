@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "tern/gen/artifact.hpp"
+
 namespace tern::cli {
 
 // Distinct exit codes, documented in `tern --help`.
@@ -25,6 +27,10 @@ struct CommandError {
   int code;
   std::string message;
 };
+
+// Reads an artifact for a verb: a bad artifact ends the command with kBadInput, an
+// unreadable file with kIoError, each with the reader's message.
+gen::Artifact load_artifact(const std::string& path);
 
 using Setup = std::function<void(CLI::App& app)>;
 

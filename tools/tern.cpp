@@ -14,6 +14,18 @@ std::vector<std::pair<int, Setup>>& registry() {
 
 Registrar::Registrar(int order, Setup setup) { registry().emplace_back(order, std::move(setup)); }
 
+gen::Artifact load_artifact(const std::string& path) {
+  try {
+    return gen::read_artifact(path);
+  } catch (const gen::ArtifactError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const gen::SpecError& e) {
+    throw CommandError{kBadInput, e.what()};
+  } catch (const std::exception& e) {  // the file could not be opened or read
+    throw CommandError{kIoError, e.what()};
+  }
+}
+
 }  // namespace tern::cli
 
 int main(int argc, char** argv) {
