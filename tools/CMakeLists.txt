@@ -33,6 +33,7 @@ target_compile_definitions(tern_bench_report PRIVATE
   TERN_BENCH_CXX="${CMAKE_CXX_COMPILER}" TERN_BENCH_SIZE="${TERN_BENCH_SIZE_TOOL}" TERN_BENCH_NM="${CMAKE_NM}"
   TERN_BENCH_VALGRIND="${TERN_BENCH_VALGRIND_TOOL}"
   TERN_BENCH_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime/include" TERN_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TERN_BENCH_BINARY_DIR="${PROJECT_BINARY_DIR}"
   "TERN_BENCH_FLAGS=\"${TERN_BENCH_FLAGS_TEXT}\"")
 # tern solve --json reports the thread count (omp_get_max_threads).
 target_link_libraries(tern PRIVATE tern_bench_report OpenMP::OpenMP_CXX)

@@ -1,0 +1,434 @@
+// `tern bench`'s own logic (tools/bench_report.{hpp,cpp}): the JSON reader and writer,
+// the parsers of what the measuring tools print, the report's Markdown and JSON from a
+// fixed result, quick-mode grids, embedded numbers, and a quick bench of the pendulum
+// run through every stage. Benchmarks are not tests: no time is asserted anywhere.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "bench_report.hpp"
+#include "tern/gen/compile.hpp"
+#include "tern/gen/spec.hpp"
+#include "tern/policy.hpp"
+
+using namespace tern;
+using tern::bench::Json;
+
+namespace {
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::string temp_dir() {
+  std::string p = (std::filesystem::temp_directory_path() / "tern-test-bench-XXXXXX").string();
+  REQUIRE(mkdtemp(p.data()) != nullptr);
+  return p;
+}
+
+bench::Report fixed_report() {
+  bench::Report r;
+  r.command = "build/tools/tern bench --quick";
+  r.version = "0.1.0";
+  r.commit = "abcdef123456";
+  r.date = "2026-01-02 03:04 UTC";
+  r.machine = {"Test CPU", 2, 24000000000ull, "0.50 0.40 0.30"};
+  r.compiler = "g++ 12.2.0";
+  r.flags = "(Release: -O3)";
+  r.size_compiler = "c++ -Os (host)";
+  r.quick = true;
+  r.trials = 40;
+  bench::SolveFigures s;
+  s.preset = "pendulum";
+  s.spec = "pendulum";
+  s.nodes = 1296;
+  s.dynamic_nodes = 1200;
+  s.threads = 2;
+  s.transitions = 3888;
+  s.transitions_seconds = 0.0123;
+  s.sweeps = 97;
+  s.converged = true;
+  s.sweep_seconds = {0.003, 0.001, 0.002};
+  s.sweeps_seconds = 0.006;
+  s.total_seconds = 0.0183;
+  s.updates_per_second = 2.5e8;
+  s.peak_rss_bytes = 12300000;
+  r.solves.push_back(s);
+  bench::PolicyRow p;
+  p.plant = "pendulum";
+  p.format = "packed2";
+  p.layout = "packed2: 4 nodes per byte";
+  p.nodes = 1296;
+  p.data_bytes = 324;
+  p.decoder_bytes = 410;
+  p.vote_code_bytes = 700;
+  p.ns_per_lookup = 9.87;
+  p.ns_per_lookup_vote = 31.2;
+  p.instructions_per_lookup = 61.5;
+  p.instructions_per_lookup_vote = 222.25;
+  p.success_rate = 1.0;
+  p.successes = 40;
+  p.trials = 40;
+  r.rows.push_back(p);
+  bench::PolicyRow b = p;  // a determinised table, no sizes or timings measured
+  b.format = "blocks";
+  b.layout = "blocks: 2 levels: 3x6 / 3x12 (leaf)";
+  b.exact = false;
+  b.data_bytes = 120;
+  b.decoder_bytes.reset();
+  b.vote_code_bytes.reset();
+  b.ns_per_lookup.reset();
+  b.ns_per_lookup_vote.reset();
+  b.instructions_per_lookup.reset();
+  b.instructions_per_lookup_vote.reset();
+  b.success_rate = 0.975;
+  b.successes = 39;
+  r.rows.push_back(b);
+  r.objects.push_back({"pendulum", "packed2", "array",
+                       {{".text", 0}, {".text.tern_bench_lookup", 300}, {".rodata._ZN4tern_policy6kTableE", 324},
+                        {".rodata.cst4", 8}, {".comment", 40}, {".note.GNU-stack", 0}}});
+  bench::RuntimeCode rc;
+  rc.encoding = "packed2";
+  rc.code_bytes = 900;
+  rc.symbols = {{"tern_bench_runtime_vote", 600, 'T'}, {"tern_bench_runtime_nearest", 300, 'T'}};
+  r.runtime.push_back(rc);
+  r.notes.push_back("a note");
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("JSON: values print and parse back") {
+  const std::string text =
+      R"({"a": [1, -2.5, 3e2, 12345678901], "s": "q\"uote\\ tab\t nl\n \u00e9 \ud83d\ude00", "t": true, "f": false,)"
+      R"( "n": null, "o": {"x": {}, "y": []}})";
+  const Json j = bench::parse_json(text);
+  REQUIRE(j.is_object());
+  CHECK(j.at("a").items().size() == 4);
+  CHECK(j.at("a").items()[1].as_number() == -2.5);
+  CHECK(j.at("a").items()[2].as_number() == 300);
+  CHECK(j.at("a").items()[3].as_number() == 12345678901.0);
+  CHECK(j.at("s").as_string() == "q\"uote\\ tab\t nl\n \xc3\xa9 \xf0\x9f\x98\x80");
+  CHECK(j.at("t").as_bool());
+  CHECK_FALSE(j.at("f").as_bool());
+  CHECK(j.at("n").is_null());
+  CHECK(j.at("o").at("x").members().empty());
+  CHECK(j.find("missing") == nullptr);
+  // Printing and parsing again gives the same values (numbers round-trip exactly).
+  Json k = Json::object();
+  k.set("pi", Json::number(3.141592653589793));
+  k.set("third", Json::number(1.0 / 3.0));
+  k.set("s", j.at("s"));
+  k.set("nested", j);
+  const Json back = bench::parse_json(bench::to_json_text(k));
+  CHECK(back.at("pi").as_number() == 3.141592653589793);
+  CHECK(back.at("third").as_number() == 1.0 / 3.0);
+  CHECK(back.at("s").as_string() == j.at("s").as_string());
+  CHECK(back.at("nested").at("a").items()[3].as_number() == 12345678901.0);
+}
+
+TEST_CASE("JSON: malformed text is refused with an offset") {
+  for (const char* bad : {"", "{", "[1,]", "\"abc", "tru", "{} x", "{\"a\" 1}", "[1 2]", "-", "1.", "\"\\x\""}) {
+    CAPTURE(bad);
+    CHECK_THROWS_WITH_AS(bench::parse_json(bad), doctest::Contains("offset"), std::runtime_error);
+  }
+  CHECK_THROWS_AS(bench::parse_json("[1]").at("x"), std::runtime_error);
+  CHECK_THROWS_AS(bench::parse_json("\"s\"").as_number(), std::runtime_error);
+}
+
+TEST_CASE("tern solve --json is read") {
+  const std::string text = R"({
+  "spec": "pendulum",
+  "nodes": 1296,
+  "dynamic_nodes": 1250,
+  "threads": 2,
+  "transitions": 3888,
+  "transitions_seconds": 0.012,
+  "sweeps": 4,
+  "converged": true,
+  "sweeps_seconds": 0.010,
+  "updates_per_second": 1.5552e+06,
+  "total_seconds": 0.022,
+  "last_max_delta": 0.0009,
+  "peak_rss_bytes": 10485760,
+  "sweep_seconds": [0.004, 0.001, 0.002, 0.003]
+})";
+  const bench::SolveFigures f = bench::parse_solve_json(text);
+  CHECK(f.spec == "pendulum");
+  CHECK(f.nodes == 1296);
+  CHECK(f.dynamic_nodes == 1250);
+  CHECK(f.threads == 2);
+  CHECK(f.transitions == 3888);
+  CHECK(f.sweeps == 4);
+  CHECK(f.converged);
+  CHECK(f.peak_rss_bytes == 10485760);
+  REQUIRE(f.sweep_seconds.size() == 4);
+  CHECK(f.median_sweep_seconds() == doctest::Approx(0.0025));  // median of four: the mean of the middle two
+  CHECK_THROWS_AS(bench::parse_solve_json("{\"spec\": \"x\"}"), std::runtime_error);
+}
+
+TEST_CASE("size -A, nm -S, callgrind and Google Benchmark outputs are read") {
+  const std::string size_a =
+      "policy.o  :\n"
+      "section                      size   addr\n"
+      ".text                           0      0\n"
+      ".data                           0      0\n"
+      ".bss                            0      0\n"
+      ".text.tern_bench_lookup       312      0\n"
+      ".rodata._ZN4tern6kTableE      324      0\n"
+      ".comment                       32      0\n"
+      ".note.GNU-stack                 0      0\n"
+      "Total                         668\n\n\n";
+  const std::vector<bench::Section> s = bench::parse_size_sections(size_a);
+  REQUIRE(s.size() == 7);
+  CHECK(s[3].name == ".text.tern_bench_lookup");
+  CHECK(s[3].size == 312);
+  CHECK(bench::code_bytes(s) == 312);
+  CHECK(bench::loaded_bytes(s) == 636);  // .comment and notes are not loaded
+
+  const std::string nm =
+      "0000000000000000 0000000000000010 T tern_bench_runtime_nearest\n"
+      "0000000000000000 00000000000001a0 W tern::lookup(tern::PolicyView const&, float const*, tern::LookupMode)\n"
+      "                 U memcpy\n";
+  const std::vector<bench::Symbol> sym = bench::parse_nm_sizes(nm);
+  REQUIRE(sym.size() == 2);
+  CHECK(sym[0].size == 0x1a0);  // largest first
+  CHECK(sym[0].type == 'W');
+  CHECK(sym[0].name == "tern::lookup(tern::PolicyView const&, float const*, tern::LookupMode)");
+  CHECK(sym[1].name == "tern_bench_runtime_nearest");
+
+  const std::string callgrind =
+      "==123== Callgrind, a call-graph generating cache profiler\n==123== \n==123== Events    : Ir\n"
+      "==123== Collected : 245761\n==123== \n==123== I   refs:      245,761\n";
+  CHECK(bench::parse_callgrind_collected(callgrind) == 245761u);
+  CHECK_FALSE(bench::parse_callgrind_collected("no such line").has_value());
+
+  const std::string gb = R"({
+  "context": {"num_cpus": 2, "mhz_per_cpu": 2450, "cpu_scaling_enabled": false},
+  "benchmarks": [
+    {"name": "p/packed2/nearest/min_time:0.050/repeats:3_mean", "run_name": "p/packed2/nearest/min_time:0.050/repeats:3",
+     "run_type": "aggregate", "aggregate_name": "mean", "real_time": 11.0, "cpu_time": 10.0, "time_unit": "ns"},
+    {"name": "p/packed2/nearest/min_time:0.050/repeats:3_median", "run_name": "p/packed2/nearest/min_time:0.050/repeats:3",
+     "run_type": "aggregate", "aggregate_name": "median", "real_time": 10.5, "cpu_time": 9.5, "time_unit": "ns"},
+    {"name": "p/base3/vote/min_time:0.050", "run_name": "p/base3/vote/min_time:0.050", "run_type": "iteration",
+     "real_time": 0.03, "cpu_time": 0.02, "time_unit": "us"}
+  ]
+})";
+  const std::map<std::string, double> ns = bench::parse_benchmark_json(gb);  // CPU time by default
+  REQUIRE(ns.count("p/packed2/nearest"));
+  CHECK(ns.at("p/packed2/nearest") == 9.5);  // the median, not the mean
+  REQUIRE(ns.count("p/base3/vote"));
+  CHECK(ns.at("p/base3/vote") == doctest::Approx(20.0));
+  const std::map<std::string, double> wall = bench::parse_benchmark_json(gb, "real_time");
+  CHECK(wall.at("p/packed2/nearest") == 10.5);
+  CHECK(wall.at("p/base3/vote") == doctest::Approx(30.0));
+}
+
+TEST_CASE("the report's Markdown and JSON from a fixed result") {
+  const bench::Report r = fixed_report();
+  const std::string md = bench::to_markdown(r);
+  CHECK(contains(md, "Produced by `build/tools/tern bench --quick`"));
+  CHECK(contains(md, "**quick**"));
+  CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 12.3 MB |"));
+  CHECK(contains(md, "| report's code, -O3, 1 core (acrobot) | 30,233,088 | | 1 | | 68 | 45.0 s | ~50.0 min | | |"));
+  CHECK(contains(md, "| pendulum | packed2 | 324 | 410 | 734 | 9.9 | 31.2 | 61.5 | 222.2 | 700 | 40/40 (100.0%) |"));
+  CHECK(contains(md, "| pendulum | blocks* | 120 | – | – | – | – | – | – | – | 39/40 (97.5%) |"));
+  CHECK(contains(md, "\\* the table stores"));
+  CHECK(contains(md, "- pendulum: blocks: 2 levels"));
+  CHECK(contains(md, "| pendulum | packed2 | array | 300 | 332 | 0 | 0 | 40 | 632 |"));
+  CHECK(contains(md, "| packed2 | 900 | `tern_bench_runtime_vote` 600, `tern_bench_runtime_nearest` 300 |"));
+  CHECK(contains(md, "- a note"));
+  CHECK_FALSE(contains(md, "Embedded targets"));
+
+  const Json j = bench::parse_json(bench::to_json(r));
+  CHECK(j.at("command").as_string() == r.command);
+  CHECK(j.at("quick").as_bool());
+  CHECK(j.at("machine").at("cores").as_number() == 2);
+  const Json& solve = j.at("solver").items().at(0);
+  CHECK(solve.at("nodes").as_number() == 1296);
+  CHECK(solve.at("seconds_per_sweep_median").as_number() == 0.002);
+  CHECK(solve.at("sweep_seconds").items().size() == 3);
+  CHECK(j.at("reference").at("seconds_per_sweep").as_number() == 45);
+  const auto& rows = j.at("policies").items();
+  REQUIRE(rows.size() == 2);
+  for (const char* key : {"plant", "format", "data_bytes", "decoder_bytes", "total_bytes", "ns_per_lookup",
+                          "success_rate"}) {
+    CAPTURE(key);
+    CHECK(rows[0].find(key) != nullptr);
+  }
+  CHECK(rows[0].at("total_bytes").as_number() == 734);
+  CHECK(rows[0].at("instructions_per_lookup_vote").as_number() == 222.25);
+  CHECK(rows[1].at("exact").as_bool() == false);
+  CHECK(rows[1].at("decoder_bytes").is_null());
+  CHECK(rows[1].at("total_bytes").is_null());
+  CHECK(rows[1].at("success_rate").as_number() == 0.975);
+  CHECK(j.at("objects").items().at(0).at("sections").at(".text.tern_bench_lookup").as_number() == 300);
+  CHECK(j.at("objects").items().at(0).at("loaded_bytes").as_number() == 632);
+  CHECK(j.at("runtime").items().at(0).at("symbols").items().size() == 2);
+  CHECK(j.at("embedded").is_null());
+}
+
+TEST_CASE("formatting helpers") {
+  CHECK(bench::with_commas(0) == "0");
+  CHECK(bench::with_commas(999) == "999");
+  CHECK(bench::with_commas(1000) == "1,000");
+  CHECK(bench::with_commas(30233088) == "30,233,088");
+  CHECK(bench::seconds_text(3000) == "50.0 min");
+  CHECK(bench::seconds_text(45) == "45.0 s");
+  CHECK(bench::seconds_text(1.234) == "1.23 s");
+  CHECK(bench::seconds_text(0.0123) == "12.3 ms");
+  CHECK(bench::seconds_text(0.0000456) == "45.6 µs");
+  CHECK(bench::bytes_text(1600000000) == "1.60 GB");
+  CHECK(bench::bytes_text(7558272) == "7.6 MB");
+  CHECK(bench::bytes_text(324) == "324 B");
+  CHECK(bench::median({}) == 0);
+  CHECK(bench::median({3, 1, 2}) == 2);
+}
+
+TEST_CASE("quick mode: the presets coarsened into grids the runtime accepts") {
+  for (const std::string& name : gen::preset_names()) {
+    CAPTURE(name);
+    const gen::ProblemSpec full = gen::preset(name);
+    const gen::ProblemSpec q = bench::quick_spec(full, 60000);
+    CHECK(gen::node_count(q) <= 60000);
+    CHECK_NOTHROW(gen::validate(q));
+    CHECK(q.axes.size() == full.axes.size());
+    CHECK(q.samples_per_cell == full.samples_per_cell);
+    // The runtime's own contract check (mirror layout, periodic turns, symmetric ranges).
+    const GridSpec g = gen::grid_of(q);
+    const std::vector<uint8_t> table(table_bytes_for(Encoding::packed2, grid_size(g)), 0);
+    const PolicyView v{&g, 1.0f, Encoding::packed2, table.data(), static_cast<uint32_t>(table.size())};
+    CHECK(check_view(v) == Status::ok);
+    if (gen::node_count(full) <= 60000) CHECK(q.name == full.name);  // small enough: unchanged
+  }
+  const gen::ProblemSpec acro = gen::preset("acrobot");
+  const gen::ProblemSpec x2 = bench::coarsen(acro, 2);
+  CHECK(x2.axes[0].min == 10);   // mirror: nodes at step/2 again
+  CHECK(x2.axes[0].max == 170);
+  CHECK(x2.axes[1].max == 350);  // periodic: one turn
+  CHECK(x2.axes[2].min == -x2.axes[2].max);
+  CHECK_THROWS_AS(bench::coarsen(acro, 4), gen::SpecError);  // 18 mirror nodes do not split by 4
+}
+
+TEST_CASE("embedded numbers: JSON rows and @result lines") {
+  const Json rows = bench::parse_json(
+      R"({"title": "Cortex-M images", "rows": [{"target": "cortex-m4", "flash_bytes": 9000, "ram_bytes": 512},)"
+      R"( {"target": "cortex-m0plus", "flash_bytes": 8800, "instructions_per_lookup": 95.5}]})");
+  const std::string md = bench::embedded_markdown(rows);
+  CHECK(contains(md, "**Cortex-M images**"));
+  CHECK(contains(md, "| target | flash_bytes | ram_bytes | instructions_per_lookup |"));
+  CHECK(contains(md, "| cortex-m4 | 9,000 | 512 |  |"));
+  CHECK(contains(md, "| cortex-m0plus | 8,800 |  | 95.5 |"));
+  CHECK(bench::embedded_markdown(Json()).empty());
+  CHECK(bench::embedded_markdown(bench::parse_json("{\"rows\": []}")).empty());
+
+  const std::string results =  // tools/embedded.sh's records; "@result " as the images print them
+      "some log line with = in it\n"
+      "size board=mps2-an386 cpu=cortex-m4 flash=9120 ram=600\n"
+      "trials board=mps2-an386 policy=pendulum agree=400 trials=400\n"
+      "@result size board=microbit cpu=cortex-m0 flash=8900 ram=580\n"
+      "== results: out/results.txt\n";
+  const Json parsed = bench::parse_result_lines(results);
+  const auto& tables = parsed.at("tables").items();
+  REQUIRE(tables.size() == 2);
+  CHECK(tables[0].at("title").as_string() == "size");
+  CHECK(tables[0].at("rows").items().size() == 2);
+  CHECK(tables[0].at("rows").items()[1].at("flash").as_number() == 8900);
+  CHECK(tables[0].at("rows").items()[1].at("cpu").as_string() == "cortex-m0");
+  const std::string md2 = bench::embedded_markdown(parsed);
+  CHECK(contains(md2, "| board | cpu | flash | ram |"));
+  CHECK(contains(md2, "| mps2-an386 | pendulum | 400 | 400 |"));
+
+  // A folder: bench.json first, else results.txt; nothing there: null.
+  const std::string dir = temp_dir();
+  std::string source = "x";
+  CHECK(bench::read_embedded(dir, &source).is_null());
+  CHECK(source.empty());
+  std::ofstream(dir + "/results.txt") << results;
+  CHECK(bench::read_embedded(dir, &source).at("tables").items().size() == 2);
+  CHECK(source == dir + "/results.txt");
+  std::ofstream(dir + "/bench.json") << R"([{"a": 1}])";
+  CHECK(bench::read_embedded(dir, &source).is_array());
+  CHECK(source == dir + "/bench.json");
+  std::filesystem::remove_all(dir);
+}
+
+#ifdef TERN_BENCH_TEST_TERN
+TEST_CASE("a quick bench of the pendulum runs through every stage") {
+  bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
+#ifdef TERN_BENCH_TEST_LOOKUP_BENCH
+  o.lookup_bench = TERN_BENCH_TEST_LOOKUP_BENCH;
+#endif
+  o.lookup_count = TERN_BENCH_TEST_LOOKUP_COUNT;
+  o.quick = true;
+  o.presets = {"pendulum"};
+  o.trials = 8;
+  o.min_time = 0.01;
+  o.repetitions = 1;
+  o.threads = 1;
+  o.embedded.clear();
+  o.command = "test_bench_report";
+  const bench::Report r = bench::run(o);
+
+  REQUIRE(r.solves.size() == 1);
+  const bench::SolveFigures& s = r.solves[0];
+  CHECK(s.preset == "pendulum");
+  CHECK(s.nodes == 1296);
+  CHECK(s.threads == 1);
+  CHECK(s.converged);
+  CHECK(s.sweeps > 0);
+  CHECK(s.sweep_seconds.size() == s.sweeps);
+  CHECK(s.peak_rss_bytes > 0);
+
+  const std::vector<gen::TableFormat> formats = gen::concrete_table_formats();
+  REQUIRE(r.rows.size() == formats.size());  // one row per format tern compile offers
+  const bool valgrind = std::system("valgrind --version > /dev/null 2>&1") == 0;
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    const bench::PolicyRow& p = r.rows[i];
+    CAPTURE(p.format);
+    CHECK(p.plant == "pendulum");
+    CHECK(p.format == gen::table_format_name(formats[i]));
+    CHECK(p.nodes == 1296);
+    CHECK(p.data_bytes > 0);
+    REQUIRE(p.success_rate.has_value());
+    CHECK(p.trials == 8);
+    CHECK(p.successes <= p.trials);
+    CHECK(*p.success_rate >= 0.0);
+    CHECK(*p.success_rate <= 1.0);
+    CHECK(p.decoder_bytes.has_value());
+    CHECK(p.vote_code_bytes.has_value());
+#ifdef TERN_BENCH_TEST_LOOKUP_BENCH
+    CHECK(p.ns_per_lookup.has_value());  // measured; its value is not judged
+    CHECK(p.ns_per_lookup_vote.has_value());
+#endif
+    if (valgrind) {
+      REQUIRE(p.instructions_per_lookup.has_value());
+      CHECK(*p.instructions_per_lookup > 1.0);
+      REQUIRE(p.instructions_per_lookup_vote.has_value());
+      CHECK(*p.instructions_per_lookup_vote > *p.instructions_per_lookup);  // 4 corners against one node
+    }
+  }
+  CHECK(r.rows[0].format == "packed2");
+  CHECK(r.rows[0].data_bytes == 324);  // 1296 nodes at 2 bits
+  CHECK(r.rows[0].exact);
+  CHECK(r.objects.size() == formats.size());
+  for (const bench::ObjectSizes& ob : r.objects) CHECK(bench::code_bytes(ob.sections) > 0);
+  CHECK_FALSE(r.runtime.empty());
+  for (const bench::RuntimeCode& rc : r.runtime) {
+    CHECK(rc.code_bytes > 0);
+    CHECK_FALSE(rc.symbols.empty());
+  }
+
+  const Json j = bench::parse_json(bench::to_json(r));
+  CHECK(j.at("policies").items().size() == formats.size());
+  CHECK(j.at("solver").items().at(0).at("preset").as_string() == "pendulum");
+  const std::string md = bench::to_markdown(r);
+  CHECK(contains(md, "| pendulum | packed2 | 324 | "));
+  CHECK(contains(md, "### Solver"));
+}
+#endif
