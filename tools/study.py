@@ -80,7 +80,8 @@ def main():
             row = {"grid_deg": step, "K": k}
             r, (secs, gb) = timed([a.tern, "solve", "--spec", spec, "-o", art, "-q", "--max-memory", str(a.max_memory)])
             if r.returncode != 0:
-                row["note"] = "skipped: " + r.stderr.strip().splitlines()[-1][:120]
+                said = [l for l in r.stderr.strip().splitlines() if not l.startswith("TIME ")]
+                row["note"] = "skipped: " + (said[-1] if said else "solve failed")[:160]
                 rows.append(row)
                 print(name, row["note"], flush=True)
                 continue
