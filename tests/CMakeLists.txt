@@ -136,3 +136,17 @@ if(TARGET test_compressed_formats)
   target_compile_definitions(test_compressed_formats PRIVATE TERN_CXX="${CMAKE_CXX_COMPILER}")
 endif()
 # ---- end of the compressed-formats block ----
+
+# ---- embedded: Cortex-M builds and firmware images under QEMU (owner: embedded) ----
+# tools/embedded.sh cross-compiles embedded/ with cmake/arm-none-eabi.cmake (its own
+# CMake project in ${PROJECT_BINARY_DIR}/embedded/cross), runs the firmware images
+# (pendulum, every table format, Cortex-M4F on mps2-an386 and Cortex-M0+ code on
+# microbit) under qemu-system-arm, checks every trial's outcome against the host
+# firmware_sim (tern embedded check), and measures sizes and instructions per lookup
+# (results.txt there, which `tern bench` reads). Exit 77 when the cross tools are not
+# installed: reported as skipped, not passed (tools/setup.sh installs them).
+add_test(NAME embedded_qemu
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tools/embedded.sh --tern $<TARGET_FILE:tern> --cmake ${CMAKE_COMMAND}
+          --out ${PROJECT_BINARY_DIR}/embedded)
+set_tests_properties(embedded_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800 LABELS "embedded;slow")
+# ---- end of the embedded block ----

@@ -5,9 +5,15 @@
 //   - a box whose nodes (or sub-boxes) share an admissible action is uniform: it is
 //     not stored, its parent holds the code directly (the set of actions it could
 //     take, the AND of its masks, stays open until the parent is stored);
-//   - any other box becomes a record: every still-open entry takes the action most of
-//     the record's open entries admit (ties: 0, +1, -1), which makes records repeat;
-//   - identical records are stored once (hash-consing), numbered in scan order.
+//   - any other box first looks for a stored record it agrees with (the same
+//     sub-records where it has them, and where it is open a code it admits):
+//     admissible-aware block matching;
+//   - failing that it becomes a new record: every still-open entry takes the action
+//     most of the record's open entries admit (ties: 0, +1, -1), so records repeat;
+//     identical records are stored once (hash-consing), numbered in scan order.
+// Each inner level is then written plain or tagged, whichever is smaller, and the
+// level shapes are searched (encode_blocks_best) for the smallest table, preferring
+// fewer levels (faster lookups) within 4%.
 // Everything is a pure function of the masks and the shape: same input, same bytes.
 #include <algorithm>
 #include <cstring>
@@ -266,9 +272,15 @@ struct LevelPlan {
   uint32_t width = 2;
   std::vector<uint32_t> order;        // tagged: new position -> record
   std::vector<uint32_t> renumber;     // tagged: record -> new position (empty: identity)
-  std::vector<uint32_t> class_start;  // tagged: first record of class c = 1..E
+  std::vector<uint32_t> class_start;  // tagged: first record of class c = 0..E
+  std::vector<uint64_t> class_bit;    // tagged: first bit of class c
+  uint64_t array_bytes = 0;
   uint64_t bytes = 0;                 // descriptor + array
 };
+
+uint64_t tagged_desc_bytes(uint32_t fan) {
+  return fmt::kBlocksLevelBytes + fmt::kBlocksTaggedBytes + uint64_t{fmt::kBlocksClassBytes} * (fan + 1);
+}
 
 LevelPlan plan_level(const Dictionary& D, uint64_t child_records, bool leaf, bool root) {
   LevelPlan p;
@@ -283,24 +295,30 @@ LevelPlan plan_level(const Dictionary& D, uint64_t child_records, bool leaf, boo
     for (uint32_t k = 0; k < fan; ++k) refs[r] += D.entries[size_t{r} * fan + k] >= 3;
     bits += 2u * fan + uint64_t{refs[r]} * tw;
   }
-  const uint64_t tagged = fmt::kBlocksLevelBytes + 3u * fan + (bits + 7) / 8;
+  const uint64_t desc = tagged_desc_bytes(fan);
+  const uint64_t tagged = desc + (bits + 7) / 8;
   if (tagged >= p.bytes) return p;
   p.tagged = true;
   p.width = tw;
   p.bytes = tagged;
+  p.array_bytes = (bits + 7) / 8;
   p.order.resize(D.records);
   for (uint32_t r = 0; r < D.records; ++r) p.order[r] = r;
   std::stable_sort(p.order.begin(), p.order.end(), [&](uint32_t a, uint32_t b) { return refs[a] < refs[b]; });
   p.renumber.resize(D.records);
   for (uint32_t i = 0; i < D.records; ++i) p.renumber[p.order[i]] = i;
-  // class_start[c - 1]: the first new position whose record has at least c refs.
-  p.class_start.assign(fan, D.records);
+  // class_start[c]: the first new position whose record has at least c refs.
+  p.class_start.assign(fan + 1, D.records);
+  p.class_start[0] = 0;
   for (uint32_t c = 1; c <= fan; ++c)
     for (uint32_t i = 0; i < D.records; ++i)
       if (refs[p.order[i]] >= c) {
-        p.class_start[c - 1] = i;
+        p.class_start[c] = i;
         break;
       }
+  p.class_bit.assign(fan + 1, 0);
+  for (uint32_t c = 1; c <= fan; ++c)
+    p.class_bit[c] = p.class_bit[c - 1] + uint64_t{p.class_start[c] - p.class_start[c - 1]} * (2u * fan + (c - 1) * tw);
   return p;
 }
 
@@ -324,6 +342,11 @@ void put24(uint8_t* d, uint32_t v) {
   d[2] = static_cast<uint8_t>(v >> 16);
 }
 
+void put32(uint8_t* d, uint32_t v) {
+  put24(d, v);
+  d[3] = static_cast<uint8_t>(v >> 24);
+}
+
 std::vector<uint8_t> serialize(const Built& B) {
   const Geometry& G = B.geo;
   const std::vector<LevelPlan> plans = plan(B);
@@ -339,7 +362,7 @@ std::vector<uint8_t> serialize(const Built& B) {
   t[6] = static_cast<uint8_t>(total);
   t[7] = static_cast<uint8_t>(total >> 8);
   size_t desc = fmt::kBlocksHeader, base = fmt::kBlocksHeader;  // base: where the arrays start
-  for (uint32_t l = 0; l < G.levels; ++l) base += fmt::kBlocksLevelBytes + (plans[l].tagged ? 3u * B.dict[l].fan : 0u);
+  for (uint32_t l = 0; l < G.levels; ++l) base += plans[l].tagged ? tagged_desc_bytes(B.dict[l].fan) : fmt::kBlocksLevelBytes;
   if (base - fmt::kBlocksHeader > 0xFFFF) throw std::invalid_argument("encode_blocks: descriptors too long");
   t[8] = static_cast<uint8_t>(base - fmt::kBlocksHeader);
   t[9] = static_cast<uint8_t>((base - fmt::kBlocksHeader) >> 8);
@@ -361,15 +384,22 @@ std::vector<uint8_t> serialize(const Built& B) {
       const uint32_t r = e - 3;
       return child && !child->renumber.empty() ? child->renumber[r] : r;
     };
-    std::vector<uint8_t> level(P.bytes - fmt::kBlocksLevelBytes - (P.tagged ? 3u * D.fan : 0u), 0);
+    std::vector<uint8_t> level(P.tagged ? P.array_bytes : P.bytes - fmt::kBlocksLevelBytes, 0);
     if (!P.tagged) {
       for (size_t k = 0; k < D.entries.size(); ++k) {
         const uint32_t e = D.entries[k];
         put_bits(level, k * P.width, e < 3 ? e : 3 + child_id(e), P.width);
       }
     } else {
-      for (uint32_t c = 0; c < D.fan; ++c) put24(&t[desc + 3 * c], P.class_start[c]);
-      desc += 3u * D.fan;
+      if (P.array_bytes > 0xFFFFFFFFu || P.class_bit.back() > 0xFFFFFFFFu)
+        throw std::invalid_argument("encode_blocks: a tagged level over 4 GB");
+      put32(&t[desc], static_cast<uint32_t>(P.array_bytes));
+      desc += fmt::kBlocksTaggedBytes;
+      for (uint32_t c = 0; c <= D.fan; ++c) {
+        put24(&t[desc], P.class_start[c]);
+        put32(&t[desc + 3], static_cast<uint32_t>(P.class_bit[c]));
+        desc += fmt::kBlocksClassBytes;
+      }
       uint64_t bit = 0;
       for (uint32_t r : P.order) {
         const uint32_t* e = &D.entries[size_t{r} * D.fan];
@@ -455,6 +485,7 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
       {0, 0, 2, 3}, {0, 1, 2, 3}, {1, 1, 2, 3}, {1, 2, 2, 3}, {0, 1, 1, 2}, {2, 2, 2, 3}};
   uint64_t best_bytes = UINT64_MAX;
   BlocksShape best_shape;
+  std::vector<std::pair<uint64_t, BlocksShape>> candidates;  // (bytes, shape), in search order
   for (const auto& pattern : flat ? kFlatLeaves : kLeaves) {
     uint32_t leaf[kMaxAxes] = {0, 0, 0, 0};
     uint32_t leaf_bits = 0;
@@ -463,15 +494,24 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
       leaf_bits += leaf[d];
     }
     if (leaf_bits == 0 && all > 0) continue;
+    // The leaf level depends on the leaf shape only: built once, shared by the steps.
+    const uint32_t max_inner = flat ? 0u : fmt::kBlocksMaxLevels - 2;
+    Dictionary leaf_dict;
+    std::vector<uint32_t> leaf_items;
+    {
+      const Geometry G0 = geometry(g, make_shape(D, total, leaf, max_inner, 1));
+      leaf_items = build_level(G0, G0.levels - 1, std::vector<uint32_t>(masks.begin(), masks.end()), G0.count,
+                               leaf_dict, false);
+    }
     for (uint32_t step = 1; step <= (flat ? 1u : 4u); ++step) {
-      const uint32_t max_inner = flat ? 0u : fmt::kBlocksMaxLevels - 2;
       const BlocksShape full = make_shape(D, total, leaf, max_inner, step);
       const Geometry G = geometry(g, full);
       // Bottom-up over `full`; after the leaf level and after each inner level, the
       // cost of closing with a root that takes every bit left.
-      std::vector<uint32_t> items(masks.begin(), masks.end());
+      std::vector<uint32_t> items;
       const uint32_t* bound = G.count;
       uint64_t bytes_below = 0, prev_records = 0;
+      Dictionary below;  // the level built last
       uint32_t rem[kMaxAxes];
       for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) rem[d] = total[d];
       for (uint32_t k = 0; k + 1 < full.levels; ++k) {  // k = levels built so far, minus 1
@@ -480,36 +520,49 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
         for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) fan_bits += G.s[l][d], rem[d] -= G.s[l][d];
         if (k > 0 && fan_bits == 0) break;
         Dictionary dict;
-        items = build_level(G, l, items, bound, dict, false);
+        if (k == 0) {
+          dict = leaf_dict;
+          items = leaf_items;
+        } else {
+          items = build_level(G, l, items, bound, dict, false);
+        }
         bound = G.boxes[l];
         bytes_below += plan_level(dict, prev_records, k == 0, false).bytes;
         prev_records = dict.records;
+        below = std::move(dict);
         uint32_t root_bits = 0;
         for (uint32_t d = 0; d < static_cast<uint32_t>(kMaxAxes); ++d) root_bits += rem[d];
         if (root_bits > fmt::kBlocksMaxFanoutBits) continue;
         const uint64_t root_width = std::max<uint32_t>(2, bits_for(prev_records + 2));
         const uint64_t bytes = fmt::kBlocksHeader + fmt::kBlocksLevelBytes + bytes_below +
                                ((uint64_t{1} << root_bits) * root_width + 7) / 8;
-        if (bytes < best_bytes) {
-          best_bytes = bytes;
-          best_shape = make_shape(D, total, leaf, k, step);
-        }
-        if (dict.records == 0) break;  // everything above is uniform
+        candidates.push_back({bytes, make_shape(D, total, leaf, k, step)});
+        if (below.records == 0) break;  // everything above is uniform
       }
       // The whole grid as one leaf record (tiny grids).
       if (all <= 8 && step == 1) {
         const uint64_t bytes = fmt::kBlocksMinBytes + ((uint64_t{1} << all) * 2 + 7) / 8;
-        if (bytes < best_bytes) {
-          best_bytes = bytes;
-          BlocksShape one;
-          one.levels = 1;
-          for (uint32_t d = 0; d < D; ++d) one.shift[0][d] = static_cast<uint8_t>(total[d]);
-          best_shape = one;
-        }
+        BlocksShape one;
+        one.levels = 1;
+        for (uint32_t d = 0; d < D; ++d) one.shift[0][d] = static_cast<uint8_t>(total[d]);
+        candidates.push_back({bytes, one});
       }
     }
   }
+  // The smallest table; but fewer levels (faster lookups, each level is one dependent
+  // read) win when they cost at most kDepthSlack more bytes.
+  constexpr double kDepthSlack = 0.04;
+  for (const auto& [bytes, shape] : candidates) best_bytes = std::min(best_bytes, bytes);
   if (best_bytes == UINT64_MAX) throw std::invalid_argument("encode_blocks: no shape fits the grid");
+  uint64_t chosen = UINT64_MAX;
+  for (const auto& [bytes, shape] : candidates) {
+    if (static_cast<double>(bytes) > static_cast<double>(best_bytes) * (1.0 + kDepthSlack)) continue;
+    if (chosen == UINT64_MAX || shape.levels < best_shape.levels || (shape.levels == best_shape.levels && bytes < chosen)) {
+      chosen = bytes;
+      best_shape = shape;
+    }
+  }
+  best_bytes = chosen;
   std::vector<uint8_t> t = encode_blocks(g, masks, best_shape);
   if (t.size() != best_bytes) throw std::logic_error("encode_blocks: the size estimate disagrees with the table");
   if (shape_out) *shape_out = best_shape;

@@ -101,7 +101,13 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
     EncodedTable best;
     bool have = false;
     for (TableFormat f : concrete_table_formats()) {
-      EncodedTable t = encode_table(g, policy, masks, f);
+      EncodedTable t;
+      try {
+        t = encode_table(g, policy, masks, f);
+      } catch (const std::invalid_argument&) {
+        if (f == TableFormat::packed2) throw;  // the reference must always encode
+        continue;  // a grid this format cannot hold (e.g. blocks: an axis over 2^15 nodes)
+      }
       if (!have || t.bytes.size() < best.bytes.size()) best = std::move(t), have = true;
     }
     return best;
@@ -146,18 +152,23 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
   size_t bad = 0;
   const std::vector<int8_t> back = decode_table(g, t.encoding, t.bytes, &bad);
   if (bad) throw std::logic_error("encode_table: " + std::to_string(bad) + " nodes decode to the reserved code");
+  // Lossless formats store the policy itself (checked below), whose action may lie
+  // outside its admissible set (the -torque/+torque tie rule); the others must give
+  // an admissible action everywhere.
+  const bool lossless = format == TableFormat::packed2 || format == TableFormat::base3;
   bool exact = true;
   for (size_t i = 0; i < back.size(); ++i) {
-    if ((bit_of(back[i]) & masks[i]) == 0)
-      throw std::logic_error(std::string("encode_table: ") + table_format_name(format) + " decodes node " +
-                             std::to_string(i) + " to an action outside its admissible set (internal error)");
+    if (!lossless && (bit_of(back[i]) & free[i]) == 0)
+      throw std::logic_error(std::string("encode_table: ") + table_format_name(format) + " (" + t.layout +
+                             ") decodes node " + std::to_string(i) + " to " + std::to_string(back[i]) +
+                             ", outside its admissible set " + std::to_string(free[i]) + " (internal error)");
     if (back[i] != policy[i]) exact = false;
   }
   for (const auto& [i, m] : seam)
     if (back[m] != -back[i])
       throw std::logic_error("encode_table: the table breaks the mirror contract at node " + std::to_string(i) +
                              " (internal error)");
-  if ((format == TableFormat::packed2 || format == TableFormat::base3) && !exact)
+  if (lossless && !exact)
     throw std::logic_error("encode_table: a lossless format does not decode to the policy (internal error)");
   t.exact = exact;
   return t;

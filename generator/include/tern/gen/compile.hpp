@@ -86,8 +86,10 @@ struct EncodedTable {
 };
 
 // Encodes and then decodes every node with the runtime's decoder, checking that it
-// gives an action of masks[node] (and, for lossless formats, the policy's action):
-// a failure is an internal error (std::logic_error). automatic: the smallest format.
+// gives the policy's action (packed2, base3) or an action of masks[node] (blocks,
+// blocks-flat; seam nodes, on theta1 = 0 or pi, keep the policy's action so that the
+// mirror contract holds): a failure is an internal error (std::logic_error).
+// automatic: the smallest format.
 EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, const std::vector<uint8_t>& masks,
                           TableFormat format);
 

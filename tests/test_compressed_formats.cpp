@@ -1,0 +1,405 @@
+// The compressed table formats (base3, blocks, blocks-flat; tern/formats.hpp and
+// generator/src/encode_*.cpp):
+//   - exhaustive: for solved policies (the pendulum preset, a coarse 4-D grid) and for
+//     synthetic admissible sets on grids of 1 to 4 axes, every node of both halves,
+//     looked up through the runtime (nearest and vote at node states), gives an action
+//     of the node's admissible set, and the mirrored node the negated action;
+//   - lossless: packed2 and base3 always, and every format with --lossless masks,
+//     decode to exactly the packed2 table;
+//   - bounded lookup: a blocks lookup reads at most `levels` (<= 16) entries, whatever
+//     the table holds;
+//   - corrupt or short tables: check_view refuses them (bad_table), and lookup over
+//     them stays in bounds and answers (Status::reserved_code or a plain action);
+//   - generated headers in each format compile under firmware flags, their
+//     static_asserts hold, and they look up the same actions at compile time.
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "tern/formats.hpp"
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/compile.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+#include "tern/policy.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+namespace {
+
+struct Case {
+  std::string name;
+  ProblemSpec spec;
+  GridSpec grid{};
+  std::vector<int8_t> policy;
+  std::vector<uint8_t> admissible;
+};
+
+Case solved(const ProblemSpec& s) {
+  Case c;
+  c.name = s.name;
+  c.spec = s;
+  c.grid = grid_of(s);
+  const SolveResult r = solve(s);
+  REQUIRE(r.converged);
+  c.policy = r.policy;
+  c.admissible = r.admissible;
+  REQUIRE(c.admissible.size() == c.policy.size());
+  return c;
+}
+
+const Case& pendulum() {
+  static const Case c = solved(preset("pendulum"));
+  return c;
+}
+
+const Case& coarse_4d() {
+  static const Case c = [] {
+    ProblemSpec s = preset("pendulum-4d");
+    s.name = "pendulum-4d-coarse";
+    s.axes[0].min = 15, s.axes[0].max = 165, s.axes[0].step = 30;  // mirror: 6 nodes
+    s.axes[1].min = 15, s.axes[1].max = 345, s.axes[1].step = 30;  // periodic: 12 nodes
+    for (int d = 2; d < 4; ++d) s.axes[d].min = -330, s.axes[d].max = 330, s.axes[d].step = 60;  // 12 nodes
+    validate(s);
+    return solved(s);
+  }();
+  return c;
+}
+
+uint8_t bit_of(int a) { return a > 0 ? kAdmitPos : (a < 0 ? kAdmitNeg : kAdmitZero); }
+
+// Node i's state, and its mirror image M x = -x (angles wrap in lookup).
+void node_states(const GridSpec& g, uint32_t i, float* x, float* mx) {
+  node_state(g, i, x);
+  for (uint32_t d = 0; d < kMaxAxes; ++d) mx[d] = d < g.dims ? -x[d] : 0.0f;
+}
+
+// Every node of both halves through lookup(): admissible, mirrored negated, status ok.
+void check_every_node(const GridSpec& g, const PolicyView& v, const std::vector<uint8_t>& masks,
+                      const std::vector<int8_t>* exact, const std::string& what) {
+  REQUIRE(check_view(v) == Status::ok);
+  size_t not_admissible = 0, not_mirrored = 0, not_exact = 0, bad_status = 0;
+  const bool has_mirror = mirror_axis(g) >= 0;
+  for (uint32_t i = 0; i < grid_size(g); ++i) {
+    float x[kMaxAxes], mx[kMaxAxes];
+    node_states(g, i, x, mx);
+    for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
+      const Action a = lookup(v, x, mode);
+      if (a.status != Status::ok) ++bad_status;
+      if ((bit_of(a.sign) & masks[i]) == 0) ++not_admissible;
+      if (exact && a.sign != (*exact)[i]) ++not_exact;
+      if (has_mirror) {
+        const Action b = lookup(v, mx, mode);
+        if (b.sign != -a.sign || b.status != Status::ok) ++not_mirrored;
+      }
+    }
+  }
+  INFO(what);
+  CHECK(bad_status == 0);
+  CHECK(not_admissible == 0);
+  CHECK(not_mirrored == 0);
+  CHECK(not_exact == 0);
+}
+
+// Random admissible sets with structure (uniform regions, don't-care regions, noise)
+// over a grid of the given counts (bounded axes: no mirror), and a policy inside them.
+Case synthetic(const std::vector<uint32_t>& counts, uint64_t seed) {
+  Case c;
+  c.name = "synthetic";
+  c.grid.dims = static_cast<uint32_t>(counts.size());
+  for (uint32_t d = 0; d < c.grid.dims; ++d)
+    c.grid.axis[d] = Axis{-1.0f, 2.0f / static_cast<float>(counts[d] > 1 ? counts[d] - 1 : 1), counts[d],
+                          AxisKind::bounded};
+  const uint32_t n = grid_size(c.grid);
+  std::mt19937_64 rng(seed);
+  c.admissible.resize(n);
+  c.policy.resize(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    uint32_t idx[kMaxAxes] = {0, 0, 0, 0};
+    detail::unflatten(c.grid, i, idx);
+    uint32_t sum = 0;
+    for (uint32_t d = 0; d < c.grid.dims; ++d) sum += idx[d] * (d + 1);
+    const uint32_t r = static_cast<uint32_t>(rng() % 100);
+    uint8_t m = static_cast<uint8_t>(1u << ((sum / 3) % 3));  // diagonal bands
+    if (r < 30) m = 7;                                          // don't care
+    else if (r < 40) m = static_cast<uint8_t>(1 + rng() % 7);   // noise
+    c.admissible[i] = m;
+    int8_t p = 0;
+    for (int a : {0, 1, -1})
+      if (m & bit_of(a)) {
+        p = static_cast<int8_t>(a);
+        break;
+      }
+    c.policy[i] = p;
+  }
+  return c;
+}
+
+std::vector<TableFormat> all_formats() {
+  std::vector<TableFormat> f = concrete_table_formats();
+  f.push_back(TableFormat::automatic);
+  return f;
+}
+
+void check_case(const Case& c) {
+  const std::vector<uint8_t> free = action_masks(c.policy, c.admissible, false);
+  const std::vector<uint8_t> exact_masks = action_masks(c.policy, c.admissible, true);
+  for (TableFormat f : all_formats()) {
+    const std::string what = c.name + " / " + table_format_name(f);
+    // Admissible freedom.
+    const EncodedTable t = encode_table(c.grid, c.policy, free, f);
+    const PolicyView v{&c.grid, 1.0f, t.encoding, t.bytes.data(), static_cast<uint32_t>(t.bytes.size())};
+    const bool lossless_format = t.format == TableFormat::packed2 || t.format == TableFormat::base3;
+    check_every_node(c.grid, v, lossless_format ? exact_masks : free, lossless_format ? &c.policy : nullptr,
+                     what + " (admissible)");
+    if (lossless_format) CHECK(t.exact);
+    // Lossless: exactly the packed2 table.
+    const EncodedTable e = encode_table(c.grid, c.policy, exact_masks, f);
+    const PolicyView ve{&c.grid, 1.0f, e.encoding, e.bytes.data(), static_cast<uint32_t>(e.bytes.size())};
+    check_every_node(c.grid, ve, exact_masks, &c.policy, what + " (lossless)");
+    CHECK(e.exact);
+    CHECK(decode_table(c.grid, e.encoding, e.bytes) == decode_packed2(encode_packed2(c.policy), c.policy.size()));
+    // The smallest is no bigger than any.
+    if (f == TableFormat::automatic)
+      for (TableFormat g : concrete_table_formats())
+        CHECK(t.bytes.size() <= encode_table(c.grid, c.policy, free, g).bytes.size());
+  }
+}
+
+}  // namespace
+
+TEST_CASE("pendulum: every format decodes every node of both halves to an admissible action") {
+  check_case(pendulum());
+}
+
+TEST_CASE("4-D coarse grid: every format decodes every node of both halves to an admissible action") {
+  check_case(coarse_4d());
+}
+
+TEST_CASE("synthetic admissible sets on 1- to 4-axis grids, counts not powers of two") {
+  const std::vector<std::vector<uint32_t>> grids = {{1}, {7}, {300}, {5, 3}, {17, 33}, {3, 9, 5}, {6, 12, 11, 13}, {2, 1, 5, 40}};
+  uint64_t seed = 11;
+  for (const auto& counts : grids) check_case(synthetic(counts, seed++));
+}
+
+TEST_CASE("blocks with tagged levels (bigger grids): every node admissible") {
+  const Case c = synthetic({9, 18, 36, 40}, 3);
+  const std::vector<uint8_t> free = action_masks(c.policy, c.admissible, false);
+  const EncodedTable t = encode_table(c.grid, c.policy, free, TableFormat::blocks);
+  bool tagged = false;
+  size_t desc = fmt::kBlocksHeader;
+  for (uint32_t l = 0; l < t.bytes[3]; ++l) {
+    const fmt::detail::Level v = fmt::detail::read_level(t.bytes.data(), t.bytes.size(), desc);
+    REQUIRE(v.ok);
+    tagged = tagged || v.kind == fmt::kBlocksTagged;
+    desc += v.desc_bytes;
+  }
+  MESSAGE("synthetic 9x18x36x40: blocks " << t.bytes.size() << " B (" << t.layout << ")");
+  CHECK(tagged);
+  const PolicyView v{&c.grid, 1.0f, t.encoding, t.bytes.data(), static_cast<uint32_t>(t.bytes.size())};
+  check_every_node(c.grid, v, free, nullptr, "synthetic tagged");
+}
+
+TEST_CASE("admissible freedom pays: blocks is much smaller than packed2 on the 4-D grid") {
+  const Case& c = coarse_4d();
+  const std::vector<uint8_t> free = action_masks(c.policy, c.admissible, false);
+  const EncodedTable b = encode_table(c.grid, c.policy, free, TableFormat::blocks);
+  const EncodedTable l = encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, true), TableFormat::blocks);
+  MESSAGE("4-D coarse: packed2 " << encode_packed2(c.policy).size() << " B, blocks lossless " << l.bytes.size()
+                                 << " B, blocks admissible " << b.bytes.size() << " B (" << b.layout << ")");
+  CHECK(b.bytes.size() <= l.bytes.size());
+  CHECK(b.bytes.size() < encode_packed2(c.policy).size());
+}
+
+TEST_CASE("base3: 5 nodes per byte, digit order, reserved bytes") {
+  const std::vector<int8_t> p = {0, 1, -1, 1, 0, -1, -1};
+  const std::vector<uint8_t> t = encode_base3(p);
+  REQUIRE(t.size() == 2);
+  CHECK(t[0] == 0 + 1 * 3 + 2 * 9 + 1 * 27 + 0 * 81);
+  CHECK(t[1] == 2 + 2 * 3);
+  GridSpec g{1, {{-1.0f, 1.0f, 7u, AxisKind::bounded}, {}, {}, {}}};
+  CHECK(decode_table(g, Encoding::base3, t) == p);
+  std::vector<uint8_t> bad = t;
+  bad[0] = 243;  // not a base-3 number of 5 digits
+  const PolicyView v{&g, 1.0f, Encoding::base3, bad.data(), 2u};
+  REQUIRE(check_view(v) == Status::ok);
+  const float x[1] = {-1.0f};
+  CHECK(lookup(v, x).status == Status::reserved_code);
+  CHECK(lookup(v, x).sign == 0);
+  const PolicyView short_view{&g, 1.0f, Encoding::base3, bad.data(), 1u};
+  CHECK(check_view(short_view) == Status::bad_table);
+  CHECK(lookup(short_view, x).status == Status::invalid);
+}
+
+TEST_CASE("blocks lookups are bounded: at most `levels` entries read, levels <= 16") {
+  const Case& c = coarse_4d();
+  BlocksShape shape;
+  const std::vector<uint8_t> t =
+      encode_blocks_best(c.grid, action_masks(c.policy, c.admissible, false), false, &shape);
+  CHECK(t[3] == shape.levels);
+  CHECK(shape.levels <= fmt::kBlocksMaxLevels);
+  const std::vector<uint8_t> depth = blocks_path_lengths(c.grid, t);
+  for (uint8_t d : depth) CHECK(d <= shape.levels);
+  // A table whose every inner entry points to record 0 of the next level, for 16
+  // levels of one bit each: every lookup walks all 16 and ends on a leaf.
+  GridSpec g{1, {{0.0f, 1.0f, 1u << 15, AxisKind::bounded}, {}, {}, {}}};
+  std::vector<uint8_t> deep(fmt::kBlocksHeader + fmt::kBlocksLevelBytes * 16, 0);
+  deep[0] = fmt::kBlocksMagic0, deep[1] = fmt::kBlocksMagic1, deep[2] = fmt::kBlocksVersion, deep[3] = 16, deep[4] = 1;
+  deep[6] = 15;                          // 15 bits on axis 0
+  deep[8] = fmt::kBlocksLevelBytes * 16;  // descriptor bytes
+  for (uint32_t l = 0; l < 16; ++l) {
+    uint8_t* d = &deep[fmt::kBlocksHeader + fmt::kBlocksLevelBytes * l];
+    d[0] = l == 0 ? 0 : 1;  // level 0: 1 entry (no bit), then one bit per level
+    d[2] = 2;               // 2-bit plain entries everywhere
+    d[3] = fmt::kBlocksPlain;
+    d[4] = 1;               // one record per level
+  }
+  // Level arrays: level 0 one 2-bit entry = 3 (record 0), levels 1..14 two entries = 3, leaf two codes 1, 2.
+  deep.push_back(0x03);
+  for (uint32_t l = 1; l < 15; ++l) deep.push_back(0x0F);
+  deep.push_back(0x09);  // codes 1 (+1) and 2 (-1)
+  const PolicyView v{&g, 1.0f, Encoding::blocks, deep.data(), static_cast<uint32_t>(deep.size())};
+  REQUIRE(check_view(v) == Status::ok);
+  CHECK(encoded_table_bytes(v) == deep.size());
+  const std::vector<uint8_t> dp = blocks_path_lengths(g, deep);
+  for (uint8_t d : dp) CHECK(d == 16);
+  const std::vector<int8_t> back = decode_table(g, Encoding::blocks, deep);
+  CHECK(back[0] == 1);
+  CHECK(back[1] == -1);
+  CHECK(back[32767] == -1);
+}
+
+TEST_CASE("corrupt and short blocks tables: check_view refuses them, lookup stays in bounds") {
+  const Case& c = coarse_4d();
+  const EncodedTable t =
+      encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::blocks);
+  const std::vector<uint8_t>& good = t.bytes;
+  REQUIRE(t.encoding == Encoding::blocks);
+  auto view = [&](const std::vector<uint8_t>& b, size_t n) {
+    return PolicyView{&c.grid, 1.0f, Encoding::blocks, b.data(), static_cast<uint32_t>(n)};
+  };
+  REQUIRE(check_view(view(good, good.size())) == Status::ok);
+  // Every truncation is refused; lookups on it read nothing past the end (ASan builds
+  // check that) and answer with a defined action.
+  for (size_t n = 0; n < good.size(); ++n) {
+    std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
+    if (cut.empty()) cut.push_back(0);  // a non-null pointer
+    const PolicyView v = view(cut, n);
+    CHECK(check_view(v) == Status::bad_table);
+    for (uint32_t i = 0; i < grid_size(c.grid); i += 37) {
+      float x[kMaxAxes], mx[kMaxAxes];
+      node_states(c.grid, i, x, mx);
+      const Action a = lookup(v, x);
+      CHECK((a.sign >= -1 && a.sign <= 1));
+      CHECK((a.status == Status::invalid || a.status == Status::reserved_code || a.status == Status::ok));
+    }
+  }
+  // Header fields broken one at a time.
+  struct Edit {
+    size_t at;
+    uint8_t value;
+    const char* what;
+  };
+  const Edit edits[] = {{0, 0x00, "magic"},       {1, 0x41, "magic"},        {2, 1, "version"},
+                        {3, 0, "no levels"},      {3, 17, "17 levels"},     {4, 3, "dims"},
+                        {5, 1, "flags"},          {6, 0, "axis bits"},      {8, 0xFF, "descriptor bytes"},
+                        {10 + 2, 1, "root width 1"}, {10 + 2, 33, "root width 33"}, {10 + 3, 2, "level kind 2"},
+                        {10 + 4, 2, "two roots"}, {10 + 4, 0, "no root"}};
+  for (const Edit& e : edits) {
+    std::vector<uint8_t> b = good;
+    b[e.at] = e.value;
+    INFO(e.what);
+    CHECK(check_view(view(b, b.size())) == Status::bad_table);
+  }
+  // Random damage anywhere: check_view may accept it (entry bits are not checked), but
+  // every lookup stays in bounds and answers -1, 0 or +1.
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<uint8_t> b = good;
+    for (int k = 0; k < 4; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+    const PolicyView v = view(b, b.size());
+    for (uint32_t i = static_cast<uint32_t>(trial); i < grid_size(c.grid); i += 97) {
+      float x[kMaxAxes], mx[kMaxAxes];
+      node_states(c.grid, i, x, mx);
+      for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
+        const Action a = lookup(v, x, mode);
+        CHECK((a.sign >= -1 && a.sign <= 1));
+      }
+    }
+  }
+}
+
+#ifdef TERN_CXX
+namespace {
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+}  // namespace
+
+TEST_CASE("generated headers of every format compile under firmware flags, static_asserts and lookups hold") {
+  const Case& c = coarse_4d();
+  Artifact a;
+  a.generator_version = TERN_VERSION;
+  a.spec = c.spec;
+  a.spec_toml = to_toml(a.spec);
+  a.spec_hash = spec_hash(a.spec);
+  a.policy = c.policy;
+  a.admissible = c.admissible;
+  a.values.assign(c.policy.size(), 0.0f);
+  const std::string dir = std::string(TERN_BINARY_DIR) + "/tests/compressed_headers";
+  std::system(("mkdir -p " + quote(dir)).c_str());
+  for (TableFormat f : {TableFormat::base3, TableFormat::blocks, TableFormat::blocks_flat}) {
+    for (TableForm form : {TableForm::array, TableForm::string}) {
+      CompileOptions o;
+      o.name = std::string("c4_") + (f == TableFormat::base3 ? "base3" : f == TableFormat::blocks ? "blocks" : "flat") +
+               (form == TableForm::array ? "_a" : "_s");
+      o.format = f;
+      o.table_form = form;
+      const CompiledPolicy p = compile_policy(a, o);
+      CHECK(p.format == f);
+      const std::string header = dir + "/" + o.name + ".hpp";
+      write_file_atomic(header, p.header.data(), p.header.size());
+      // The TU checks, at compile time, every node of both halves against the
+      // admissible sets baked in below, and that the mirrored node is negated.
+      std::string tu = "#include \"tern/tern.hpp\"\n#include \"" + o.name + ".hpp\"\n";
+      tu += "namespace {\nconstexpr unsigned char kMasks[] = {";
+      const std::vector<uint8_t> masks = p.exact ? action_masks(c.policy, c.admissible, true)
+                                                 : action_masks(c.policy, c.admissible, false);
+      for (size_t i = 0; i < masks.size(); ++i) tu += std::to_string(masks[i]) + (i + 1 < masks.size() ? "," : "");
+      tu += "};\n";
+      tu += "constexpr bool every_node_admissible(const tern::PolicyView& v) {\n"
+            "  const tern::GridSpec& g = *v.grid;\n"
+            "  for (uint32_t i = 0; i < tern::grid_size(g); ++i) {\n"
+            "    float x[4] = {0, 0, 0, 0}, mx[4] = {0, 0, 0, 0};\n"
+            "    uint32_t rest = i;\n"
+            "    for (uint32_t k = 0; k < g.dims; ++k) {\n"
+            "      const uint32_t d = g.dims - 1u - k;\n"
+            "      x[d] = g.axis[d].min + g.axis[d].step * static_cast<float>(rest % g.axis[d].count);\n"
+            "      mx[d] = -x[d];\n"
+            "      rest /= g.axis[d].count;\n"
+            "    }\n"
+            "    const tern::Action a = tern::lookup(v, x), b = tern::lookup(v, mx);\n"
+            "    const unsigned bit = a.sign > 0 ? 4u : (a.sign < 0 ? 1u : 2u);\n"
+            "    if (a.status != tern::Status::ok || (kMasks[i] & bit) == 0u || b.sign != -a.sign) return false;\n"
+            "  }\n"
+            "  return true;\n"
+            "}\n"
+            "static_assert(every_node_admissible(tern_policy_" + o.name + "::kView), \"a node decodes outside its admissible set\");\n"
+            "}  // namespace\n"
+            "extern \"C\" int use_" + o.name + "(const float* x) { return tern::lookup(tern_policy_" + o.name + "::kView, x).sign; }\n";
+      const std::string src = dir + "/" + o.name + ".cpp";
+      write_file_atomic(src, tu.data(), tu.size());
+      const std::string cmd = std::string(TERN_CXX) + " -std=c++17 -fsyntax-only -ffreestanding -fno-exceptions -fno-rtti " +
+                              "-Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Werror -fconstexpr-ops-limit=1000000000 " +
+                              "-I" + quote(std::string(TERN_SOURCE_DIR) + "/runtime/include") + " -I" + quote(dir) + " " +
+                              quote(src) + " > " + quote(src + ".log") + " 2>&1";
+      INFO(o.name << ": " << cmd);
+      CHECK(std::system(cmd.c_str()) == 0);
+    }
+  }
+}
+#endif
