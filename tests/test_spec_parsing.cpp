@@ -265,8 +265,15 @@ TEST_CASE("presets have the report's grids and validate") {
 }
 
 TEST_CASE("a minimal file takes every default and equals the preset") {
-  check_equal(parse_spec(kAcrobot, "acrobot.toml"), preset("acrobot"));
-  check_equal(parse_spec(kPendulum, "pendulum.toml"), preset("pendulum"));
+  // The presets choose admissible_delta for their compressed tables; the files leave
+  // it out, so it takes the struct's default.
+  ProblemSpec acro = parse_spec(kAcrobot, "acrobot.toml"), pend = parse_spec(kPendulum, "pendulum.toml");
+  CHECK(acro.admissible_delta == ProblemSpec{}.admissible_delta);
+  CHECK(pend.admissible_delta == ProblemSpec{}.admissible_delta);
+  acro.admissible_delta = preset("acrobot").admissible_delta;
+  pend.admissible_delta = preset("pendulum").admissible_delta;
+  check_equal(acro, preset("acrobot"));
+  check_equal(pend, preset("pendulum"));
 }
 
 TEST_CASE("to_toml round-trips every preset exactly") {

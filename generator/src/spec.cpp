@@ -564,6 +564,7 @@ ProblemSpec make_preset(std::string_view name) {
     // deterministic backups then fail at 50 Hz (63% vs 100%, `tern sim --compare`);
     // the solve still takes well under 0.1 s.
     s.samples_per_cell = 16;
+    s.admissible_delta = 20.0;  // blocks: 156 bytes of table, still 400/400 (docs/COMPRESSION.md)
   } else if (name == "pendulum-4d") {  // report Table 1; x2 and x4 are passive
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
@@ -576,6 +577,9 @@ ProblemSpec make_preset(std::string_view name) {
               deg_axis("theta1_dot", AxisKind::bounded, -715, 715, 10),
               deg_axis("theta2_dot", AxisKind::bounded, -1615, 1615, 10)};
     s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
+    // Admissible within 100 (a tenth of the goal reward): blocks fit in 144 KB and the
+    // compressed policy still scores 400/400 (docs/COMPRESSION.md).
+    s.admissible_delta = 100.0;
   } else if (name == "acrobot-small") {  // 20 deg grid, 16x fewer nodes, stochastic backups
     s.plant = "acrobot";
     s.axes = {deg_axis("theta1", AxisKind::mirror, 10, 170, 20), deg_axis("theta2", AxisKind::periodic, 10, 350, 20),
@@ -585,6 +589,7 @@ ProblemSpec make_preset(std::string_view name) {
     // Chosen from the grid and samples studies (README): 400/400 at 5 and 50 Hz, where
     // deterministic backups on this grid give 399/400 at 5 Hz.
     s.samples_per_cell = 16;
+    s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
   } else {
     throw SpecError("unknown preset '" + std::string(name) + "'; " + suggest(name, preset_names(), "presets"));
   }
