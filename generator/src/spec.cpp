@@ -586,8 +586,9 @@ ProblemSpec make_preset(std::string_view name) {
               deg_axis("theta1_dot", AxisKind::bounded, -710, 710, 20),
               deg_axis("theta2_dot", AxisKind::bounded, -1610, 1610, 20)};
     s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
-    // Chosen from the grid and samples studies (README): 400/400 at 5 and 50 Hz, where
-    // deterministic backups on this grid give 399/400 at 5 Hz.
+    // The smallest grid of the study (tools/study.py, README) that keeps 400/400 at 5 and
+    // 50 Hz under noise, delay, pulses and model error. K = 16 scores the same as K = 1
+    // there; its smoother policy is the one the compression study measured.
     s.samples_per_cell = 16;
     s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
   } else {
