@@ -560,9 +560,9 @@ ProblemSpec make_preset(std::string_view name) {
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10),
               deg_axis("theta_dot", AxisKind::bounded, -355, 355, 10)};
     s.goal_params = {{"angle_tolerance", 5.0}, {"velocity_tolerance", 5.0}};
-    // 16 samples per cell: the goal box (5 deg, 5 deg/s) is smaller than a cell, and
-    // deterministic backups then fail at 50 Hz (63% vs 100%, `tern sim --compare`);
-    // the solve still takes well under 0.1 s.
+    // 16 samples per cell: the goal box (5 deg, 5 deg/s) is smaller than a cell; both
+    // K = 1 and 16 reach 400/400 at 5 and 50 Hz, but K = 16 stays near upright far more
+    // often (reach and hold at 5 Hz: 136/400 against 1/400). The solve is well under 0.1 s.
     s.samples_per_cell = 16;
     s.admissible_delta = 20.0;  // blocks: 156 bytes of table, still 400/400 (docs/COMPRESSION.md)
   } else if (name == "pendulum-4d") {  // report Table 1; x2 and x4 are passive
