@@ -1,0 +1,325 @@
+// tern embedded: instructions per lookup and stack use, measured on the target.
+//
+// Built per compiled policy (TERN_POLICY_HEADER / TERN_POLICY_NS) with the runtime
+// and the firmware controller only: -ffreestanding, no libc, no libm. Run under QEMU
+// with -icount shift=0: one instruction is one nanosecond of virtual time, so the
+// free-running SysTick (TERN_SYSTICK_HZ) counts instructions (40 per count on the
+// AN386). Per state, the measured function runs K times between two SysTick readings,
+// and so does an empty function of the same signature; the difference over K is the
+// function's instruction count, exact after rounding (the two readings are each off
+// by less than one count, so the error is below 2 counts / K = 0.16 instructions).
+//
+//   instructions per lookup = instructions executed inside the measured function,
+//   first instruction to return, storing the tern::Action included (the call itself
+//   and its argument set-up are the caller's and cancel against the empty function).
+//
+// The measured functions, each one real call with the policy compiled in:
+//   nearest   tern::lookup(kView, state, LookupMode::nearest)
+//   vote      tern::lookup(kView, state, LookupMode::vote)
+//   step      tern::fw::Controller::step (nearest lookup + the controller's counters)
+//   nearest_inlined, vote_inlined   the same lookups flattened into the caller (all
+//             inlined, the constexpr view visible to the optimiser)
+// over kStates seeded states spread over the grid and a step beyond it on the bounded
+// axes (so some are clamped), angles over two turns either side of 0 (wrap, mirror).
+//
+// Stack: the region below the caller's stack pointer is painted, the function runs
+// over every state, the deepest overwritten word gives its stack use.
+//
+// With the semihosting argument "trace" (qemu ... -semihosting-config ...,arg=trace)
+// the image instead calls each function once for states 0..kTraceStates-1 between
+// tern_mark_begin() and tern_mark_end(), for counting with
+// `qemu -singlestep -d exec,nochain` (tools/embedded.sh cross-checks both ways);
+// the synthetic acrobot table is then neither filled nor traced.
+//
+// Optional TERN_BENCH_SYNTHETIC_ACROBOT: a second policy with the acrobot's grid
+// (18 x 36 x 144 x 324 nodes) and a random packed2 table (7.5 MB) in PSRAM, filled at
+// start-up, for the instruction counts at the acrobot's geometry when no solved
+// acrobot artifact is at hand.
+#include <stddef.h>
+#include <stdint.h>
+
+#include TERN_POLICY_HEADER
+#include "tern/emb/board.hpp"
+#include "tern/emb/semihost.h"
+#include "tern/fw/controller.hpp"
+#include "tern/tern.hpp"
+
+namespace policy = TERN_POLICY_NS;
+
+static_assert(policy::kFormatVersion == tern::kFormatVersion, "policy header and runtime disagree on the format");
+// check_view() reads a blocks table's header: for a table outside the header (incbin)
+// that is not a constant expression, so main() checks the view at run time (the
+// generated header itself static_asserts what it can).
+static_assert(tern::detail::grid_consistent(policy::kGrid), "the compiled-in grid breaks the mirror contract");
+
+#ifndef TERN_BENCH_REPEAT
+#define TERN_BENCH_REPEAT 512
+#endif
+
+namespace {
+
+constexpr uint32_t kStates = 256;
+constexpr uint32_t kTraceStates = 4;
+constexpr uint32_t kRepeat = TERN_BENCH_REPEAT;
+constexpr double kTwoPiD = 6.283185307179586476925286766559;
+
+struct StateSet {
+  float v[kStates][4];
+};
+
+// Seeded states, generated at compile time (no floating point at run time here).
+constexpr StateSet make_states(const tern::GridSpec& g, uint64_t seed) {
+  StateSet s{};
+  uint64_t x = seed;
+  for (uint32_t i = 0; i < kStates; ++i)
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      x = x * 6364136223846793005ull + 1442695040888963407ull;
+      const double u = static_cast<double>(x >> 11) * (1.0 / 9007199254740992.0);
+      const tern::Axis& a = g.axis[d];
+      const bool bounded = a.kind == tern::AxisKind::bounded;
+      const double lo = bounded ? static_cast<double>(a.min) - static_cast<double>(a.step) : -2.0 * kTwoPiD;
+      const double span = bounded ? static_cast<double>(a.step) * static_cast<double>(a.count + 1u) : 4.0 * kTwoPiD;
+      s.v[i][d] = static_cast<float>(lo + span * u);
+    }
+  return s;
+}
+
+using BenchFn = void (*)(const float*, void*);
+
+inline uint32_t* stack_pointer() {
+  uint32_t* sp;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  return sp;
+}
+
+}  // namespace
+
+// ---- The measured functions (extern "C": easy to find with nm and in QEMU's log) ----
+extern "C" {
+
+__attribute__((noinline, used)) void tern_bench_empty(const float*, void*) { __asm__ volatile(""); }
+
+__attribute__((noinline, used)) void tern_bench_nearest(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(policy::kView, s, tern::LookupMode::nearest);
+}
+
+__attribute__((noinline, used)) void tern_bench_vote(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(policy::kView, s, tern::LookupMode::vote);
+}
+
+// The same lookups with everything inlined into the caller (flatten): what a firmware
+// calling tern::lookup(kView, ...) directly gets when the compiler inlines it, the
+// constexpr view's grid then folded in where the compiler manages to.
+__attribute__((noinline, used, flatten)) void tern_bench_nearest_inlined(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(policy::kView, s, tern::LookupMode::nearest);
+}
+
+__attribute__((noinline, used, flatten)) void tern_bench_vote_inlined(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(policy::kView, s, tern::LookupMode::vote);
+}
+
+tern::fw::Controller g_bench_controller(policy::kView);
+
+__attribute__((noinline, used)) void tern_bench_step(const float* s, void* out) {
+  *static_cast<float*>(out) = g_bench_controller.step(s);
+}
+
+__attribute__((noinline, used)) void tern_mark_begin(uint32_t id) { __asm__ volatile("" ::"r"(id)); }
+__attribute__((noinline, used)) void tern_mark_end(void) { __asm__ volatile(""); }
+
+}  // extern "C"
+
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+namespace synthetic {
+// The acrobot preset's grid (theta1 mirror 5..175 deg, theta2 periodic 5..355 deg,
+// theta1_dot -715..715 deg/s, theta2_dot -1615..1615 deg/s, all in steps of 10):
+// the generator's floats, deg * (pi / 180) rounded to float.
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr float rad(double deg) { return static_cast<float>(deg * kDeg); }
+constexpr tern::GridSpec kGrid = {4u, {
+    {rad(5), rad(10), 18u, tern::AxisKind::mirror},
+    {rad(5), rad(10), 36u, tern::AxisKind::periodic},
+    {rad(-715), rad(10), 144u, tern::AxisKind::bounded},
+    {rad(-1615), rad(10), 324u, tern::AxisKind::bounded},
+}};
+constexpr uint32_t kNodes = 18u * 36u * 144u * 324u;
+constexpr uint32_t kBytes = (kNodes + 3u) / 4u;
+__attribute__((section(".psram_bss"), aligned(16))) uint8_t g_table[kBytes];
+constexpr tern::PolicyView kView = {&kGrid, 5.0f, tern::Encoding::packed2, g_table, kBytes};
+static_assert(tern::grid_size(kGrid) == kNodes, "");
+// check_view cannot run at compile time on a table in writable memory; the grid's part can.
+static_assert(tern::detail::grid_consistent(kGrid), "synthetic acrobot grid breaks the mirror contract");
+
+void fill() {  // random codes 0, 1, 2 (no reserved code), xorshift32
+  uint32_t x = 0x2545F491u;
+  for (uint32_t i = 0; i < kBytes; ++i) {
+    uint32_t b = 0;
+    for (uint32_t k = 0; k < 4; ++k) {
+      x ^= x << 13;
+      x ^= x >> 17;
+      x ^= x << 5;
+      uint32_t c = (x >> 8) & 3u;
+      if (c == 3u) c = (x >> 16) % 3u;
+      b |= c << (2u * k);
+    }
+    g_table[i] = static_cast<uint8_t>(b);
+  }
+}
+}  // namespace synthetic
+
+extern "C" {
+__attribute__((noinline, used)) void tern_bench_acrobot_nearest(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(synthetic::kView, s, tern::LookupMode::nearest);
+}
+__attribute__((noinline, used)) void tern_bench_acrobot_vote(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup(synthetic::kView, s, tern::LookupMode::vote);
+}
+}
+#endif
+
+namespace {
+
+constexpr StateSet kPolicyStates = make_states(policy::kGrid, 0x7E57AB1Eull);
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+constexpr StateSet kAcrobotStates = make_states(synthetic::kGrid, 0x7E57AB1Eull);
+#endif
+
+// SysTick counts for K calls of fn on one state. noipa: one body for every fn (no
+// clones specialised per function), so the loop's own instructions are the same.
+__attribute__((noinline, noipa)) uint32_t counts_for(BenchFn fn, const float* state) {
+  alignas(8) uint8_t out[16];
+  const uint32_t t0 = tern::emb::systick->cvr;
+  for (uint32_t k = 0; k < kRepeat; ++k) fn(state, out);
+  const uint32_t t1 = tern::emb::systick->cvr;
+  return tern::emb::systick_elapsed(t0, t1);
+}
+
+// Instructions of one call of fn beyond those of the empty function (+1: its return).
+uint32_t instructions(BenchFn fn, const float* state) {
+  const uint32_t f = counts_for(fn, state), e = counts_for(tern_bench_empty, state);
+  // (f - e) counts * (1e9 / SYSTICK_HZ) ns per count / K calls, in 32-bit arithmetic:
+  // the numerator stays below 2^32 for (f - e) < 2^32 / 125.
+  constexpr uint32_t kNum = 1000000000u / (TERN_SYSTICK_HZ / 1000u);  // ns per 1000 counts: 40000 or 62500
+  const uint32_t diff = f > e ? f - e : 0u;
+  const uint32_t per_call_milli = (diff * (kNum / 125u) + (kRepeat / 2u)) / kRepeat;  // instructions * 8
+  return (per_call_milli + 4u) / 8u + 1u;
+}
+
+// Bytes of stack fn uses below this frame, over every state.
+__attribute__((noinline)) uint32_t stack_use(BenchFn fn, const StateSet& states, uint32_t dims) {
+  constexpr uint32_t kWords = 512;  // 2 KiB probed below the stack pointer
+  constexpr uint32_t kPaint = 0xDEC0ADDEu;
+  alignas(8) uint8_t out[16];
+  volatile uint32_t* sp = stack_pointer();
+  volatile uint32_t* lo = sp - kWords;
+  for (volatile uint32_t* p = lo; p < sp - 8; ++p) *p = kPaint;  // below the frame, above what painting uses
+  for (uint32_t i = 0; i < kStates; ++i) fn(states.v[i], out);
+  volatile uint32_t* p = lo;
+  while (p < sp && *p == kPaint) ++p;
+  (void)dims;
+  return static_cast<uint32_t>(reinterpret_cast<uintptr_t>(sp) - reinterpret_cast<uintptr_t>(p));
+}
+
+void report(const char* record, const char* pname, const tern::PolicyView& view, const char* mode, BenchFn fn,
+            const StateSet& states) {
+  uint32_t lo = 0xFFFFFFFFu, hi = 0, sum = 0;
+  uint32_t first[kTraceStates] = {0, 0, 0, 0};
+  for (uint32_t i = 0; i < kStates; ++i) {
+    const uint32_t n = instructions(fn, states.v[i]);
+    if (i < kTraceStates) first[i] = n;
+    lo = n < lo ? n : lo;
+    hi = n > hi ? n : hi;
+    sum += n;
+  }
+  const uint32_t stack = stack_use(fn, states, view.grid->dims);
+  sh_puts("@result ");
+  sh_puts(record);
+  sh_puts(" board=" TERN_BOARD_NAME " cpu=" TERN_CPU_NAME " policy=");
+  sh_puts(pname);
+  sh_puts(" encoding=");
+  sh_putu(static_cast<uint32_t>(view.encoding));
+  sh_puts(" nodes=");
+  sh_putu(tern::grid_size(*view.grid));
+  sh_puts(" table_bytes=");
+  sh_putu(view.table_bytes);
+  sh_puts(" mode=");
+  sh_puts(mode);
+  sh_puts(" states=");
+  sh_putu(kStates);
+  sh_puts(" instr_min=");
+  sh_putu(lo);
+  sh_puts(" instr_mean=");
+  sh_putu(sum / kStates);
+  sh_puts(".");
+  const uint32_t frac = ((sum % kStates) * 100u + kStates / 2u) / kStates;
+  if (frac < 10u) sh_puts("0");
+  sh_putu(frac >= 100u ? 99u : frac);
+  sh_puts(" instr_max=");
+  sh_putu(hi);
+  sh_puts(" stack=");
+  sh_putu(stack);
+  sh_puts("\n");
+  sh_puts("@first fn=");
+  sh_puts(record);
+  sh_puts(":");
+  sh_puts(mode);
+  sh_puts(" policy=");
+  sh_puts(pname);
+  sh_puts(" instr=");
+  for (uint32_t i = 0; i < kTraceStates; ++i) {
+    if (i) sh_puts(",");
+    sh_putu(first[i]);
+  }
+  sh_puts("\n");
+}
+
+__attribute__((noinline, noipa)) void trace(BenchFn fn, const StateSet& states, uint32_t id) {
+  alignas(8) uint8_t out[16];
+  for (uint32_t i = 0; i < kTraceStates; ++i) {
+    tern_mark_begin(id * 16u + i);
+    fn(states.v[i], out);
+    tern_mark_end();
+  }
+}
+
+bool trace_mode() {
+  char cmd[64];
+  if (sh_cmdline(cmd, sizeof cmd) < 0) return false;
+  for (const char* p = cmd; *p; ++p)
+    if (p[0] == 't' && p[1] == 'r' && p[2] == 'a' && p[3] == 'c' && p[4] == 'e') return true;
+  return false;
+}
+
+}  // namespace
+
+int main() {
+  if (tern::check_view(policy::kView) != tern::Status::ok) {
+    sh_puts("@fault the compiled-in policy fails tern::check_view\n");
+    return 2;
+  }
+  if (trace_mode()) {
+    // The compiled-in policy only (filling the synthetic table would swamp the log).
+    // Order and ids: tools/embedded.sh's log counter expects these.
+    trace(tern_bench_empty, kPolicyStates, 0);
+    trace(tern_bench_nearest, kPolicyStates, 1);
+    trace(tern_bench_vote, kPolicyStates, 2);
+    trace(tern_bench_step, kPolicyStates, 3);
+    sh_puts("@done trace\n");
+    return 0;
+  }
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+  synthetic::fill();
+#endif
+  tern::emb::systick_free_run();
+  report("lookup", policy::kName, policy::kView, "nearest", tern_bench_nearest, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "vote", tern_bench_vote, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "nearest_inlined", tern_bench_nearest_inlined, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "vote_inlined", tern_bench_vote_inlined, kPolicyStates);
+  report("step", policy::kName, policy::kView, "nearest", tern_bench_step, kPolicyStates);
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+  report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "nearest", tern_bench_acrobot_nearest, kAcrobotStates);
+  report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "vote", tern_bench_acrobot_vote, kAcrobotStates);
+#endif
+  sh_puts("@done bench\n");
+  return 0;
+}
