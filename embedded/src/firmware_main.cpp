@@ -32,7 +32,7 @@
 #include TERN_IMAGE_CONFIG
 #include "tern/emb/board.hpp"
 #include "tern/emb/plants.hpp"
-#include "tern/emb/rng.hpp"
+#include "tern/fw/rng.hpp"
 #include "tern/emb/semihost.h"
 #include "tern/fw/controller.hpp"
 
@@ -91,7 +91,7 @@ float g_y[4];                        // the last sensor reading
 float g_u = 0.0f;                    // torque the actuator applies now
 float g_line[cfg::kMaxDelayTicks + 1];  // commands in flight (actuation delay)
 uint32_t g_tick = 0;                 // control steps taken
-tern::emb::Rng* g_noise = nullptr;
+tern::fw::Rng* g_noise = nullptr;
 
 inline void barrier() { __asm__ volatile("" ::: "memory"); }
 
@@ -168,7 +168,7 @@ void hand_over_and_wait() {
 TrialResult run_trial(uint32_t index) {
   constexpr cfg::Plant plant = cfg::kPlantModel;
   TrialResult r;
-  tern::emb::Rng init(cfg::kSeed, index, 0), noise(cfg::kSeed, index, 1);
+  tern::fw::Rng init(cfg::kSeed, index, 0), noise(cfg::kSeed, index, 1);
   for (uint32_t d = 0; d < 4; ++d) g_x[d] = 0.0;
   for (uint32_t d = 0; d < kDims; ++d) {
     const double lo = cfg::kInitLo[d], hi = cfg::kInitHi[d];

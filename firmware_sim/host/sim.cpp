@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "tern/fw/rng.hpp"
 #include "tern/gen/compile.hpp"
 
 #ifdef _OPENMP
@@ -20,46 +21,11 @@ namespace {
 constexpr double kPiD = 3.14159265358979323846;
 constexpr double kTwoPiD = 2.0 * kPiD;
 
-// splitmix64: seeds the per-trial generators from (seed, trial, stream).
-uint64_t splitmix64(uint64_t& s) {
-  uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// xoshiro256**: small, fast, and the same sequence on every platform (unlike the
-// standard library's distributions, whose algorithms are implementation-defined).
-class Rng {
- public:
-  Rng(uint64_t seed, uint64_t trial, uint64_t stream) {
-    uint64_t s = seed;
-    const uint64_t a = splitmix64(s);
-    s = a ^ (trial * 0xD1B54A32D192ED03ull);
-    const uint64_t b = splitmix64(s);
-    s = b ^ (stream * 0x8CB92BA72F3D8DD7ull + 0x632BE59BD9B4E019ull);
-    for (auto& w : st_) w = splitmix64(s);
-  }
-  uint64_t next() {
-    const uint64_t r = rotl(st_[1] * 5, 7) * 9;
-    const uint64_t t = st_[1] << 17;
-    st_[2] ^= st_[0];
-    st_[3] ^= st_[1];
-    st_[1] ^= st_[2];
-    st_[0] ^= st_[3];
-    st_[2] ^= t;
-    st_[3] = rotl(st_[3], 45);
-    return r;
-  }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double normal() {  // Box-Muller, one value per call (no cached state)
-    const double u1 = 1.0 - uniform(), u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPiD * u2);
-  }
-
- private:
-  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  uint64_t st_[4];
+// libm for Rng::normal().
+struct HostMath {
+  static double sqrt(double x) { return std::sqrt(x); }
+  static double log(double x) { return std::log(x); }
+  static double cos(double x) { return std::cos(x); }
 };
 
 double wrap_two_pi(double a) {
@@ -258,10 +224,10 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         double v = x[d];
         if (angle[d]) {
           v = wrap_two_pi(v);
-          if (s.noise_angle > 0) v = wrap_two_pi(v + s.noise_angle * noise.normal());
+          if (s.noise_angle > 0) v = wrap_two_pi(v + s.noise_angle * noise.normal<HostMath>());
           if (res > 0) v = wrap_two_pi(std::floor(v / res) * res);
         } else if (s.noise_velocity > 0) {
-          v += s.noise_velocity * noise.normal();
+          v += s.noise_velocity * noise.normal<HostMath>();
         }
         y[d] = static_cast<float>(v);
       }

@@ -1,19 +1,17 @@
-// tern embedded: the simulation's seeded random numbers, freestanding.
+// The simulation's seeded random numbers, freestanding: one definition for the host
+// simulator (`tern sim`) and the firmware image under QEMU (embedded/).
 //
-// A copy of the generator in firmware_sim/host/sim.cpp (anonymous namespace there):
 // splitmix64 seeds xoshiro256** from (seed, trial, stream); uniform() is the top 53
-// bits scaled to [0, 1). Only integer operations and one exact multiplication, so the
-// firmware image draws bit for bit the same trial starts as `tern sim`.
-// normal() (Box-Muller, for sensor noise) needs <math.h>: it is a template so that
-// only images that add noise instantiate it.
-//
-// TODO(firmware_sim): this header could replace the private copy in sim.cpp
-// (firmware_sim/include/tern/fw/rng.hpp); then both sides share one definition.
+// bits scaled to [0, 1). Only integer operations and one exact multiplication, so both
+// sides draw bit for bit the same trial starts. The standard library's distributions
+// are implementation-defined, hence no <random>.
+// normal() (Box-Muller, for sensor noise) needs sqrt, log and cos: it is a template
+// over a Math type that provides them, so only callers that add noise need libm.
 #pragma once
 
 #include <stdint.h>
 
-namespace tern::emb {
+namespace tern::fw {
 
 inline constexpr uint64_t splitmix64(uint64_t& s) {
   uint64_t z = (s += 0x9E3779B97F4A7C15ull);
@@ -57,4 +55,4 @@ class Rng {
   uint64_t st_[4] = {0, 0, 0, 0};
 };
 
-}  // namespace tern::emb
+}  // namespace tern::fw
