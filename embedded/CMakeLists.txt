@@ -70,7 +70,7 @@ set(TERN_LDSCRIPT_m0plus ${CMAKE_CURRENT_SOURCE_DIR}/ld/microbit.ld)
 set(TERN_STRICT_FLAGS -ffreestanding -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion -Werror
     -fstack-usage)
 
-set(TERN_MODES nearest vote both)  # TERN_RUNTIME_MODE 0, 1, 2 of src/runtime_size.cpp
+set(TERN_MODES nearest vote both compiled)  # TERN_RUNTIME_MODE 0, 1, 2, 3 of src/runtime_size.cpp
 set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/include ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 # The input sections ld/mps2_an386.ld puts in PSRAM: the tables of TERN_PSRAM_POLICIES.
@@ -138,7 +138,7 @@ foreach(name ${TERN_EMBEDDED_POLICIES})
     endif()
     # The runtime alone, per lookup mode and optimisation level.
     foreach(opt O2 Os)
-      foreach(mode nearest vote both nearest_inlined vote_inlined)
+      foreach(mode nearest vote both compiled nearest_inlined vote_inlined)
         string(REGEX REPLACE "_inlined$" "" m "${mode}")
         list(FIND TERN_MODES ${m} mi)
         set(inl 0)

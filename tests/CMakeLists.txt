@@ -44,7 +44,18 @@ add_custom_command(
   COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_incbin.hpp
           --name pendulum_incbin --table-form incbin
   DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
+foreach(format base3 blocks)  # the compressed formats, for test_compiled_lookup_matches_generic
+  add_custom_command(OUTPUT ${TERN_GENERATED_DIR}/policy_pendulum_${format}.hpp
+    COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_${format}.hpp
+            --name pendulum_${format} --format ${format}
+    DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
+  list(APPEND TERN_PENDULUM_HEADERS ${TERN_GENERATED_DIR}/policy_pendulum_${format}.hpp)
+endforeach()
 add_custom_target(tern_generated_pendulum DEPENDS ${TERN_PENDULUM_HEADERS})
+if(TARGET test_compiled_lookup_matches_generic)
+  target_include_directories(test_compiled_lookup_matches_generic PRIVATE ${TERN_GENERATED_DIR})
+  add_dependencies(test_compiled_lookup_matches_generic tern_generated_pendulum)
+endif()
 if(TARGET test_generated_header_pendulum)
   enable_language(ASM)
   target_sources(test_generated_header_pendulum PRIVATE ${TERN_GENERATED_DIR}/policy_pendulum_incbin.S)

@@ -70,7 +70,7 @@ struct ZeroClock {
 
 TEST_CASE("the controller applies lookup()'s action and counts odd inputs") {
   static_assert(std::is_trivially_destructible<fw::Controller>::value, "no destructor work in firmware");
-  static_assert(sizeof(fw::Controller) <= 64, "the controller is a few words");
+  static_assert(sizeof(fw::Controller) <= 80, "the controller is a few words (64-bit pointers here)");
   static_assert(kStaticController.dims() == 1u, "constexpr-constructible into static storage");
   fw::Controller c(kTinyView);
   const float xs[] = {-1.6f, -1.0f, -0.4f, 0.4f, 1.2f, 9.0f, -9.0f};
@@ -88,6 +88,23 @@ TEST_CASE("the controller applies lookup()'s action and counts odd inputs") {
   CHECK(c.steps() == 10u);
   c.reset();
   CHECK(c.steps() == 0u);
+}
+
+TEST_CASE("the compiled controller steps exactly as the generic one, counters included") {
+  constexpr fw::Controller kCompiled = fw::Controller::compiled<kTinyView>();
+  static_assert(kCompiled.is_compiled() && !kStaticController.is_compiled(), "");
+  fw::Controller compiled = kCompiled, generic(kTinyView);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float xs[] = {-1.6f, -1.0f, -0.5f, -0.4f, 0.0f, 0.4f, 1.0f, 1.2f, 9.0f, -9.0f, nan, inf, -inf, 1e38f};
+  for (float x : xs) {
+    CHECK(compiled.step(&x) == generic.step(&x));
+    CHECK(compiled.last_action().sign == generic.last_action().sign);
+    CHECK(compiled.last_action().status == generic.last_action().status);
+  }
+  CHECK(compiled.invalid_inputs() == 3u);
+  CHECK(compiled.invalid_inputs() == generic.invalid_inputs());
+  CHECK(compiled.clamped_inputs() == generic.clamped_inputs());
+  CHECK(compiled.steps() == generic.steps());
 }
 
 TEST_CASE("the controller and scheduler allocate nothing") {

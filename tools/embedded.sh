@@ -220,7 +220,7 @@ for core in $cores; do
   for opt in O2 Os; do
     base="$cross/tern_rt_${core}_base_${opt}.elf"
     for n in "${names[@]}"; do
-      for mode in nearest vote both nearest_inlined vote_inlined; do
+      for mode in nearest vote both compiled nearest_inlined vote_inlined; do
         elf="$cross/tern_rt_${core}_${n}_${mode}_${opt}.elf"
         [ -f "$elf" ] || continue
         read -r code helpers ro <<< "$(code_of "$elf" "$base")"

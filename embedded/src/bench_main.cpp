@@ -16,9 +16,11 @@
 // The measured functions, each one real call with the policy compiled in:
 //   nearest   tern::lookup(kView, state, LookupMode::nearest)
 //   vote      tern::lookup(kView, state, LookupMode::vote)
-//   step      tern::fw::Controller::step (nearest lookup + the controller's counters)
+//   step      tern::fw::Controller::step of Controller::compiled<kView>() (the compiled nearest
+//             lookup through a function pointer + the controller's counters)
 //   nearest_inlined, vote_inlined   the same lookups flattened into the caller (all
 //             inlined, the constexpr view visible to the optimiser)
+//   compiled, compiled_vote   tern::lookup<kView>(state, mode), the compiled lookup
 // over kStates seeded states spread over the grid and a step beyond it on the bounded
 // axes (so some are clamped), angles over two turns either side of 0 (wrap, mirror).
 //
@@ -118,7 +120,17 @@ __attribute__((noinline, used, flatten)) void tern_bench_vote_inlined(const floa
   *static_cast<tern::Action*>(out) = tern::lookup(policy::kView, s, tern::LookupMode::vote);
 }
 
-tern::fw::Controller g_bench_controller(policy::kView);
+// The compiled lookup, tern::lookup<kView>(state): the view checked at compile time,
+// the axis loops unrolled over the constant grid. The form firmware should call.
+__attribute__((noinline, used)) void tern_bench_compiled(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup<policy::kView>(s, tern::LookupMode::nearest);
+}
+
+__attribute__((noinline, used)) void tern_bench_compiled_vote(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup<policy::kView>(s, tern::LookupMode::vote);
+}
+
+tern::fw::Controller g_bench_controller = tern::fw::Controller::compiled<policy::kView>();
 
 __attribute__((noinline, used)) void tern_bench_step(const float* s, void* out) {
   *static_cast<float*>(out) = g_bench_controller.step(s);
@@ -173,6 +185,9 @@ __attribute__((noinline, used)) void tern_bench_acrobot_nearest(const float* s, 
 }
 __attribute__((noinline, used)) void tern_bench_acrobot_vote(const float* s, void* out) {
   *static_cast<tern::Action*>(out) = tern::lookup(synthetic::kView, s, tern::LookupMode::vote);
+}
+__attribute__((noinline, used)) void tern_bench_acrobot_compiled(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup<synthetic::kView>(s, tern::LookupMode::nearest);
 }
 }
 #endif
@@ -315,10 +330,13 @@ int main() {
   report("lookup", policy::kName, policy::kView, "vote", tern_bench_vote, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "nearest_inlined", tern_bench_nearest_inlined, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "vote_inlined", tern_bench_vote_inlined, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "compiled", tern_bench_compiled, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kPolicyStates);
   report("step", policy::kName, policy::kView, "nearest", tern_bench_step, kPolicyStates);
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "nearest", tern_bench_acrobot_nearest, kAcrobotStates);
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "vote", tern_bench_acrobot_vote, kAcrobotStates);
+  report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "compiled", tern_bench_acrobot_compiled, kAcrobotStates);
 #endif
   sh_puts("@done bench\n");
   return 0;

@@ -2,7 +2,8 @@
 //
 // tern_runtime_lookup() is tern::lookup over one compiled-in policy (the generated
 // header TERN_POLICY_HEADER), in the lookup mode TERN_RUNTIME_MODE fixes at compile
-// time (0 nearest, 1 vote) or chosen at run time (2: both modes linked); with
+// time (0 nearest, 1 vote) or chosen at run time (2: both modes linked), or the
+// compiled lookup tern::lookup<kView> in nearest mode (3, what firmware calls); with
 // TERN_RUNTIME_INLINE=1 all of it is inlined into tern_runtime_lookup (flatten). With
 // TERN_RUNTIME_BASELINE the program is the same without the lookup: the difference
 // of the two images, symbol by symbol (tools/embedded.sh, arm-none-eabi-nm), is what
@@ -36,6 +37,9 @@ extern "C" __attribute__((TERN_RUNTIME_ATTRS)) void tern_runtime_lookup(const fl
 #elif TERN_RUNTIME_MODE == 1
   (void)mode;
   *out = tern::lookup(policy::kView, s, tern::LookupMode::vote);
+#elif TERN_RUNTIME_MODE == 3
+  (void)mode;
+  *out = tern::lookup<policy::kView>(s, tern::LookupMode::nearest);
 #else
   *out = tern::lookup(policy::kView, s, static_cast<tern::LookupMode>(mode));
 #endif

@@ -21,7 +21,8 @@ static_assert(tern::check_view(compiled::kView) == tern::Status::ok, "the compil
 static_assert(compiled::kGrid.dims >= 1u && compiled::kGrid.dims <= 4u, "1 to 4 state dimensions");
 
 // Static memory only: the controller is a few words in .bss/.data.
-tern::fw::Controller g_controller(compiled::kView);
+// The compiled lookup, tern::lookup<kView>: what a firmware calls.
+tern::fw::Controller g_controller = tern::fw::Controller::compiled<compiled::kView>();
 
 }  // namespace
 

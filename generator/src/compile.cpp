@@ -210,9 +210,11 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
                    "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n";
   }
   h += "//\n";
-  h += "// Use:  const tern::Action a = tern::lookup(" + ns + "::kView, state);\n";
+  h += "// Use:  const tern::Action a = " + ns + "::lookup(state);  // = tern::lookup<" + ns + "::kView>(state)\n";
   h += "//   state[i] is axis i in rad (angles) or rad/s (velocities); a.sign is -1, 0 or +1, a.torque is\n";
   h += "//   a.sign * torque, a.status says ok, clamped or invalid (see tern/policy.hpp for edge inputs).\n";
+  h += "//   The compiled lookup: the view checked once at compile time, the axis loops unrolled; the same\n";
+  h += "//   result, bit for bit, as the generic tern::lookup(" + ns + "::kView, state).\n";
   if (c.form == TableForm::incbin) {
     h += "// The table is not in this header: " + c.incbin_file + " holds it and the assembly file beside this\n";
     h += "// header puts it in .rodata. Add that .S to the build with this folder on the include path (-I).\n";
@@ -336,6 +338,10 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
     h += "// The table is outside this header, so its own header cannot be checked at compile time:\n";
     h += "// call tern::check_view(kView) once at start-up (Status::ok, or do not use the policy).\n\n";
   }
+  h += "// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp).\n";
+  h += "inline constexpr tern::Action lookup(const float* state, tern::LookupMode mode = tern::LookupMode::nearest) noexcept {\n";
+  h += "  return tern::lookup<kView>(state, mode);\n";
+  h += "}\n\n";
   h += "}  // namespace " + ns + "\n\n";
   h += "#endif  // TERN_FORMAT_VERSION == " + std::to_string(TERN_FORMAT_VERSION) + "\n";
   h += "#endif  // TERN_POLICY_" + c.name + "_HPP\n";

@@ -9,9 +9,11 @@
 //   axis 1  theta_dot  bounded   -330 .. 330 deg/s, step 60 deg/s (12 nodes)
 // Actions: -torque, 0, +torque with torque = 5. Table: 18 bytes (array form).
 //
-// Use:  const tern::Action a = tern::lookup(tern_policy_tiny::kView, state);
+// Use:  const tern::Action a = tern_policy_tiny::lookup(state);  // = tern::lookup<tern_policy_tiny::kView>(state)
 //   state[i] is axis i in rad (angles) or rad/s (velocities); a.sign is -1, 0 or +1, a.torque is
 //   a.sign * torque, a.status says ok, clamped or invalid (see tern/policy.hpp for edge inputs).
+//   The compiled lookup: the view checked once at compile time, the axis loops unrolled; the same
+//   result, bit for bit, as the generic tern::lookup(tern_policy_tiny::kView, state).
 //
 // The spec (canonical TOML):
 //   # tern problem spec
@@ -111,6 +113,11 @@ static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,
               "tern_policy_tiny: kTableBytes does not fit kNodes; regenerate this header");
 static_assert(tern::check_view(kView) == tern::Status::ok,
               "tern_policy_tiny: the runtime cannot use this policy (tern::check_view); regenerate this header");
+
+// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp).
+inline constexpr tern::Action lookup(const float* state, tern::LookupMode mode = tern::LookupMode::nearest) noexcept {
+  return tern::lookup<kView>(state, mode);
+}
 
 }  // namespace tern_policy_tiny
 

@@ -59,9 +59,18 @@ enum class Status : uint8_t {
 
 namespace detail {
 
+// |x| <= bound, false for NaN: one comparison of |x| (vabs is exact) instead of two.
+inline constexpr bool within(float x, float bound) {
+#if defined(__GNUC__)
+  return __builtin_fabsf(x) <= bound;
+#else
+  return x >= -bound && x <= bound;
+#endif
+}
+
 inline constexpr bool is_finite(float x) {
   // NaN fails every comparison; +-Inf fail the bound.
-  return x >= -3.402823466e38f && x <= 3.402823466e38f;
+  return within(x, 3.402823466e38f);
 }
 
 // floor() for |x| < 2^31 without libm.
@@ -113,7 +122,7 @@ inline constexpr Folded fold(const GridSpec& g, const float* state) {
   for (uint32_t d = 0; d < g.dims; ++d) {
     const float v = state[d];
     const bool angle = g.axis[d].kind != AxisKind::bounded;
-    if (!detail::is_finite(v) || (angle && (v > kMaxAngle || v < -kMaxAngle))) {
+    if (!detail::within(v, angle ? kMaxAngle : 3.402823466e38f)) {
       f = Folded{{0.0f, 0.0f, 0.0f, 0.0f}, 1, Status::invalid};
       return f;
     }
@@ -160,7 +169,8 @@ inline constexpr uint32_t nearest_index(const Axis& a, float x, bool* clamped) {
     if (a.kind == AxisKind::bounded && t > top + kEdgeSlack) *clamped = true;
     return a.count - 1;
   }
-  return static_cast<uint32_t>(detail::floor_small(t + 0.5f));
+  // 0 < t < top < 2^30 here: truncation is floor, without floor_small's correction.
+  return static_cast<uint32_t>(t + 0.5f);
 }
 
 // The node nearest to a state, in the stored half. index is the flat node index

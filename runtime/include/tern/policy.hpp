@@ -250,10 +250,10 @@ inline constexpr uint64_t encoded_table_bytes(const PolicyView& v) noexcept {
   return detail::declared_bytes(v);
 }
 
-// The action for a state (see the top of this file for edge inputs).
-inline constexpr Action lookup(const PolicyView& v, const float* state,
-                               LookupMode mode = LookupMode::nearest) noexcept {
-  if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
+namespace detail {
+
+// lookup() for a view that view_usable() accepted and a non-null state.
+inline constexpr Action lookup_usable(const PolicyView& v, const float* state, LookupMode mode) noexcept {
   const GridSpec& g = *v.grid;
   const uint32_t nodes = grid_size(g);
   bool reserved = false;
@@ -309,6 +309,135 @@ inline constexpr Action lookup(const PolicyView& v, const float* state,
   if (w_neg > w_pos && w_neg > w_zero) a = -1;
   const Status s = reserved ? Status::reserved_code : (outside ? Status::clamped : Status::ok);
   return detail::make_action(a * f.sign, v.torque, s);
+}
+
+}  // namespace detail
+
+// The action for a state (see the top of this file for edge inputs).
+inline constexpr Action lookup(const PolicyView& v, const float* state,
+                               LookupMode mode = LookupMode::nearest) noexcept {
+  if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
+  return detail::lookup_usable(v, state, mode);
+}
+
+// ---- The compiled lookup: lookup<kView>(state) ----
+//
+// The same function of the state as lookup(kView, state, mode), bit for bit, for a
+// view known at compile time (a generated header's kView): the view is checked once,
+// by the compiler, instead of on every call, and the axis loops are unrolled over
+// the grid's constant axes, so each axis costs only its own index math. This is the
+// form for firmware; tests/test_compiled_lookup.cpp holds it to the generic lookup
+// on every node, cell edge and edge input of several grids.
+
+namespace detail {
+
+// Checks, wraps and stores the angles from axis D on, and copies the velocities;
+// false for an invalid angle (fold()'s test). A velocity is checked in
+// nearest_axes(), off the common path: NaN and +-Inf never land inside the grid.
+template <const GridSpec& G, uint32_t D>
+constexpr bool fold_axes(const float* state, float* x) noexcept {
+  if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
+    return true;
+  } else {
+    const float v = state[D];
+    if constexpr (G.axis[D].kind == AxisKind::bounded) {
+      x[D] = v;
+    } else {
+      if (!within(v, kMaxAngle)) return false;
+      x[D] = wrap_two_pi(v);
+    }
+    return fold_axes<G, D + 1u>(state, x);
+  }
+}
+
+// The mirror reflection x -> -x of fold(), axis D and after.
+template <const GridSpec& G, uint32_t D>
+constexpr void reflect_axes(float* x) noexcept {
+  if constexpr (D < G.dims && D < static_cast<uint32_t>(kMaxAxes)) {
+    if constexpr (G.axis[D].kind == AxisKind::bounded) {
+      x[D] = -x[D];
+    } else if constexpr (G.axis[D].kind == AxisKind::mirror) {
+      x[D] = kTwoPi - x[D];  // x in (pi, 2*pi): never 2*pi, so fold()'s correction is a no-op
+    } else {
+      const float r = kTwoPi - x[D];
+      x[D] = r >= kTwoPi ? r - kTwoPi : r;
+    }
+    reflect_axes<G, D + 1u>(x);
+  }
+}
+
+// Flat index of the nearest node from axis D on (into *index, per-axis indices into
+// idx), as nearest_index(); false for a velocity that is NaN or +-Inf.
+template <const GridSpec& G, uint32_t D>
+constexpr bool nearest_axes(const float* x, uint32_t* index, uint32_t* idx, bool* clamped) noexcept {
+  if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
+    return true;
+  } else {
+    constexpr Axis a = G.axis[D];
+    if constexpr (a.kind == AxisKind::bounded) {
+      // nearest_index()'s interior case first: a finite velocity strictly inside.
+      const float t = node_units(a, x[D]);
+      if (t > 0.0f && t < static_cast<float>(a.count - 1u)) {
+        idx[D] = static_cast<uint32_t>(t + 0.5f);
+      } else {
+        if (!is_finite(x[D])) return false;
+        idx[D] = nearest_index(a, x[D], clamped);
+      }
+    } else {
+      idx[D] = nearest_index(a, x[D], clamped);
+    }
+    *index = *index * a.count + idx[D];
+    return nearest_axes<G, D + 1u>(x, index, idx, clamped);
+  }
+}
+
+template <const PolicyView& V>
+constexpr int8_t decode_static(uint32_t node, const uint32_t* idx, bool* reserved) noexcept {
+  if constexpr (V.encoding == Encoding::packed2) {
+    const uint32_t code = (static_cast<uint32_t>(V.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
+    return sign_of_code(code, reserved);
+  } else if constexpr (V.encoding == Encoding::base3) {
+    return sign_of_code(fmt::base3_code(V.table, node), reserved);
+  } else {
+    return sign_of_code(fmt::blocks_code(V.table, V.table_bytes, idx), reserved);
+  }
+}
+
+}  // namespace detail
+
+template <const PolicyView& V>
+constexpr Action lookup(const float* state, LookupMode mode = LookupMode::nearest) noexcept {
+  static_assert(detail::view_usable(V), "tern::lookup<V>: the view cannot be used (see tern::check_view)");
+  static_assert(detail::grid_consistent(*V.grid), "tern::lookup<V>: the grid breaks the mirror contract");
+  if (state == nullptr) return detail::no_action(Status::invalid);
+  if (mode != LookupMode::nearest) return detail::lookup_usable(V, state, mode);
+  constexpr const GridSpec& g = *V.grid;
+  float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
+  if (!detail::fold_axes<g, 0u>(state, x)) return detail::no_action(Status::invalid);
+  int sign = 1;
+  constexpr int m = mirror_axis(g);
+  if constexpr (m >= 0) {
+    if (x[m] > kPi) {
+      sign = -1;
+      detail::reflect_axes<g, 0u>(x);
+    }
+  }
+  bool clamped = false, reserved = false;
+  uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
+  uint32_t node = 0u;
+  if (!detail::nearest_axes<g, 0u>(x, &node, idx, &clamped)) return detail::no_action(Status::invalid);
+  const Status status_if_kept = clamped ? Status::clamped : Status::ok;
+  if constexpr (V.encoding == Encoding::packed2 && V.torque >= 0.0f && V.torque <= 3.402823466e38f) {
+    // sign_of_code() and make_action() without branches: codes 0, 1, 2, 3 give
+    // (code & 1) - (code >> 1) = 0, +1, -1, 0, and the torque a * torque is exact.
+    const uint32_t code = (static_cast<uint32_t>(V.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
+    const int a = (static_cast<int>(code & 1u) - static_cast<int>(code >> 1)) * sign;
+    return Action{static_cast<int8_t>(a), static_cast<float>(a) * V.torque,
+                  code == kCodeReserved ? Status::reserved_code : status_if_kept};
+  } else {
+    const int a = detail::decode_static<V>(node, idx, &reserved) * sign;
+    return detail::make_action(a, V.torque, reserved ? Status::reserved_code : status_if_kept);
+  }
 }
 
 }  // namespace tern

@@ -10,7 +10,8 @@
 //   #include "pendulum_policy.hpp"          // written by `tern compile`
 //   #include "tern/fw/controller.hpp"
 //
-//   static tern::fw::Controller controller(tern_policy_pendulum::kView);
+//   static tern::fw::Controller controller =  // the compiled lookup, tern::lookup<kView>
+//       tern::fw::Controller::compiled<tern_policy_pendulum::kView>();
 //   static tern::fw::FixedRateScheduler<CycleClock> scheduler(controller,
 //       tern::fw::period_ns_from_hz(50), /*budget=*/CYCLES_PER_US * 200, CycleClock{});
 //
@@ -37,15 +38,27 @@ namespace tern::fw {
 // The control step: measured state -> torque command, by a lookup in the policy.
 class Controller {
  public:
+  // A lookup function of a view fixed at compile time: tern::lookup<kView>.
+  using CompiledLookup = Action (*)(const float*, LookupMode) noexcept;
+
+  // The generic lookup, tern::lookup(policy, state, mode): for a view known only at
+  // run time (the host simulator loads its policy from an artifact).
   constexpr explicit Controller(const PolicyView& policy, LookupMode mode = LookupMode::nearest) noexcept
       : policy_(policy), mode_(mode) {}
+
+  // The compiled lookup of a generated header's view: the same actions, bit for bit,
+  // in a fraction of the instructions (the view is checked by the compiler, once).
+  template <const PolicyView& V>
+  static constexpr Controller compiled(LookupMode mode = LookupMode::nearest) noexcept {
+    return Controller(V, mode, &tern::lookup<V>);
+  }
 
   // One control step. `measured` points to policy.grid->dims floats (radians and
   // rad/s, in the grid's axis order; angles of any number of turns are fine).
   // Returns the torque to apply until the next step: -torque, 0 or +torque.
   // Never fails: invalid input (NaN, Inf) gives 0 and is counted.
   float step(const float* measured) noexcept {
-    last_ = lookup(policy_, measured, mode_);
+    last_ = compiled_ != nullptr ? compiled_(measured, mode_) : lookup(policy_, measured, mode_);
     ++steps_;
     if (last_.status == Status::invalid || last_.status == Status::bad_table) ++invalid_;
     if (last_.status == Status::clamped) ++clamped_;
@@ -61,6 +74,7 @@ class Controller {
 
   constexpr const PolicyView& policy() const noexcept { return policy_; }
   constexpr LookupMode mode() const noexcept { return mode_; }
+  constexpr bool is_compiled() const noexcept { return compiled_ != nullptr; }
   constexpr uint32_t dims() const noexcept { return policy_.grid != nullptr ? policy_.grid->dims : 0u; }
   constexpr Action last_action() const noexcept { return last_; }
   constexpr uint32_t steps() const noexcept { return steps_; }
@@ -69,8 +83,12 @@ class Controller {
   constexpr uint32_t reserved_codes() const noexcept { return reserved_; }    // table code 11 met
 
  private:
+  constexpr Controller(const PolicyView& policy, LookupMode mode, CompiledLookup fn) noexcept
+      : policy_(policy), mode_(mode), compiled_(fn) {}
+
   PolicyView policy_;
   LookupMode mode_;
+  CompiledLookup compiled_ = nullptr;
   Action last_{0, 0.0f, Status::ok};
   uint32_t steps_ = 0, invalid_ = 0, clamped_ = 0, reserved_ = 0;
 };

@@ -1,0 +1,232 @@
+// lookup<kView>(state), the compiled lookup firmware calls, is the same function of
+// the state as the generic lookup(kView, state), bit for bit: sign, torque and
+// status, for every node of both halves, the rounding edges between nodes, random
+// states over several turns and beyond the velocity range, and every edge input.
+// Grids: the pendulum solved at build time in packed2, base3 and blocks (generated
+// headers), and synthetic packed2 tables (reserved codes included) over an
+// acrobot-like 4-D grid, a full-circle grid without a mirror, a mirror grid with
+// nodes on 0 and pi, and a 1-D velocity grid.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "policy_pendulum_base3.hpp"
+#include "policy_pendulum_blocks.hpp"
+#include "policy_pendulum.hpp"
+#include "tern/tern.hpp"
+
+using namespace tern;
+
+namespace {
+
+constexpr float kDeg = kPi / 180.0f;
+
+// A constexpr packed2 table of pseudo-random codes; every 97th node holds the
+// reserved code 11 so that Status::reserved_code is exercised too.
+template <uint32_t Nodes>
+struct RandomPacked2 {
+  uint8_t bytes[(Nodes + 3u) / 4u];
+};
+
+template <uint32_t Nodes>
+constexpr RandomPacked2<Nodes> random_packed2(uint32_t seed) {
+  RandomPacked2<Nodes> t{};
+  uint32_t x = seed;
+  for (uint32_t i = 0; i < Nodes; ++i) {
+    x = x * 1664525u + 1013904223u;
+    uint32_t code = (x >> 16) % 3u;
+    if (i % 97u == 96u) code = kCodeReserved;
+    t.bytes[packed2_byte(i)] = static_cast<uint8_t>(t.bytes[packed2_byte(i)] | (code << packed2_shift(i)));
+  }
+  return t;
+}
+
+// Acrobot-like: mirror, periodic, two velocities (coarse, to keep the test quick).
+constexpr GridSpec kAcroGrid = {4u, {{15 * kDeg, 30 * kDeg, 6u, AxisKind::mirror},
+                                     {15 * kDeg, 30 * kDeg, 12u, AxisKind::periodic},
+                                     {-330 * kDeg, 60 * kDeg, 12u, AxisKind::bounded},
+                                     {-750 * kDeg, 100 * kDeg, 16u, AxisKind::bounded}}};
+constexpr uint32_t kAcroNodes = 6u * 12u * 12u * 16u;
+constexpr auto kAcroTable = random_packed2<kAcroNodes>(7u);
+constexpr PolicyView kAcroView = {&kAcroGrid, 5.0f, Encoding::packed2, kAcroTable.bytes, sizeof kAcroTable.bytes};
+
+// A full circle without a mirror, nodes at 0, 20, ... 340 deg.
+constexpr GridSpec kCircleGrid = {2u, {{0.0f, 20 * kDeg, 18u, AxisKind::periodic},
+                                       {-4.0f, 0.5f, 17u, AxisKind::bounded}}};
+constexpr auto kCircleTable = random_packed2<18u * 17u>(11u);
+constexpr PolicyView kCircleView = {&kCircleGrid, 2.5f, Encoding::packed2, kCircleTable.bytes,
+                                    sizeof kCircleTable.bytes};
+
+// A mirror axis with nodes on 0 and pi, and a periodic axis starting below 0 (-157.5 deg).
+constexpr GridSpec kEdgeGrid = {3u, {{0.0f, 30 * kDeg, 7u, AxisKind::mirror},
+                                     {-157.5f * kDeg, 45 * kDeg, 8u, AxisKind::periodic},
+                                     {-3.0f, 1.0f, 7u, AxisKind::bounded}}};
+constexpr auto kEdgeTable = random_packed2<7u * 8u * 7u>(13u);
+constexpr PolicyView kEdgeView = {&kEdgeGrid, 1.0f, Encoding::packed2, kEdgeTable.bytes, sizeof kEdgeTable.bytes};
+
+// One velocity axis.
+constexpr GridSpec kLineGrid = {1u, {{-1.0f, 0.25f, 9u, AxisKind::bounded}}};
+constexpr auto kLineTable = random_packed2<9u>(17u);
+constexpr PolicyView kLineView = {&kLineGrid, 0.5f, Encoding::packed2, kLineTable.bytes, sizeof kLineTable.bytes};
+
+static_assert(check_view(kAcroView) == Status::ok);
+static_assert(check_view(kCircleView) == Status::ok);
+static_assert(check_view(kEdgeView) == Status::ok);
+static_assert(check_view(kLineView) == Status::ok);
+
+uint32_t bits(float x) {
+  uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+struct Tally {
+  size_t states = 0, mismatches = 0, invalid = 0, clamped = 0, reserved = 0, mirrored = 0;
+};
+
+template <const PolicyView& V>
+void compare(const float* s, LookupMode mode, Tally* t) {
+  const Action c = lookup<V>(s, mode);
+  const Action g = lookup(V, s, mode);
+  ++t->states;
+  if (c.sign != g.sign || bits(c.torque) != bits(g.torque) || c.status != g.status) {
+    ++t->mismatches;
+    if (t->mismatches <= 5) {
+      MESSAGE("mismatch at state (" << s[0] << ", " << s[1] << ", " << s[2] << ", " << s[3] << ") mode "
+                                    << static_cast<int>(mode) << ": compiled sign " << int(c.sign) << " torque "
+                                    << c.torque << " status " << int(c.status) << ", generic sign " << int(g.sign)
+                                    << " torque " << g.torque << " status " << int(g.status));
+    }
+  }
+  t->invalid += g.status == Status::invalid;
+  t->clamped += g.status == Status::clamped;
+  t->reserved += g.status == Status::reserved_code;
+}
+
+// Candidate values along one axis: every node, the rounding edges half a step either
+// side (and one ulp either side of them), beyond the range, and the reflections.
+std::vector<float> axis_values(const Axis& a) {
+  std::vector<float> v;
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int32_t i = -2; i <= static_cast<int32_t>(a.count) + 1; ++i) {
+    const float node = a.min + a.step * static_cast<float>(i);
+    const float edge = node + 0.5f * a.step;
+    for (float x : {node, edge, std::nextafter(edge, -inf), std::nextafter(edge, inf), std::nextafter(node, inf)}) {
+      v.push_back(x);
+      v.push_back(-x);
+      if (a.kind != AxisKind::bounded) v.push_back(x + kTwoPi), v.push_back(x - 2.0f * kTwoPi);
+    }
+  }
+  if (a.kind != AxisKind::bounded)
+    for (float x : {0.0f, -0.0f, kPi, std::nextafter(kPi, 0.0f), std::nextafter(kPi, 4.0f), kTwoPi,
+                    std::nextafter(kTwoPi, 0.0f), -kTwoPi, std::nextafter(-0.0f, -1.0f)})
+      v.push_back(x);
+  return v;
+}
+
+// Special values every coordinate gets, alone, with the others at a node.
+std::vector<float> special_values() {
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const float big = std::numeric_limits<float>::max(), tiny = std::numeric_limits<float>::denorm_min();
+  return {nan,  -nan,     inf,    -inf,  big,        -big,        kMaxAngle, -kMaxAngle, std::nextafter(kMaxAngle, inf),
+          std::nextafter(-kMaxAngle, -inf), 1e38f, -1e38f, tiny, -tiny, 0.0f, -0.0f, 12345.678f, -9876.5f};
+}
+
+template <const PolicyView& V>
+Tally compare_everywhere(uint32_t random_states) {
+  const GridSpec& g = *V.grid;
+  Tally t;
+  for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
+    // Per axis sweeps through the candidate values, the other axes at sampled nodes.
+    std::mt19937 rng(1234u);
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      const std::vector<float> values = axis_values(g.axis[d]);
+      for (int rep = 0; rep < 24; ++rep) {
+        float s[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t e = 0; e < g.dims; ++e) {
+          const Axis& a = g.axis[e];
+          const float node = a.min + a.step * static_cast<float>(rng() % a.count);
+          s[e] = (rng() & 1u) ? -node : node;
+        }
+        for (float x : values) {
+          s[d] = x;
+          compare<V>(s, mode, &t);
+        }
+        for (float x : special_values()) {
+          s[d] = x;
+          compare<V>(s, mode, &t);
+        }
+      }
+    }
+    // Random states: angles over three turns either side, velocities two steps beyond.
+    for (uint32_t i = 0; i < random_states; ++i) {
+      float s[kMaxAxes] = {0, 0, 0, 0};
+      for (uint32_t e = 0; e < g.dims; ++e) {
+        const Axis& a = g.axis[e];
+        std::uniform_real_distribution<float> u =
+            a.kind == AxisKind::bounded
+                ? std::uniform_real_distribution<float>(a.min - 2 * a.step, a.min + a.step * (a.count + 1))
+                : std::uniform_real_distribution<float>(-3 * kTwoPi, 3 * kTwoPi);
+        s[e] = u(rng);
+      }
+      if (mirror_axis(g) >= 0) t.mirrored += fold(g, s).sign < 0;
+      compare<V>(s, mode, &t);
+    }
+  }
+  return t;
+}
+
+void check_tally(const Tally& t, bool expect_reserved) {
+  CHECK(t.mismatches == 0u);
+  CHECK(t.invalid > 0u);  // the edge inputs were exercised...
+  CHECK(t.clamped > 0u);
+  if (expect_reserved) CHECK(t.reserved > 0u);
+  MESSAGE(t.states << " states, " << t.invalid << " invalid, " << t.clamped << " clamped, " << t.reserved
+                   << " reserved, " << t.mirrored << " random ones mirrored");
+}
+
+}  // namespace
+
+TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, packed2") {
+  check_tally(compare_everywhere<tern_policy_pendulum::kView>(200000u), false);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, base3") {
+  check_tally(compare_everywhere<tern_policy_pendulum_base3::kView>(50000u), false);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, blocks") {
+  check_tally(compare_everywhere<tern_policy_pendulum_blocks::kView>(50000u), false);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup: acrobot-like 4-D grid with reserved codes") {
+  const Tally t = compare_everywhere<kAcroView>(200000u);
+  check_tally(t, true);
+  CHECK(t.mirrored > 0u);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup: full circle, mirror nodes on 0 and pi, one axis") {
+  check_tally(compare_everywhere<kCircleView>(50000u), true);
+  check_tally(compare_everywhere<kEdgeView>(50000u), true);
+  check_tally(compare_everywhere<kLineView>(20000u), false);
+}
+
+TEST_CASE("compiled lookup: a null state and an unknown mode are invalid, as in the generic lookup") {
+  CHECK(lookup<kAcroView>(nullptr).status == Status::invalid);
+  const float s[4] = {1.0f, 1.0f, 0.0f, 0.0f};
+  const Action a = lookup<kAcroView>(s, static_cast<LookupMode>(7));
+  CHECK(a.status == Status::invalid);
+  CHECK(a.sign == 0);
+  CHECK(lookup(kAcroView, s, static_cast<LookupMode>(7)).status == Status::invalid);
+}
+
+TEST_CASE("compiled lookup is usable in constant expressions") {
+  constexpr float s[2] = {3.0f, 0.0f};
+  constexpr Action a = lookup<tern_policy_pendulum::kView>(s);
+  static_assert(a.status == Status::ok);
+  CHECK(a.sign == lookup(tern_policy_pendulum::kView, s).sign);
+}
