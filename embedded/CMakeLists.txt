@@ -71,7 +71,9 @@ set(TERN_STRICT_FLAGS -ffreestanding -Wall -Wextra -Wconversion -Wsign-conversio
     -fstack-usage)
 
 set(TERN_MODES nearest vote both compiled)  # TERN_RUNTIME_MODE 0, 1, 2, 3 of src/runtime_size.cpp
-set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/include ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# generator/include: only tern/gen/plant_dynamics.hpp (freestanding) is used here.
+set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/include ${TERN_ROOT}/generator/include
+  ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 # The input sections ld/mps2_an386.ld puts in PSRAM: the tables of TERN_PSRAM_POLICIES.
 set(psram_ld "/* written by embedded/CMakeLists.txt: TERN_PSRAM_POLICIES */\n")

@@ -10,6 +10,7 @@
 
 #include "tern/fw/rng.hpp"
 #include "tern/gen/compile.hpp"
+#include "tern/gen/plant_dynamics.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -26,19 +27,12 @@ struct HostMath {
   static double sqrt(double x) { return std::sqrt(x); }
   static double log(double x) { return std::log(x); }
   static double cos(double x) { return std::cos(x); }
+  static double floor(double x) { return std::floor(x); }
 };
 
-double wrap_two_pi(double a) {
-  double r = a - kTwoPiD * std::floor(a / kTwoPiD);
-  if (r >= kTwoPiD) r -= kTwoPiD;
-  if (r < 0) r += kTwoPiD;
-  return r;
-}
-
-double wrap_pi(double a) {  // (-pi, pi]
-  const double r = wrap_two_pi(a);
-  return r > kPiD ? r - kTwoPiD : r;
-}
+// The sensor model's angle wraps, shared with the firmware image (tern/gen/plant_dynamics.hpp).
+double wrap_two_pi(double a) { return dyn::wrap_two_pi<HostMath>(a); }
+double wrap_pi(double a) { return dyn::wrap_pi_sensor<HostMath>(a); }  // (-pi, pi]
 
 // Host clock for the scheduler's execution-time measurement: steady_clock, ns.
 struct HostClock {
@@ -49,18 +43,11 @@ struct HostClock {
   }
 };
 
-// e1: external torque on joint 1 (0 without a disturbance there).
+// e1: external torque on joint 1 (0 without a disturbance there). The RK4 step is
+// the firmware image's (tern/gen/plant_dynamics.hpp).
 void rk4(const gen::Plant& p, uint32_t n, double* x, double u, double h, double e1 = 0.0) {
-  double k1[kMaxAxes], k2[kMaxAxes], k3[kMaxAxes], k4[kMaxAxes], y[kMaxAxes];
-  auto f = [&](const double* s, double* k) { e1 == 0.0 ? p.deriv(s, u, k) : p.deriv_disturbed(s, u, e1, k); };
-  f(x, k1);
-  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k1[d];
-  f(y, k2);
-  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k2[d];
-  f(y, k3);
-  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + h * k3[d];
-  f(y, k4);
-  for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
+  dyn::rk4([&](const double* s, double* k) { e1 == 0.0 ? p.deriv(s, u, k) : p.deriv_disturbed(s, u, e1, k); }, n, x,
+           h);
 }
 
 double quantile(std::vector<double> v, double q) {

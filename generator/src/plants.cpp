@@ -1,8 +1,10 @@
-// The plants tern knows. Each is a struct (parameters, dynamics written once as a
-// template over float/double, goal set) plus one registry entry.
+// The plants tern knows: the models of tern/gen/plant_dynamics.hpp (parameters,
+// dynamics written once as a template over float/double, goal set), each with one
+// registry entry.
 #include <cmath>
 
 #include "tern/gen/fastmath.hpp"
+#include "tern/gen/plant_dynamics.hpp"
 #include "tern/gen/plant_model.hpp"
 
 namespace tern::gen {
@@ -10,115 +12,30 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-template <class T>
-T wrap_pi(T a) {  // to (-pi, pi]
-  const T two_pi = static_cast<T>(2.0 * M_PI);
-  a = a - two_pi * std::floor(a / two_pi);  // [0, 2pi)
-  return a > static_cast<T>(M_PI) ? a - two_pi : a;
-}
+// The generator's elementary functions: the fast float sincos for the solver's float
+// lanes (tern/gen/fastmath.hpp), libm for double.
+struct GenMath {
+  template <class T>
+  static T sin(T x) { return sin_t(x); }
+  template <class T>
+  static T cos(T x) { return cos_t(x); }
+  template <class T>
+  static void sincos(T x, T& s, T& c) { sincos_t(x, s, c); }
+  template <class T>
+  static T fabs(T x) { return std::fabs(x); }
+  template <class T>
+  static T floor(T x) { return std::floor(x); }
+  template <class T>
+  static T fnma(T a, T b, T c) { return c - a * b; }
+};
 
-// Pendulum, report Eq. 1: theta measured from hanging down, goal upright (theta = pi).
-// With dims = 4 the state is (theta, x2, theta_dot, x4) as in the report's Table 1:
-// x2 and x4 are passive coordinates that never change.
+// The equations of motion live in tern/gen/plant_dynamics.hpp, shared with the
+// firmware image's plant model.
 template <int Dims>
-struct Pendulum {
-  static constexpr int kDims = Dims;
-  static constexpr int kVel = Dims / 2;  // index of theta_dot
-  double m, l, g, angle_tol, vel_tol;
-
-  // e1: an external torque on the (only) joint, added to the motor's.
-  template <class T>
-  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
-    const T ml2 = static_cast<T>(m * l * l), mgl = static_cast<T>(m * g * l);
-    for (int d = 0; d < Dims; ++d) dx[d] = T(0);
-    dx[0] = x[kVel];
-    dx[kVel] = (u + e1 - mgl * sin_t(x[0])) / ml2;
-  }
-  template <class T>
-  bool in_goal(const T* x) const {
-    const T e = wrap_pi(x[0] - static_cast<T>(M_PI));
-    return (std::fabs(e) <= static_cast<T>(angle_tol)) & (std::fabs(x[kVel]) <= static_cast<T>(vel_tol));
-  }
-  double energy(const double* x) const {
-    return 0.5 * m * l * l * x[kVel] * x[kVel] - m * g * l * std::cos(x[0]);
-  }
-  double tip_height(const double* x) const { return -l * std::cos(x[0]); }
-};
-
-// Acrobot, report Eq. 3 with its typo fixed (the Coriolis term uses theta1_dot^2).
-// theta1 from hanging down, theta2 relative to link 1; torque at the elbow.
-struct Acrobot {
-  static constexpr int kDims = 4;
-  double m1, l1, lc1, m2, l2, lc2, g, height, vel_tol;
-
-  // e1: an external torque on the shoulder (unactuated) joint; the elbow's external
-  // torque just adds to u. Eq. 3 is the e1 = 0 case of solving
-  //   d1 q1'' + d2 q2'' + phi1 = e1,   d2 q1'' + d22 q2'' + h2 + phi2 = u.
-  template <class T>
-  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
-    const T I1 = static_cast<T>(m1 * l1 * l1 / 12.0), I2 = static_cast<T>(m2 * l2 * l2 / 12.0);
-    const T a = static_cast<T>(m2 * l1 * lc2);
-    T s2, c2, s1, c1, s12, c12;
-    sincos_t(x[1], s2, c2);
-    sincos_t(x[0], s1, c1);
-    sincos_t(x[0] + x[1], s12, c12);
-    (void)c1;
-    (void)c12;
-    const T d1 = static_cast<T>(m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2) ) + T(2) * a * c2 + I1 + I2;
-    const T d2 = static_cast<T>(m2 * lc2 * lc2) + a * c2 + I2;
-    const T phi2 = static_cast<T>(m2 * lc2 * g) * s12;
-    const T phi1 = -a * x[3] * x[3] * s2 - T(2) * a * x[3] * x[2] * s2 +
-                   static_cast<T>((m1 * lc1 + m2 * l1) * g) * s1 + phi2;
-    const T den = static_cast<T>(m2 * lc2 * lc2) + I2 - d2 * d2 / d1;
-    const T dd2 = (u - d2 / d1 * e1 + d2 / d1 * phi1 - a * x[2] * x[2] * s2 - phi2) / den;
-    dx[0] = x[2];
-    dx[1] = x[3];
-    dx[2] = (e1 - d2 * dd2 - phi1) / d1;
-    dx[3] = dd2;
-  }
-  template <class T>
-  bool in_goal(const T* x) const {
-    const T tip = -static_cast<T>(l1) * cos_t(x[0]) - static_cast<T>(l2) * cos_t(x[0] + x[1]);
-    // Bitwise & rather than && keeps the test branch-free so it vectorises.
-    return (tip >= static_cast<T>(height)) & (std::fabs(x[2]) <= static_cast<T>(vel_tol)) &
-           (std::fabs(x[3]) <= static_cast<T>(vel_tol));
-  }
-  double energy(const double* x) const {
-    const double I1 = m1 * l1 * l1 / 12.0, I2 = m2 * l2 * l2 / 12.0, a = m2 * l1 * lc2;
-    const double c2 = std::cos(x[1]);
-    const double d11 = m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2) + 2 * a * c2 + I1 + I2;
-    const double d12 = m2 * lc2 * lc2 + a * c2 + I2, d22 = m2 * lc2 * lc2 + I2;
-    const double kinetic = 0.5 * d11 * x[2] * x[2] + d12 * x[2] * x[3] + 0.5 * d22 * x[3] * x[3];
-    const double potential = -(m1 * lc1 + m2 * l1) * g * std::cos(x[0]) - m2 * lc2 * g * std::cos(x[0] + x[1]);
-    return kinetic + potential;
-  }
-  double tip_height(const double* x) const { return -l1 * std::cos(x[0]) - l2 * std::cos(x[0] + x[1]); }
-};
-
-// Test ladder: x_dot = u (1-D) and x_ddot = u (2-D), goal |x| <= tol (and |v| <= tol).
+using Pendulum = dyn::Pendulum<Dims, GenMath>;
+using Acrobot = dyn::Acrobot<GenMath>;
 template <int Dims>
-struct Integrator {
-  static constexpr int kDims = Dims;
-  double tol;
-  template <class T>
-  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
-    if constexpr (Dims == 1) {
-      (void)x;
-      dx[0] = u + e1;
-    } else {
-      dx[0] = x[1];
-      dx[1] = u + e1;
-    }
-  }
-  template <class T>
-  bool in_goal(const T* x) const {
-    bool in = std::fabs(x[0]) <= static_cast<T>(tol);
-    if constexpr (Dims == 2) in = in & (std::fabs(x[1]) <= static_cast<T>(tol));
-    return in;
-  }
-  double energy(const double* x) const { return Dims == 2 ? 0.5 * x[1] * x[1] : 0.0; }
-  double tip_height(const double* x) const { return x[0]; }
-};
+using Integrator = dyn::Integrator<Dims, GenMath>;
 
 template <class M>
 std::unique_ptr<Plant> wrap(const M& m, const ProblemSpec& s) {

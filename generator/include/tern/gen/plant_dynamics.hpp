@@ -1,0 +1,172 @@
+// The plants' equations of motion, written once for every place that integrates them:
+// the generator (float lanes of the vectorised RK4 hold, and double; plants.cpp), the
+// host simulator behind `tern sim` (double, through gen::Plant), and the firmware
+// image's plant model on the microcontroller (double; embedded/include/tern/emb/plants.hpp).
+//
+// Freestanding C++17: no <cmath>, no heap. The elementary functions come from a Math
+// type, so each side brings its own libm (glibc or the generator's fast float sincos
+// on the host, newlib on the target):
+//
+//   struct Math {
+//     template <class T> static T sin(T), cos(T), fabs(T), floor(T);
+//     template <class T> static void sincos(T x, T& s, T& c);
+//     template <class T> static T fnma(T a, T b, T c);  // c - a * b
+//   };
+//
+// fnma() marks the one product-and-difference whose rounding the host compiler changes
+// by contracting it into a fused multiply-add (-march=native with FMA): the host says
+// `c - a * b` and lets the compiler do what it does; the image can reproduce the fused
+// rounding in software (docs/embedded.md, "QEMU against the host").
+#pragma once
+
+#include <stdint.h>
+
+namespace tern::dyn {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kTwoPi = 2.0 * kPi;
+
+template <class Math, class T>
+T wrap_pi(T a) {  // to (-pi, pi]
+  const T two_pi = static_cast<T>(kTwoPi);
+  a = a - two_pi * Math::floor(a / two_pi);  // [0, 2pi)
+  return a > static_cast<T>(kPi) ? a - two_pi : a;
+}
+
+// To [0, 2pi), exactly: a sensor's angle as the simulator and the image model it.
+template <class Math>
+double wrap_two_pi(double a) {
+  double r = a - kTwoPi * Math::floor(a / kTwoPi);
+  if (r >= kTwoPi) r -= kTwoPi;
+  if (r < 0) r += kTwoPi;
+  return r;
+}
+
+// (-pi, pi] through wrap_two_pi: the simulator's hold test.
+template <class Math>
+double wrap_pi_sensor(double a) {
+  const double r = wrap_two_pi<Math>(a);
+  return r > kPi ? r - kTwoPi : r;
+}
+
+// Pendulum, report Eq. 1: theta measured from hanging down, goal upright (theta = pi).
+// With Dims = 4 the state is (theta, x2, theta_dot, x4) as in the report's Table 1:
+// x2 and x4 are passive coordinates that never change.
+template <int Dims, class Math>
+struct Pendulum {
+  static constexpr int kDims = Dims;
+  static constexpr int kVel = Dims / 2;  // index of theta_dot
+  double m, l, g, angle_tol, vel_tol;
+
+  // e1: an external torque on the (only) joint, added to the motor's.
+  template <class T>
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
+    const T ml2 = static_cast<T>(m * l * l), mgl = static_cast<T>(m * g * l);
+    for (int d = 0; d < Dims; ++d) dx[d] = T(0);
+    dx[0] = x[kVel];
+    dx[kVel] = Math::fnma(mgl, Math::sin(x[0]), u + e1) / ml2;
+  }
+  template <class T>
+  bool in_goal(const T* x) const {
+    const T e = wrap_pi<Math>(x[0] - static_cast<T>(kPi));
+    return (Math::fabs(e) <= static_cast<T>(angle_tol)) & (Math::fabs(x[kVel]) <= static_cast<T>(vel_tol));
+  }
+  double energy(const double* x) const {
+    return 0.5 * m * l * l * x[kVel] * x[kVel] - m * g * l * Math::cos(x[0]);
+  }
+  double tip_height(const double* x) const { return -l * Math::cos(x[0]); }
+};
+
+// Acrobot, report Eq. 3 with its typo fixed (the Coriolis term uses theta1_dot^2).
+// theta1 from hanging down, theta2 relative to link 1; torque at the elbow.
+template <class Math>
+struct Acrobot {
+  static constexpr int kDims = 4;
+  double m1, l1, lc1, m2, l2, lc2, g, height, vel_tol;
+
+  // e1: an external torque on the shoulder (unactuated) joint; the elbow's external
+  // torque just adds to u. Eq. 3 is the e1 = 0 case of solving
+  //   d1 q1'' + d2 q2'' + phi1 = e1,   d2 q1'' + d22 q2'' + h2 + phi2 = u.
+  template <class T>
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
+    const T I1 = static_cast<T>(m1 * l1 * l1 / 12.0), I2 = static_cast<T>(m2 * l2 * l2 / 12.0);
+    const T a = static_cast<T>(m2 * l1 * lc2);
+    T s2, c2, s1, c1, s12, c12;
+    Math::sincos(x[1], s2, c2);
+    Math::sincos(x[0], s1, c1);
+    Math::sincos(x[0] + x[1], s12, c12);
+    (void)c1;
+    (void)c12;
+    const T d1 = static_cast<T>(m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2)) + T(2) * a * c2 + I1 + I2;
+    const T d2 = static_cast<T>(m2 * lc2 * lc2) + a * c2 + I2;
+    const T phi2 = static_cast<T>(m2 * lc2 * g) * s12;
+    const T phi1 = -a * x[3] * x[3] * s2 - T(2) * a * x[3] * x[2] * s2 +
+                   static_cast<T>((m1 * lc1 + m2 * l1) * g) * s1 + phi2;
+    const T den = static_cast<T>(m2 * lc2 * lc2) + I2 - d2 * d2 / d1;
+    const T dd2 = (u - d2 / d1 * e1 + d2 / d1 * phi1 - a * x[2] * x[2] * s2 - phi2) / den;
+    dx[0] = x[2];
+    dx[1] = x[3];
+    dx[2] = (e1 - d2 * dd2 - phi1) / d1;
+    dx[3] = dd2;
+  }
+  template <class T>
+  bool in_goal(const T* x) const {
+    const T tip = -static_cast<T>(l1) * Math::cos(x[0]) - static_cast<T>(l2) * Math::cos(x[0] + x[1]);
+    // Bitwise & rather than && keeps the test branch-free so it vectorises.
+    return (tip >= static_cast<T>(height)) & (Math::fabs(x[2]) <= static_cast<T>(vel_tol)) &
+           (Math::fabs(x[3]) <= static_cast<T>(vel_tol));
+  }
+  double energy(const double* x) const {
+    const double I1 = m1 * l1 * l1 / 12.0, I2 = m2 * l2 * l2 / 12.0, a = m2 * l1 * lc2;
+    const double c2 = Math::cos(x[1]);
+    const double d11 = m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2) + 2 * a * c2 + I1 + I2;
+    const double d12 = m2 * lc2 * lc2 + a * c2 + I2, d22 = m2 * lc2 * lc2 + I2;
+    const double kinetic = 0.5 * d11 * x[2] * x[2] + d12 * x[2] * x[3] + 0.5 * d22 * x[3] * x[3];
+    const double potential = -(m1 * lc1 + m2 * l1) * g * Math::cos(x[0]) - m2 * lc2 * g * Math::cos(x[0] + x[1]);
+    return kinetic + potential;
+  }
+  double tip_height(const double* x) const { return -l1 * Math::cos(x[0]) - l2 * Math::cos(x[0] + x[1]); }
+};
+
+// Test ladder: x_dot = u (1-D) and x_ddot = u (2-D), goal |x| <= tol (and |v| <= tol).
+template <int Dims, class Math>
+struct Integrator {
+  static constexpr int kDims = Dims;
+  double tol;
+  template <class T>
+  void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
+    if constexpr (Dims == 1) {
+      (void)x;
+      dx[0] = u + e1;
+    } else {
+      dx[0] = x[1];
+      dx[1] = u + e1;
+    }
+  }
+  template <class T>
+  bool in_goal(const T* x) const {
+    bool in = Math::fabs(x[0]) <= static_cast<T>(tol);
+    if constexpr (Dims == 2) in = in & (Math::fabs(x[1]) <= static_cast<T>(tol));
+    return in;
+  }
+  double energy(const double* x) const { return Dims == 2 ? 0.5 * x[1] * x[1] : 0.0; }
+  double tip_height(const double* x) const { return x[0]; }
+};
+
+// One classical RK4 step of h for the n-dimensional state x, the input held:
+// f(s, k) writes the derivative at s into k. The simulator's plant step and the
+// firmware image's, in one place (same operations, same order).
+template <class F>
+void rk4(F&& f, uint32_t n, double* x, double h) {
+  double k1[4], k2[4], k3[4], k4[4], y[4];
+  f(x, k1);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k1[d];
+  f(y, k2);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k2[d];
+  f(y, k3);
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + h * k3[d];
+  f(y, k4);
+  for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
+}
+
+}  // namespace tern::dyn
