@@ -60,11 +60,26 @@ install(TARGETS tern_runtime EXPORT ternTargets)
 install(DIRECTORY runtime/include/tern DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT ternTargets NAMESPACE tern:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
 configure_package_config_file(cmake/ternConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern PATH_VARS CMAKE_INSTALL_BINDIR)
-write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern PATH_VARS CMAKE_INSTALL_BINDIR CMAKE_INSTALL_DATADIR)
+# ARCH_INDEPENDENT: the runtime is header-only and the tool runs on the build host, so a
+# 32-bit Cortex-M build may use the package installed by a 64-bit host build.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake COMPATIBILITY SameMinorVersion
+  ARCH_INDEPENDENT)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake
-              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake
+              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake cmake/TernBoards.cmake cmake/arm-none-eabi.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
+# Firmware side beyond the lookup: the fixed-rate controller and scheduler (freestanding,
+# part of tern::runtime's include folder), and the emulated boards of tern_qemu_board().
+install(FILES firmware_sim/include/tern/fw/controller.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tern/fw)
+install(FILES embedded/include/tern/emb/semihost.h embedded/include/tern/emb/board.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tern/emb)
+install(FILES embedded/src/startup.c embedded/src/semihost.c embedded/src/mem.c
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tern/board)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/board/tern_psram_sections.ld
+     CONTENT "/* No policy table in PSRAM (embedded/CMakeLists.txt writes this for its own images). */\n")
+install(FILES embedded/ld/common.ld embedded/ld/mps2_an386.ld embedded/ld/microbit.ld
+              ${CMAKE_CURRENT_BINARY_DIR}/board/tern_psram_sections.ld
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tern/board/ld)
 
 if(TERN_BUILD_TESTS)
   enable_testing()

@@ -59,12 +59,9 @@ if(NOT TERN_POLICY_DIR OR NOT TERN_EMBEDDED_POLICIES)
 endif()
 
 # ---- The cores ----
-set(TERN_CPU_m4f -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
-set(TERN_CPU_m0plus -mcpu=cortex-m0plus -mthumb -mfloat-abi=soft)
-set(TERN_BOARD_m4f TERN_BOARD_MPS2_AN386)
-set(TERN_BOARD_m0plus TERN_BOARD_MICROBIT)
-set(TERN_LDSCRIPT_m4f ${CMAKE_CURRENT_SOURCE_DIR}/ld/mps2_an386.ld)
-set(TERN_LDSCRIPT_m0plus ${CMAKE_CURRENT_SOURCE_DIR}/ld/microbit.ld)
+include(${TERN_ROOT}/cmake/TernBoards.cmake)  # TERN_CPU_<core>, TERN_BOARD_<core>: the installed boards' own
+set(TERN_LDSCRIPT_m4f ${CMAKE_CURRENT_SOURCE_DIR}/ld/${TERN_LDSCRIPT_NAME_m4f})
+set(TERN_LDSCRIPT_m0plus ${CMAKE_CURRENT_SOURCE_DIR}/ld/${TERN_LDSCRIPT_NAME_m0plus})
 
 # The runtime's translation units: freestanding, strict, warnings are errors.
 set(TERN_STRICT_FLAGS -ffreestanding -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion -Werror

@@ -120,7 +120,11 @@ add_test(NAME fuzz_spec_artifact_lookup_briefly
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/fuzz.sh 15 ${PROJECT_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_spec_artifact_lookup_briefly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 add_test(NAME install_find_package_and_tern_add_policy
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_and_use.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_and_use)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_and_use.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_and_use host)
+add_test(NAME install_and_cross_build_example_for_cortex_m
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_and_use.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/install_and_use_cortex_m cortex-m)
+set_tests_properties(install_and_cross_build_example_for_cortex_m PROPERTIES SKIP_RETURN_CODE 77)
 
 # ---- tern bench: the report's logic (owner: bench) ----
 # test_bench_report formats a fixed report, parses the tools' outputs, and runs a quick
