@@ -14,6 +14,15 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// The compiled lookup (tern/policy.hpp) relies on its per-axis pieces being inlined
+// into one function, so that each axis's constants fold in; GCC may otherwise keep a
+// piece out of line when a firmware takes the lookup's address as well as calling it.
+#if defined(__GNUC__)
+#define TERN_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define TERN_ALWAYS_INLINE inline
+#endif
+
 namespace tern {
 
 inline constexpr int kMaxAxes = 4;
@@ -100,7 +109,7 @@ inline constexpr int mirror_axis(const GridSpec& g) {
 }
 
 // Wraps an angle to [0, 2*pi). The caller has checked |x| <= kMaxAngle.
-inline constexpr float wrap_two_pi(float x) {
+TERN_ALWAYS_INLINE constexpr float wrap_two_pi(float x) {
   float r = x - kTwoPi * detail::floor_small(x * (1.0f / kTwoPi));
   if (r < 0.0f) r += kTwoPi;
   if (r >= kTwoPi) r -= kTwoPi;
@@ -144,11 +153,11 @@ inline constexpr Folded fold(const GridSpec& g, const float* state) {
 }
 
 // Position of a folded coordinate in node units: (x - min) / step.
-inline constexpr float node_units(const Axis& a, float x) { return (x - a.min) / a.step; }
+TERN_ALWAYS_INLINE constexpr float node_units(const Axis& a, float x) { return (x - a.min) / a.step; }
 
 // Nearest node along one axis of a folded coordinate. Sets *clamped when a bounded
 // coordinate lay outside the grid range.
-inline constexpr uint32_t nearest_index(const Axis& a, float x, bool* clamped) {
+TERN_ALWAYS_INLINE constexpr uint32_t nearest_index(const Axis& a, float x, bool* clamped) {
   const float t = node_units(a, x);
   const float top = static_cast<float>(a.count - 1);
   if (a.kind == AxisKind::periodic) {

@@ -335,7 +335,7 @@ namespace detail {
 // false for an invalid angle (fold()'s test). A velocity is checked in
 // nearest_axes(), off the common path: NaN and +-Inf never land inside the grid.
 template <const GridSpec& G, uint32_t D>
-constexpr bool fold_axes(const float* state, float* x) noexcept {
+TERN_ALWAYS_INLINE constexpr bool fold_axes(const float* state, float* x) noexcept {
   if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
     return true;
   } else {
@@ -352,7 +352,7 @@ constexpr bool fold_axes(const float* state, float* x) noexcept {
 
 // The mirror reflection x -> -x of fold(), axis D and after.
 template <const GridSpec& G, uint32_t D>
-constexpr void reflect_axes(float* x) noexcept {
+TERN_ALWAYS_INLINE constexpr void reflect_axes(float* x) noexcept {
   if constexpr (D < G.dims && D < static_cast<uint32_t>(kMaxAxes)) {
     if constexpr (G.axis[D].kind == AxisKind::bounded) {
       x[D] = -x[D];
@@ -369,7 +369,8 @@ constexpr void reflect_axes(float* x) noexcept {
 // Flat index of the nearest node from axis D on (into *index, per-axis indices into
 // idx), as nearest_index(); false for a velocity that is NaN or +-Inf.
 template <const GridSpec& G, uint32_t D>
-constexpr bool nearest_axes(const float* x, uint32_t* index, uint32_t* idx, bool* clamped) noexcept {
+TERN_ALWAYS_INLINE constexpr bool nearest_axes(const float* x, uint32_t* index, uint32_t* idx,
+                                                bool* clamped) noexcept {
   if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
     return true;
   } else {
@@ -392,7 +393,7 @@ constexpr bool nearest_axes(const float* x, uint32_t* index, uint32_t* idx, bool
 }
 
 template <const PolicyView& V>
-constexpr int8_t decode_static(uint32_t node, const uint32_t* idx, bool* reserved) noexcept {
+TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t* idx, bool* reserved) noexcept {
   if constexpr (V.encoding == Encoding::packed2) {
     const uint32_t code = (static_cast<uint32_t>(V.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
     return sign_of_code(code, reserved);
