@@ -252,19 +252,19 @@ inline constexpr uint64_t encoded_table_bytes(const PolicyView& v) noexcept {
 
 namespace detail {
 
-// lookup() for a view that view_usable() accepted and a non-null state.
-inline constexpr Action lookup_usable(const PolicyView& v, const float* state, LookupMode mode) noexcept {
+// The two lookups for a view that view_usable() accepted and a non-null state, one
+// function each, so that a caller with a fixed mode links only its own.
+inline constexpr Action nearest_usable(const PolicyView& v, const float* state) noexcept {
   const GridSpec& g = *v.grid;
   const uint32_t nodes = grid_size(g);
   bool reserved = false;
-
-  if (mode == LookupMode::nearest && v.encoding != Encoding::blocks) {
+  if (v.encoding != Encoding::blocks) {
     const NodeRef r = nearest_node(g, state);
     if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
     const int a = detail::decode(v, r.index, &reserved) * r.sign;
     return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
   }
-  if (mode == LookupMode::nearest) {  // nearest_node(), keeping the per-axis indices
+  {  // nearest_node(), keeping the per-axis indices
     const Folded f = fold(g, state);
     if (f.status == Status::invalid) return detail::no_action(Status::invalid);
     bool clamped = false;
@@ -278,8 +278,12 @@ inline constexpr Action lookup_usable(const PolicyView& v, const float* state, L
     const int a = detail::decode(v, index, &reserved, idx) * f.sign;
     return detail::make_action(a, v.torque, reserved ? Status::reserved_code : (clamped ? Status::clamped : Status::ok));
   }
-  if (mode != LookupMode::vote) return detail::no_action(Status::invalid);
+}
 
+inline constexpr Action vote_usable(const PolicyView& v, const float* state) noexcept {
+  const GridSpec& g = *v.grid;
+  const uint32_t nodes = grid_size(g);
+  bool reserved = false;
   const Folded f = fold(g, state);
   if (f.status == Status::invalid) return detail::no_action(Status::invalid);
   bool outside = false;
@@ -317,7 +321,9 @@ inline constexpr Action lookup_usable(const PolicyView& v, const float* state, L
 inline constexpr Action lookup(const PolicyView& v, const float* state,
                                LookupMode mode = LookupMode::nearest) noexcept {
   if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
-  return detail::lookup_usable(v, state, mode);
+  if (mode == LookupMode::nearest) return detail::nearest_usable(v, state);
+  if (mode == LookupMode::vote) return detail::vote_usable(v, state);
+  return detail::no_action(Status::invalid);
 }
 
 // ---- The compiled lookup: lookup<kView>(state) ----
@@ -404,14 +410,9 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
   }
 }
 
-}  // namespace detail
-
+// The compiled nearest-node lookup (state not null).
 template <const PolicyView& V>
-constexpr Action lookup(const float* state, LookupMode mode = LookupMode::nearest) noexcept {
-  static_assert(detail::view_usable(V), "tern::lookup<V>: the view cannot be used (see tern::check_view)");
-  static_assert(detail::grid_consistent(*V.grid), "tern::lookup<V>: the grid breaks the mirror contract");
-  if (state == nullptr) return detail::no_action(Status::invalid);
-  if (mode != LookupMode::nearest) return detail::lookup_usable(V, state, mode);
+constexpr Action nearest_compiled(const float* state) noexcept {
   constexpr const GridSpec& g = *V.grid;
   float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
   if (!detail::fold_axes<g, 0u>(state, x)) return detail::no_action(Status::invalid);
@@ -439,6 +440,20 @@ constexpr Action lookup(const float* state, LookupMode mode = LookupMode::neares
     const int a = detail::decode_static<V>(node, idx, &reserved) * sign;
     return detail::make_action(a, V.torque, reserved ? Status::reserved_code : status_if_kept);
   }
+}
+
+}  // namespace detail
+
+// The compiled lookup. Always inlined: it is only the dispatch on the mode, so a
+// call with a constant mode links only that mode's code.
+template <const PolicyView& V>
+TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode = LookupMode::nearest) noexcept {
+  static_assert(detail::view_usable(V), "tern::lookup<V>: the view cannot be used (see tern::check_view)");
+  static_assert(detail::grid_consistent(*V.grid), "tern::lookup<V>: the grid breaks the mirror contract");
+  if (state == nullptr) return detail::no_action(Status::invalid);
+  if (mode == LookupMode::nearest) return detail::nearest_compiled<V>(state);
+  if (mode == LookupMode::vote) return detail::vote_usable(V, state);
+  return detail::no_action(Status::invalid);
 }
 
 }  // namespace tern
