@@ -176,7 +176,7 @@ TrialResult run_trial(uint32_t index) {
     r.x0[d] = g_x[d];
   }
 
-  tern::fw::Controller controller = tern::fw::Controller::compiled<policy::kView>(cfg::kLookup);
+  tern::fw::Controller controller = tern::fw::Controller::compiled<policy::kView, cfg::kLookup>();
   Scheduler scheduler(controller, cfg::kPeriodNs, kBudgetCounts, SysTickClock{});
   for (float& c : g_line) c = 0.0f;
   g_u = 0.0f;

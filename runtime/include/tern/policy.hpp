@@ -317,9 +317,11 @@ inline constexpr Action vote_usable(const PolicyView& v, const float* state) noe
 
 }  // namespace detail
 
-// The action for a state (see the top of this file for edge inputs).
-inline constexpr Action lookup(const PolicyView& v, const float* state,
-                               LookupMode mode = LookupMode::nearest) noexcept {
+// The action for a state (see the top of this file for edge inputs). Always inlined:
+// it is the checks and the dispatch on the mode, so that a call with a constant mode
+// links only that mode's function.
+TERN_ALWAYS_INLINE constexpr Action lookup(const PolicyView& v, const float* state,
+                                           LookupMode mode = LookupMode::nearest) noexcept {
   if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
   if (mode == LookupMode::nearest) return detail::nearest_usable(v, state);
   if (mode == LookupMode::vote) return detail::vote_usable(v, state);
@@ -410,9 +412,10 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
   }
 }
 
-// The compiled nearest-node lookup (state not null).
+// The compiled nearest-node lookup (state not null), inlined into its caller whole:
+// a few hundred bytes, folded over the grid's constants.
 template <const PolicyView& V>
-constexpr Action nearest_compiled(const float* state) noexcept {
+TERN_ALWAYS_INLINE constexpr Action nearest_compiled(const float* state) noexcept {
   constexpr const GridSpec& g = *V.grid;
   float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
   if (!detail::fold_axes<g, 0u>(state, x)) return detail::no_action(Status::invalid);
@@ -444,8 +447,9 @@ constexpr Action nearest_compiled(const float* state) noexcept {
 
 }  // namespace detail
 
-// The compiled lookup. Always inlined: it is only the dispatch on the mode, so a
-// call with a constant mode links only that mode's code.
+// The compiled lookup. Always inlined: a call with a constant mode is that mode's
+// code alone (call it from one place, or wrap it in a function of your own, to have
+// its code once).
 template <const PolicyView& V>
 TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode = LookupMode::nearest) noexcept {
   static_assert(detail::view_usable(V), "tern::lookup<V>: the view cannot be used (see tern::check_view)");
@@ -455,5 +459,14 @@ TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode =
   if (mode == LookupMode::vote) return detail::vote_usable(V, state);
   return detail::no_action(Status::invalid);
 }
+
+namespace detail {
+// lookup<V> with the mode fixed at compile time, behind the signature of a function
+// pointer: what fw::Controller::compiled<V, Mode>() calls (one copy, one mode linked).
+template <const PolicyView& V, LookupMode Mode>
+constexpr Action lookup_fixed(const float* state, LookupMode) noexcept {
+  return lookup<V>(state, Mode);
+}
+}  // namespace detail
 
 }  // namespace tern

@@ -46,11 +46,12 @@ class Controller {
   constexpr explicit Controller(const PolicyView& policy, LookupMode mode = LookupMode::nearest) noexcept
       : policy_(policy), mode_(mode) {}
 
-  // The compiled lookup of a generated header's view: the same actions, bit for bit,
-  // in a fraction of the instructions (the view is checked by the compiler, once).
-  template <const PolicyView& V>
-  static constexpr Controller compiled(LookupMode mode = LookupMode::nearest) noexcept {
-    return Controller(V, mode, &tern::lookup<V>);
+  // The compiled lookup of a generated header's view, in a mode fixed at compile time:
+  // the same actions, bit for bit, in a fraction of the instructions (the view is
+  // checked by the compiler, once), and only that mode's code is linked.
+  template <const PolicyView& V, LookupMode Mode = LookupMode::nearest>
+  static constexpr Controller compiled() noexcept {
+    return Controller(V, Mode, &detail::lookup_fixed<V, Mode>);
   }
 
   // One control step. `measured` points to policy.grid->dims floats (radians and
