@@ -252,19 +252,21 @@ inline constexpr uint64_t encoded_table_bytes(const PolicyView& v) noexcept {
 
 namespace detail {
 
-// The two lookups for a view that view_usable() accepted and a non-null state, one
-// function each, so that a caller with a fixed mode links only its own.
-inline constexpr Action nearest_usable(const PolicyView& v, const float* state) noexcept {
+// lookup() for a view that view_usable() accepted and a non-null state. One function
+// for both modes: GCC specialises it for a constant mode and view (IPA-CP), which
+// gives less code than two functions taking the view by reference.
+inline constexpr Action lookup_usable(const PolicyView& v, const float* state, LookupMode mode) noexcept {
   const GridSpec& g = *v.grid;
   const uint32_t nodes = grid_size(g);
   bool reserved = false;
-  if (v.encoding != Encoding::blocks) {
+
+  if (mode == LookupMode::nearest && v.encoding != Encoding::blocks) {
     const NodeRef r = nearest_node(g, state);
     if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
     const int a = detail::decode(v, r.index, &reserved) * r.sign;
     return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
   }
-  {  // nearest_node(), keeping the per-axis indices
+  if (mode == LookupMode::nearest) {  // nearest_node(), keeping the per-axis indices
     const Folded f = fold(g, state);
     if (f.status == Status::invalid) return detail::no_action(Status::invalid);
     bool clamped = false;
@@ -278,12 +280,8 @@ inline constexpr Action nearest_usable(const PolicyView& v, const float* state) 
     const int a = detail::decode(v, index, &reserved, idx) * f.sign;
     return detail::make_action(a, v.torque, reserved ? Status::reserved_code : (clamped ? Status::clamped : Status::ok));
   }
-}
+  if (mode != LookupMode::vote) return detail::no_action(Status::invalid);
 
-inline constexpr Action vote_usable(const PolicyView& v, const float* state) noexcept {
-  const GridSpec& g = *v.grid;
-  const uint32_t nodes = grid_size(g);
-  bool reserved = false;
   const Folded f = fold(g, state);
   if (f.status == Status::invalid) return detail::no_action(Status::invalid);
   bool outside = false;
@@ -317,15 +315,11 @@ inline constexpr Action vote_usable(const PolicyView& v, const float* state) noe
 
 }  // namespace detail
 
-// The action for a state (see the top of this file for edge inputs). Always inlined:
-// it is the checks and the dispatch on the mode, so that a call with a constant mode
-// links only that mode's function.
-TERN_ALWAYS_INLINE constexpr Action lookup(const PolicyView& v, const float* state,
-                                           LookupMode mode = LookupMode::nearest) noexcept {
+// The action for a state (see the top of this file for edge inputs).
+inline constexpr Action lookup(const PolicyView& v, const float* state,
+                               LookupMode mode = LookupMode::nearest) noexcept {
   if (state == nullptr || !detail::view_usable(v)) return detail::no_action(Status::invalid);
-  if (mode == LookupMode::nearest) return detail::nearest_usable(v, state);
-  if (mode == LookupMode::vote) return detail::vote_usable(v, state);
-  return detail::no_action(Status::invalid);
+  return detail::lookup_usable(v, state, mode);
 }
 
 // ---- The compiled lookup: lookup<kView>(state) ----
@@ -456,7 +450,7 @@ TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode =
   static_assert(detail::grid_consistent(*V.grid), "tern::lookup<V>: the grid breaks the mirror contract");
   if (state == nullptr) return detail::no_action(Status::invalid);
   if (mode == LookupMode::nearest) return detail::nearest_compiled<V>(state);
-  if (mode == LookupMode::vote) return detail::vote_usable(V, state);
+  if (mode == LookupMode::vote) return detail::lookup_usable(V, state, LookupMode::vote);
   return detail::no_action(Status::invalid);
 }
 
