@@ -19,6 +19,8 @@ if(TERN_FUZZ OR TERN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
                       -fno-omit-frame-pointer -g -DNDEBUG)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
+  # Tests that inspect symbols or run valgrind know the objects are instrumented.
+  add_compile_definitions(TERN_SANITIZED=1)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # GCC's null checks make address comparisons non-constant, which breaks the generated
     # headers' static_asserts; ASan still catches null dereferences.

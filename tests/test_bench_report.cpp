@@ -387,7 +387,11 @@ TEST_CASE("a quick bench of the pendulum runs through every stage") {
 
   const std::vector<gen::TableFormat> formats = gen::concrete_table_formats();
   REQUIRE(r.rows.size() == formats.size());  // one row per format tern compile offers
+#ifdef TERN_SANITIZED
+  const bool valgrind = false;  // callgrind cannot run ASan-instrumented programs
+#else
   const bool valgrind = std::system("valgrind --version > /dev/null 2>&1") == 0;
+#endif
   for (size_t i = 0; i < r.rows.size(); ++i) {
     const bench::PolicyRow& p = r.rows[i];
     CAPTURE(p.format);

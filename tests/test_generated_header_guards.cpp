@@ -191,10 +191,14 @@ TEST_CASE("the strict-flag object has no heap, exception, guard, RTTI or libm sy
   MESSAGE("undefined symbols of the strict object:" << (list.empty() ? " (none)" : list));
   // The incbin header refers to its table symbol; nothing else may be needed from outside
   // except what GCC may emit for copies (memcpy/memset).
-  for (const std::string& u : undefined)
+  for (const std::string& u : undefined) {
+#ifdef TERN_SANITIZED
+    if (u.rfind("__asan_", 0) == 0 || u.rfind("__ubsan_", 0) == 0) continue;  // the instrumentation's hooks
+#endif
     CHECK_MESSAGE((u == "tern_policy_tiny_incbin_table" || u == "memcpy" || u == "memset" || u == "memmove" ||
                    u == "_GLOBAL_OFFSET_TABLE_"),
                   "unexpected external dependency: " << u);
+  }
   // Sanity of the checker itself.
   CHECK_FALSE(banned("operator new(unsigned long)").empty());
   CHECK_FALSE(banned("__cxa_guard_acquire").empty());

@@ -11,6 +11,8 @@ foreach(obj ${OBJECTS})
     message(FATAL_ERROR "${NM} failed on ${obj}")
   endif()
   message("${obj}: undefined symbols:\n${syms}")
+  # A sanitizer build's hooks (__asan_stack_malloc_0, ...) are the instrumentation's, not the firmware's.
+  string(REGEX REPLACE "[^\n]*__(asan|ubsan)_[^\n]*" "" syms "${syms}")
   string(REGEX MATCHALL "[^\n]*(malloc|calloc|realloc|free|operator new|operator delete|__cxa_throw|__cxa_allocate_exception|__cxa_guard|__cxa_atexit|__gxx_personality|_Unwind)[^\n]*" hits "${syms}")
   if(hits)
     list(APPEND bad ${hits})
