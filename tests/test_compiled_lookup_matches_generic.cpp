@@ -1,11 +1,12 @@
 // lookup<kView>(state), the compiled lookup firmware calls, is the same function of
 // the state as the generic lookup(kView, state), bit for bit: sign, torque and
-// status, for every node of both halves, the rounding edges between nodes, random
+// status, for every node of both halves (centre, and half a step up on every axis),
+// the rounding edges between nodes along each axis (and one ulp either side), random
 // states over several turns and beyond the velocity range, and every edge input.
 // Grids: the pendulum solved at build time in packed2, base3 and blocks (generated
 // headers), and synthetic packed2 tables (reserved codes included) over an
 // acrobot-like 4-D grid, a full-circle grid without a mirror, a mirror grid with
-// nodes on 0 and pi, and a 1-D velocity grid.
+// nodes on 0 and pi, and a 1-D velocity grid (also with torques -0, < 0 and NaN).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -69,9 +70,17 @@ constexpr auto kEdgeTable = random_packed2<7u * 8u * 7u>(13u);
 constexpr PolicyView kEdgeView = {&kEdgeGrid, 1.0f, Encoding::packed2, kEdgeTable.bytes, sizeof kEdgeTable.bytes};
 
 // One velocity axis.
-constexpr GridSpec kLineGrid = {1u, {{-1.0f, 0.25f, 9u, AxisKind::bounded}}};
-constexpr auto kLineTable = random_packed2<9u>(17u);
+constexpr GridSpec kLineGrid = {1u, {{-25.0f, 0.25f, 201u, AxisKind::bounded}}};
+constexpr auto kLineTable = random_packed2<201u>(17u);
 constexpr PolicyView kLineView = {&kLineGrid, 0.5f, Encoding::packed2, kLineTable.bytes, sizeof kLineTable.bytes};
+// Torques a generated header never has (the generator wants > 0), but check_view accepts:
+// the compiled lookup must still give make_action()'s result (+0.0f for action 0).
+constexpr PolicyView kMinusZeroTorqueView = {&kLineGrid, -0.0f, Encoding::packed2, kLineTable.bytes,
+                                             sizeof kLineTable.bytes};
+constexpr PolicyView kNegativeTorqueView = {&kLineGrid, -2.5f, Encoding::packed2, kLineTable.bytes,
+                                            sizeof kLineTable.bytes};
+constexpr PolicyView kNanTorqueView = {&kLineGrid, __builtin_nanf(""), Encoding::packed2, kLineTable.bytes,
+                                       sizeof kLineTable.bytes};
 
 static_assert(check_view(kAcroView) == Status::ok);
 static_assert(check_view(kCircleView) == Status::ok);
@@ -136,11 +145,35 @@ std::vector<float> special_values() {
           std::nextafter(-kMaxAngle, -inf), 1e38f, -1e38f, tiny, -tiny, 0.0f, -0.0f, 12345.678f, -9876.5f};
 }
 
+// Every node of both halves: its centre, its reflection, and the point half a step up
+// on every axis at once (a rounding edge on all axes), and that point's reflection.
+template <const PolicyView& V>
+void compare_every_node(LookupMode mode, Tally* t) {
+  const GridSpec& g = *V.grid;
+  const uint32_t nodes = grid_size(g);
+  for (uint32_t n = 0; n < nodes; ++n) {
+    uint32_t idx[kMaxAxes] = {0, 0, 0, 0};
+    detail::unflatten(g, n, idx);
+    float centre[kMaxAxes] = {0, 0, 0, 0}, edge[kMaxAxes] = {0, 0, 0, 0};
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      centre[d] = g.axis[d].min + g.axis[d].step * static_cast<float>(idx[d]);
+      edge[d] = centre[d] + 0.5f * g.axis[d].step;
+    }
+    for (const float* p : {centre, edge}) {
+      float s[kMaxAxes] = {0, 0, 0, 0}, m[kMaxAxes] = {0, 0, 0, 0};
+      for (uint32_t d = 0; d < g.dims; ++d) s[d] = p[d], m[d] = -p[d];
+      compare<V>(s, mode, t);
+      compare<V>(m, mode, t);
+    }
+  }
+}
+
 template <const PolicyView& V>
 Tally compare_everywhere(uint32_t random_states) {
   const GridSpec& g = *V.grid;
   Tally t;
   for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
+    compare_every_node<V>(mode, &t);
     // Per axis sweeps through the candidate values, the other axes at sampled nodes.
     std::mt19937 rng(1234u);
     for (uint32_t d = 0; d < g.dims; ++d) {
@@ -212,7 +245,16 @@ TEST_CASE("compiled lookup equals the generic lookup: acrobot-like 4-D grid with
 TEST_CASE("compiled lookup equals the generic lookup: full circle, mirror nodes on 0 and pi, one axis") {
   check_tally(compare_everywhere<kCircleView>(50000u), true);
   check_tally(compare_everywhere<kEdgeView>(50000u), true);
-  check_tally(compare_everywhere<kLineView>(20000u), false);
+  check_tally(compare_everywhere<kLineView>(20000u), true);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup for torques -0, negative and NaN") {
+  check_tally(compare_everywhere<kMinusZeroTorqueView>(20000u), true);
+  check_tally(compare_everywhere<kNegativeTorqueView>(20000u), true);
+  check_tally(compare_everywhere<kNanTorqueView>(20000u), true);
+  // The -0 torque: action 0 is +0.0f in both.
+  const float x = -25.0f + 0.25f * 3.0f;
+  CHECK(bits(lookup<kMinusZeroTorqueView>(&x).torque) == bits(lookup(kMinusZeroTorqueView, &x).torque));
 }
 
 TEST_CASE("compiled lookup: a null state and an unknown mode are invalid, as in the generic lookup") {

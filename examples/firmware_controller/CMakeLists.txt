@@ -12,6 +12,14 @@ cmake_minimum_required(VERSION 3.20)
 project(tern_example_controller LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # Optimised by default: the lookup's few hundred bytes assume an optimising build.
+  if(CMAKE_CROSSCOMPILING)
+    set(CMAKE_BUILD_TYPE MinSizeRel CACHE STRING "Build type" FORCE)
+  else()
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
+endif()
 
 find_package(tern 0.1 REQUIRED)
 

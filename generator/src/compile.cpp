@@ -338,8 +338,10 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
     h += "// The table is outside this header, so its own header cannot be checked at compile time:\n";
     h += "// call tern::check_view(kView) once at start-up (Status::ok, or do not use the policy).\n\n";
   }
-  h += "// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp).\n";
-  h += "inline constexpr tern::Action lookup(const float* state, tern::LookupMode mode = tern::LookupMode::nearest) noexcept {\n";
+  h += "// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp);\n";
+  h += "// always inlined, so that a constant mode links only that mode's code.\n";
+  h += "TERN_ALWAYS_INLINE constexpr tern::Action lookup(const float* state,\n";
+  h += "                                                 tern::LookupMode mode = tern::LookupMode::nearest) noexcept {\n";
   h += "  return tern::lookup<kView>(state, mode);\n";
   h += "}\n\n";
   h += "}  // namespace " + ns + "\n\n";

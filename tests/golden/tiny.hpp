@@ -114,8 +114,10 @@ static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,
 static_assert(tern::check_view(kView) == tern::Status::ok,
               "tern_policy_tiny: the runtime cannot use this policy (tern::check_view); regenerate this header");
 
-// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp).
-inline constexpr tern::Action lookup(const float* state, tern::LookupMode mode = tern::LookupMode::nearest) noexcept {
+// The action for a state: tern::lookup<kView>, the compiled lookup (see tern/policy.hpp);
+// always inlined, so that a constant mode links only that mode's code.
+TERN_ALWAYS_INLINE constexpr tern::Action lookup(const float* state,
+                                                 tern::LookupMode mode = tern::LookupMode::nearest) noexcept {
   return tern::lookup<kView>(state, mode);
 }
 

@@ -328,8 +328,8 @@ inline constexpr Action lookup(const PolicyView& v, const float* state,
 // view known at compile time (a generated header's kView): the view is checked once,
 // by the compiler, instead of on every call, and the axis loops are unrolled over
 // the grid's constant axes, so each axis costs only its own index math. This is the
-// form for firmware; tests/test_compiled_lookup.cpp holds it to the generic lookup
-// on every node, cell edge and edge input of several grids.
+// form for firmware; tests/test_compiled_lookup_matches_generic.cpp holds it to the
+// generic lookup on every node of both halves, rounding edge and edge input of several grids.
 
 namespace detail {
 
@@ -426,7 +426,8 @@ TERN_ALWAYS_INLINE constexpr Action nearest_compiled(const float* state) noexcep
   uint32_t node = 0u;
   if (!detail::nearest_axes<g, 0u>(x, &node, idx, &clamped)) return detail::no_action(Status::invalid);
   const Status status_if_kept = clamped ? Status::clamped : Status::ok;
-  if constexpr (V.encoding == Encoding::packed2 && V.torque >= 0.0f && V.torque <= 3.402823466e38f) {
+  // torque > 0 (not >= 0: -0.0f * 0 would give -0.0f where make_action() gives +0.0f).
+  if constexpr (V.encoding == Encoding::packed2 && V.torque > 0.0f && V.torque <= 3.402823466e38f) {
     // sign_of_code() and make_action() without branches: codes 0, 1, 2, 3 give
     // (code & 1) - (code >> 1) = 0, +1, -1, 0, and the torque a * torque is exact.
     const uint32_t code = (static_cast<uint32_t>(V.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
@@ -453,14 +454,5 @@ TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode =
   if (mode == LookupMode::vote) return detail::lookup_usable(V, state, LookupMode::vote);
   return detail::no_action(Status::invalid);
 }
-
-namespace detail {
-// lookup<V> with the mode fixed at compile time, behind the signature of a function
-// pointer: what fw::Controller::compiled<V, Mode>() calls (one copy, one mode linked).
-template <const PolicyView& V, LookupMode Mode>
-constexpr Action lookup_fixed(const float* state, LookupMode) noexcept {
-  return lookup<V>(state, Mode);
-}
-}  // namespace detail
 
 }  // namespace tern

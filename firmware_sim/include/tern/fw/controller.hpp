@@ -38,20 +38,22 @@ namespace tern::fw {
 // The control step: measured state -> torque command, by a lookup in the policy.
 class Controller {
  public:
-  // A lookup function of a view fixed at compile time: tern::lookup<kView>.
-  using CompiledLookup = Action (*)(const float*, LookupMode) noexcept;
+  // The lookup a controller calls: the generic tern::lookup, or a compiled one that
+  // ignores the view argument. Always through this pointer, never a fallback, so a
+  // firmware links only the lookup it chose.
+  using LookupFn = Action (*)(const PolicyView&, const float*, LookupMode) noexcept;
 
   // The generic lookup, tern::lookup(policy, state, mode): for a view known only at
   // run time (the host simulator loads its policy from an artifact).
   constexpr explicit Controller(const PolicyView& policy, LookupMode mode = LookupMode::nearest) noexcept
-      : policy_(policy), mode_(mode) {}
+      : policy_(policy), mode_(mode), lookup_(&generic_lookup) {}
 
   // The compiled lookup of a generated header's view, in a mode fixed at compile time:
   // the same actions, bit for bit, in a fraction of the instructions (the view is
   // checked by the compiler, once), and only that mode's code is linked.
   template <const PolicyView& V, LookupMode Mode = LookupMode::nearest>
   static constexpr Controller compiled() noexcept {
-    return Controller(V, Mode, &detail::lookup_fixed<V, Mode>);
+    return Controller(V, Mode, &compiled_lookup<V, Mode>);
   }
 
   // One control step. `measured` points to policy.grid->dims floats (radians and
@@ -59,7 +61,7 @@ class Controller {
   // Returns the torque to apply until the next step: -torque, 0 or +torque.
   // Never fails: invalid input (NaN, Inf) gives 0 and is counted.
   float step(const float* measured) noexcept {
-    last_ = compiled_ != nullptr ? compiled_(measured, mode_) : lookup(policy_, measured, mode_);
+    last_ = lookup_(policy_, measured, mode_);
     ++steps_;
     if (last_.status == Status::invalid || last_.status == Status::bad_table) ++invalid_;
     if (last_.status == Status::clamped) ++clamped_;
@@ -75,7 +77,7 @@ class Controller {
 
   constexpr const PolicyView& policy() const noexcept { return policy_; }
   constexpr LookupMode mode() const noexcept { return mode_; }
-  constexpr bool is_compiled() const noexcept { return compiled_ != nullptr; }
+  constexpr bool is_compiled() const noexcept { return lookup_ != &generic_lookup; }
   constexpr uint32_t dims() const noexcept { return policy_.grid != nullptr ? policy_.grid->dims : 0u; }
   constexpr Action last_action() const noexcept { return last_; }
   constexpr uint32_t steps() const noexcept { return steps_; }
@@ -84,12 +86,19 @@ class Controller {
   constexpr uint32_t reserved_codes() const noexcept { return reserved_; }    // table code 11 met
 
  private:
-  constexpr Controller(const PolicyView& policy, LookupMode mode, CompiledLookup fn) noexcept
-      : policy_(policy), mode_(mode), compiled_(fn) {}
+  static constexpr Action generic_lookup(const PolicyView& v, const float* s, LookupMode m) noexcept {
+    return lookup(v, s, m);
+  }
+  template <const PolicyView& V, LookupMode Mode>
+  static constexpr Action compiled_lookup(const PolicyView&, const float* s, LookupMode) noexcept {
+    return lookup<V>(s, Mode);
+  }
+  constexpr Controller(const PolicyView& policy, LookupMode mode, LookupFn fn) noexcept
+      : policy_(policy), mode_(mode), lookup_(fn) {}
 
   PolicyView policy_;
   LookupMode mode_;
-  CompiledLookup compiled_ = nullptr;
+  LookupFn lookup_;
   Action last_{0, 0.0f, Status::ok};
   uint32_t steps_ = 0, invalid_ = 0, clamped_ = 0, reserved_ = 0;
 };
