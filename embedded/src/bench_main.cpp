@@ -297,6 +297,54 @@ __attribute__((noinline, noipa)) void trace(BenchFn fn, const StateSet& states, 
   }
 }
 
+// The compiled lookup against the generic one on the target itself (its compiler, its
+// FPU, its contractions): sign, torque bits and status, both modes, over the bench
+// states, every node of both halves of a grid of up to 100,000 nodes (centre, and half
+// a step up on every axis), and the edge inputs on every axis. Returns the mismatches.
+template <const tern::PolicyView& V>
+uint32_t compiled_mismatches(const StateSet& states, uint32_t* compared) {
+  uint32_t bad = 0;
+  auto same = [&](const float* x) {
+    const tern::LookupMode modes[2] = {tern::LookupMode::nearest, tern::LookupMode::vote};
+    for (tern::LookupMode m : modes) {
+      const tern::Action c = tern::lookup<V>(x, m), g = tern::lookup(V, x, m);
+      uint32_t cb = 0, gb = 0;
+      __builtin_memcpy(&cb, &c.torque, 4);
+      __builtin_memcpy(&gb, &g.torque, 4);
+      if (c.sign != g.sign || cb != gb || c.status != g.status) ++bad;
+      ++*compared;
+    }
+  };
+  for (uint32_t i = 0; i < kStates; ++i) same(states.v[i]);
+  const tern::GridSpec& g = *V.grid;
+  const uint32_t nodes = tern::grid_size(g);
+  if (nodes <= 100000u) {
+    for (uint32_t n = 0; n < nodes; ++n) {
+      uint32_t idx[4] = {0, 0, 0, 0};
+      tern::detail::unflatten(g, n, idx);
+      const float halves[2] = {0.0f, 0.5f};
+      for (float half : halves) {
+        float x[4] = {0, 0, 0, 0}, y[4] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < g.dims; ++d) {
+          x[d] = g.axis[d].min + g.axis[d].step * (static_cast<float>(idx[d]) + half);
+          y[d] = -x[d];
+        }
+        same(x);
+        same(y);
+      }
+    }
+  }
+  const float inf = __builtin_inff(), nan = __builtin_nanf("");
+  const float special[] = {nan, inf, -inf, 1e38f, -1e38f, 1e5f, -1e5f, 1.00001e5f, 0.0f, -0.0f};
+  for (uint32_t d = 0; d < g.dims; ++d)
+    for (float v : special) {
+      float x[4] = {states.v[0][0], states.v[0][1], states.v[0][2], states.v[0][3]};
+      x[d] = v;
+      same(x);
+    }
+  return bad;
+}
+
 bool trace_mode() {
   char cmd[64];
   if (sh_cmdline(cmd, sizeof cmd) < 0) return false;
@@ -325,6 +373,20 @@ int main() {
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   synthetic::fill();
 #endif
+  uint32_t compared = 0;
+  uint32_t mismatches = compiled_mismatches<policy::kView>(kPolicyStates, &compared);
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+  mismatches += compiled_mismatches<synthetic::kView>(kAcrobotStates, &compared);
+#endif
+  sh_puts("@check compiled_vs_generic lookups=");
+  sh_putu(compared);
+  sh_puts(" mismatches=");
+  sh_putu(mismatches);
+  sh_puts("\n");
+  if (mismatches != 0) {
+    sh_puts("@fault the compiled lookup differs from the generic one\n");
+    return 4;
+  }
   tern::emb::systick_free_run();
   report("lookup", policy::kName, policy::kView, "nearest", tern_bench_nearest, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "vote", tern_bench_vote, kPolicyStates);
