@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "tern/formats.hpp"
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/solver.hpp"
@@ -353,12 +354,12 @@ TEST_CASE("generated headers of every format compile under firmware flags, stati
   const std::string dir = std::string(TERN_BINARY_DIR) + "/tests/compressed_headers";
   std::system(("mkdir -p " + quote(dir)).c_str());
   for (TableFormat f : {TableFormat::base3, TableFormat::blocks, TableFormat::blocks_flat}) {
-    for (TableForm form : {TableForm::array, TableForm::string}) {
+    for (TableStorage form : {TableStorage::array, TableStorage::string}) {
       CompileOptions o;
       o.name = std::string("c4_") + (f == TableFormat::base3 ? "base3" : f == TableFormat::blocks ? "blocks" : "flat") +
-               (form == TableForm::array ? "_a" : "_s");
+               (form == TableStorage::array ? "_a" : "_s");
       o.format = f;
-      o.table_form = form;
+      o.table_storage = form;
       const CompiledPolicy p = compile_policy(a, o);
       CHECK(p.format == f);
       const std::string header = dir + "/" + o.name + ".hpp";

@@ -22,6 +22,7 @@
 #include "policy_pendulum.hpp"
 #include "policy_pendulum_incbin.hpp"
 #include "policy_pendulum_string.hpp"
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/solver.hpp"

@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"

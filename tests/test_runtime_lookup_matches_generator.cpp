@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <vector>
 
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
@@ -192,11 +193,7 @@ TEST_CASE("nodes on the mirror seams obey u(Mx) = -u(x) and the compiler checks 
   // back onto the node itself, which the runtime then negates on its own
   CHECK(pairs >= 72);
 
-  Artifact a;
-  a.generator_version = "test";
-  a.spec = s;
-  a.values = r.values;
-  a.policy = r.policy;
+  Artifact a = make_artifact(s, SolveResult(r));
   CompileOptions o;
   o.name = "seam";
   CHECK_NOTHROW(compile_policy(a, o));

@@ -1135,15 +1135,6 @@ std::string ident(const std::string& s) {
   return out;
 }
 
-std::string encoding_name(Encoding e) {
-  switch (e) {
-    case Encoding::packed2: return "packed2";
-    case Encoding::base3: return "base3";
-    case Encoding::blocks: return "blocks";
-  }
-  return "encoding " + std::to_string(static_cast<unsigned>(e));
-}
-
 MachineInfo machine_info() {
   MachineInfo m;
   std::ifstream cpu("/proc/cpuinfo");
@@ -1241,7 +1232,7 @@ std::string lookup_tu(const std::string& header, const std::string& ns, const ch
 
 std::string runtime_tu(Encoding e) {
   const std::string enc = std::to_string(static_cast<unsigned>(e));
-  return "// tern bench: the runtime alone, grid and table at run time, encoding " + encoding_name(e) +
+  return "// tern bench: the runtime alone, grid and table at run time, encoding " + std::string(encoding_name(e)) +
          "\n#include \"tern/policy.hpp\"\n"
          "extern \"C\" float tern_bench_runtime_nearest(const tern::GridSpec* g, const uint8_t* table, uint32_t bytes,\n"
          "                                              float torque, const float* state) {\n"
@@ -1432,7 +1423,7 @@ Report run(const Options& in) {
       gen::CompileOptions copt;
       copt.name = name;
       copt.format = format;
-      copt.table_form = gen::TableForm::incbin;  // the table outside the object: the decoder alone
+      copt.table_storage = gen::TableStorage::incbin;  // the table outside the object: the decoder alone
       gen::CompiledPolicy c;
       try {
         say("  " + fname + ": encode");
@@ -1519,7 +1510,7 @@ Report run(const Options& in) {
           say("  " + std::string(gen::table_format_name(c.format)) + ": generated object");
           auto secs = compile_object(tools, o, dir, c.name, lookup_tu(header, "tern_policy_" + c.name, "nearest"), {},
                                      nullptr, r.notes);
-          if (secs) r.objects.push_back({preset, gen::table_format_name(c.format), gen::table_form_name(c.form), *secs});
+          if (secs) r.objects.push_back({preset, gen::table_format_name(c.format), gen::table_storage_name(c.storage), *secs});
         } catch (const std::exception& e) {
           r.notes.push_back(preset + "/" + gen::table_format_name(format) + ": no generated object (" + e.what() + ")");
         }
@@ -1535,7 +1526,7 @@ Report run(const Options& in) {
       if (std::find(encodings.begin(), encodings.end(), e) == encodings.end()) encodings.push_back(e);
     }
     for (const Encoding e : encodings) {
-      say("runtime code, " + encoding_name(e));
+      say(std::string("runtime code, ") + encoding_name(e));
       RuntimeCode rc;
       rc.encoding = encoding_name(e);
       auto secs = compile_object(tools, o, dir, "runtime_" + rc.encoding, runtime_tu(e), {}, &rc.symbols, r.notes);

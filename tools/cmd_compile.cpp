@@ -15,7 +15,7 @@ namespace tern::cli {
 namespace {
 
 struct CompileArgs {
-  std::string artifact, output, name, table_form = "auto", format = "packed2";
+  std::string artifact, output, name, table_storage = "auto", format = "packed2";
   bool lossless = false;
 };
 
@@ -41,8 +41,8 @@ void write(const std::string& path, const void* data, size_t size) {
 }
 
 void run(const CompileArgs& args) {
-  const std::optional<gen::TableForm> form = gen::parse_table_form(args.table_form);
-  if (!form) throw CommandError{kUsage, "--table-form must be auto, array, string or incbin (got \"" + args.table_form + "\")"};
+  const std::optional<gen::TableStorage> form = gen::parse_table_storage(args.table_storage);
+  if (!form) throw CommandError{kUsage, "--table-form must be auto, array, string or incbin (got \"" + args.table_storage + "\")"};
   const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
   if (!format)
     throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto (got \"" + args.format + "\")"};
@@ -56,7 +56,7 @@ void run(const CompileArgs& args) {
   const gen::Artifact a = load_artifact(args.artifact);
   gen::CompileOptions opt;
   opt.name = args.name;
-  opt.table_form = *form;
+  opt.table_storage = *form;
   opt.format = *format;
   opt.lossless = args.lossless;
   const std::string bin = sibling(args.output, ".bin"), asm_file = sibling(args.output, ".S");
@@ -72,15 +72,15 @@ void run(const CompileArgs& args) {
     throw CommandError{kBadInput, args.artifact + ": " + e.what()};
   }
   // The header last: when it exists, the files it refers to do too.
-  if (c.form == gen::TableForm::incbin) {
+  if (c.storage == gen::TableStorage::incbin) {
     write(bin, c.table.data(), c.table.size());
     write(asm_file, c.assembly.data(), c.assembly.size());
   }
   write(args.output, c.header.data(), c.header.size());
   std::string note = args.output + ": policy tern_policy_" + c.name + ", " + std::to_string(c.nodes) + " nodes, table " +
                      std::to_string(c.table.size()) + " bytes (" + gen::table_format_name(c.format) + ", " +
-                     gen::table_form_name(c.form) + " form" + (c.exact ? "" : ", determinised") + ")";
-  if (c.form == gen::TableForm::incbin)
+                     gen::table_storage_name(c.storage) + " form" + (c.exact ? "" : ", determinised") + ")";
+  if (c.storage == gen::TableStorage::incbin)
     note += "; add " + asm_file + " to the build, with the folder of " + bin + " on the include path (-I)";
   std::fprintf(stderr, "%s\n", note.c_str());
 }
@@ -92,7 +92,7 @@ const Registrar reg(30, [](CLI::App& app) {
   c->add_option("-o,--output", args->output, "Header to write, e.g. policy_acrobot.hpp")->required();
   c->add_option("--name", args->name,
                 "C identifier: the header defines namespace tern_policy_NAME (default: from the spec's name)");
-  c->add_option("--table-form", args->table_form,
+  c->add_option("--table-form", args->table_storage,
                 "auto (array up to 64 KiB, else string), array, string, or incbin (writes HEADER's .bin and .S "
                 "beside it; add the .S to the build)")
       ->capture_default_str();

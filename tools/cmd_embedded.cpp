@@ -34,6 +34,8 @@
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/spec.hpp"
+#include "tern/gen/text.hpp"
+#include "tern/checksum.hpp"
 #include "tern/policy.hpp"
 
 namespace tern::cli {
@@ -60,18 +62,6 @@ fw::SimSettings settings_for(const EmbeddedArgs& args, const gen::ProblemSpec& s
                        "the firmware image models the nominal plant only: --disturbance-* and --param-error are not "
                        "supported there"};
   return s;
-}
-
-std::string hexd(double v) {  // an exact C++ hex-float literal
-  char b[64];
-  std::snprintf(b, sizeof b, "%a", v);
-  return b;
-}
-
-uint32_t fnv1a(const uint8_t* p, size_t n) {
-  uint32_t h = 2166136261u;
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 16777619u;
-  return h;
 }
 
 bool has_goal_param(const gen::ProblemSpec& s, const char* key) {
@@ -103,14 +93,14 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   std::string plant;
   if (spec.plant == "pendulum") {
     plant = "using Plant = tern::emb::Pendulum<" + std::to_string(dims) + ">;\n";
-    plant += "inline constexpr Plant kPlantModel{" + hexd(spec.param("m")) + ", " + hexd(spec.param("l")) + ", " +
-             hexd(spec.param("g")) + ", " + hexd(spec.goal_param("angle_tolerance") * kDeg) + ", " +
-             hexd(spec.goal_param("velocity_tolerance") * kDeg) + "};  // m, l, g, angle_tol, vel_tol\n";
+    plant += "inline constexpr Plant kPlantModel{" + gen::hex_float(spec.param("m")) + ", " + gen::hex_float(spec.param("l")) + ", " +
+             gen::hex_float(spec.param("g")) + ", " + gen::hex_float(spec.goal_param("angle_tolerance") * kDeg) + ", " +
+             gen::hex_float(spec.goal_param("velocity_tolerance") * kDeg) + "};  // m, l, g, angle_tol, vel_tol\n";
   } else if (spec.plant == "acrobot") {
     plant = "using Plant = tern::emb::Acrobot;\n";
     plant += "inline constexpr Plant kPlantModel{";
-    for (const char* k : {"m1", "l1", "lc1", "m2", "l2", "lc2", "g"}) plant += hexd(spec.param(k)) + ", ";
-    plant += hexd(spec.goal_param("height")) + ", " + hexd(spec.goal_param("velocity_tolerance") * kDeg) +
+    for (const char* k : {"m1", "l1", "lc1", "m2", "l2", "lc2", "g"}) plant += gen::hex_float(spec.param(k)) + ", ";
+    plant += gen::hex_float(spec.goal_param("height")) + ", " + gen::hex_float(spec.goal_param("velocity_tolerance") * kDeg) +
              "};  // m1, l1, lc1, m2, l2, lc2, g, height, vel_tol\n";
   } else {
     throw CommandError{kBadInput, "the firmware image models the pendulum and the acrobot, not the plant '" +
@@ -131,7 +121,7 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   };
   auto arr4 = [&](const double* v) {
     std::string o = "{";
-    for (size_t d = 0; d < 4; ++d) o += std::string(d ? ", " : "") + hexd(d < dims ? v[d] : 0.0);
+    for (size_t d = 0; d < 4; ++d) o += std::string(d ? ", " : "") + gen::hex_float(d < dims ? v[d] : 0.0);
     return o + "}";
   };
   std::string settings = fw::settings_line(spec, s, t.h);
@@ -154,23 +144,23 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   h += "inline constexpr uint32_t kTrials = " + std::to_string(s.trials) + "u;\n";
   h += "inline constexpr uint64_t kSeed = " + std::to_string(s.seed) + "ull;\n";
   h += "inline constexpr tern::LookupMode kLookup = tern::LookupMode::" + std::string(fw::lookup_name(s.lookup)) + ";\n";
-  h += "inline constexpr uint64_t kPeriodNs = " + std::to_string(t.period_ns) + "ull;  // " + hexd(s.rate_hz) + " Hz\n";
+  h += "inline constexpr uint64_t kPeriodNs = " + std::to_string(t.period_ns) + "ull;  // " + gen::hex_float(s.rate_hz) + " Hz\n";
   h += "inline constexpr uint64_t kPerTick = " + std::to_string(t.per_tick) + "ull;  // plant steps per control period\n";
-  h += "inline constexpr double kH = " + hexd(t.h) + ";  // plant step [s]\n";
+  h += "inline constexpr double kH = " + gen::hex_float(t.h) + ";  // plant step [s]\n";
   h += "inline constexpr uint64_t kSteps = " + std::to_string(t.steps) + "ull;  // plant steps per trial (" +
-       hexd(s.duration) + " s)\n";
+       gen::hex_float(s.duration) + " s)\n";
   h += "inline constexpr double kInitLo[4] = " + arr4(s.init_lo) + ";\n";
   h += "inline constexpr double kInitHi[4] = " + arr4(s.init_hi) + ";\n";
-  h += "inline constexpr double kNoiseAngle = " + hexd(s.noise_angle) + ";  // [rad]\n";
-  h += "inline constexpr double kNoiseVelocity = " + hexd(s.noise_velocity) + ";  // [rad/s]\n";
+  h += "inline constexpr double kNoiseAngle = " + gen::hex_float(s.noise_angle) + ";  // [rad]\n";
+  h += "inline constexpr double kNoiseVelocity = " + gen::hex_float(s.noise_velocity) + ";  // [rad/s]\n";
   h += "inline constexpr uint32_t kEncoderCounts = " + std::to_string(s.encoder_counts) + "u;\n";
   h += "inline constexpr uint32_t kDelayTicks = " + std::to_string(s.delay_ticks) + "u;\n";
   h += "inline constexpr uint32_t kMaxDelayTicks = " + std::to_string(fw::kMaxDelayTicks) + "u;\n";
-  h += "inline constexpr double kBudgetS = " + hexd(s.budget) + ";\n";
-  h += "inline constexpr double kHoldAngle = " + hexd(s.hold_angle) + ";\n";
+  h += "inline constexpr double kBudgetS = " + gen::hex_float(s.budget) + ";\n";
+  h += "inline constexpr double kHoldAngle = " + gen::hex_float(s.hold_angle) + ";\n";
   h += std::string("inline constexpr bool kHasHold = ") + (spec.plant == "pendulum" ? "true" : "false") + ";\n";
   h += std::string("inline constexpr bool kHasHeight = ") + (has_height ? "true" : "false") + ";\n";
-  h += "inline constexpr double kHeight = " + hexd(has_height ? spec.goal_param("height") : 0.0) + ";\n";
+  h += "inline constexpr double kHeight = " + gen::hex_float(has_height ? spec.goal_param("height") : 0.0) + ";\n";
   h += "\n}  // namespace tern_image\n";
   return h;
 }
@@ -258,7 +248,7 @@ void run_check(const EmbeddedArgs& args) {
   } else {
     gen::CompileOptions opt;
     opt.name = "check";
-    opt.table_form = gen::TableForm::incbin;  // no table text to generate
+    opt.table_storage = gen::TableStorage::incbin;  // no table text to generate
     opt.incbin_file = "check.bin";
     opt.format = *format;
     opt.lossless = args.lossless;
@@ -308,7 +298,7 @@ void run_check(const EmbeddedArgs& args) {
   std::vector<std::string> problems;
   char hash[20], sum[12];
   std::snprintf(hash, sizeof hash, "%016" PRIx64, a.spec_hash);
-  std::snprintf(sum, sizeof sum, "%08x", fnv1a(bytes.data(), bytes.size()));
+  std::snprintf(sum, sizeof sum, "%08x", tern::fnv1a32(bytes.data(), bytes.size()));
   if (image["spec_hash"] != hash) problems.push_back("spec hash " + image["spec_hash"] + " is not the artifact's " + hash);
   if (image["seed"] != std::to_string(s.seed)) problems.push_back("the image ran seed " + image["seed"]);
   if (image["lookup"] != fw::lookup_name(s.lookup)) problems.push_back("the image ran lookup " + image["lookup"]);

@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/text.hpp"
 
 namespace tern::cli {
 namespace {
@@ -21,15 +22,6 @@ struct InspectOptions {
 };
 
 constexpr double kDegPerRad = 57.29577951308232;
-
-const char* kind_name(AxisKind k) {
-  switch (k) {
-    case AxisKind::bounded: return "bounded";
-    case AxisKind::periodic: return "periodic";
-    case AxisKind::mirror: return "mirror";
-  }
-  return "?";
-}
 
 // Everything the summary shows, computed once for both output formats.
 struct Summary {
@@ -57,29 +49,6 @@ Summary summarize(const gen::Artifact& a) {
 
 double percent(uint64_t k, uint64_t n) { return n ? 100.0 * static_cast<double>(k) / n : 0.0; }
 
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out + "\"";
-}
-
 // JSON has no NaN/Inf; artifacts never hold them in values, but log deltas may.
 std::string json_number(double v) {
   if (!std::isfinite(v)) return "null";
@@ -94,14 +63,14 @@ void print_text(const gen::Artifact& a, const InspectOptions& o, const Summary& 
   std::printf("format version     %u\n", gen::kArtifactVersion);
   std::printf("generator version  %s\n", a.generator_version.c_str());
   std::printf("spec               %s (plant %s, hash %s)\n", sp.name.c_str(), sp.plant.c_str(),
-              hex64(a.spec_hash).c_str());
+              gen::hex64(a.spec_hash).c_str());
   std::printf("grid               %zu axes, %llu nodes\n", sp.axes.size(),
               static_cast<unsigned long long>(s.nodes));
   for (const gen::AxisSpec& ax : sp.axes) {
     const bool angle = ax.kind != AxisKind::bounded;
     const char* unit = angle ? "deg" : "deg/s";
     std::printf("  %-12s %-8s  min %9.3f  max %9.3f  step %7.3f %-5s  count %u\n",
-                ax.name.c_str(), kind_name(ax.kind), ax.min_rad() * kDegPerRad, ax.max_rad() * kDegPerRad,
+                ax.name.c_str(), axis_kind_name(ax.kind), ax.min_rad() * kDegPerRad, ax.max_rad() * kDegPerRad,
                 ax.step_rad() * kDegPerRad, unit, ax.count());
   }
   std::printf("sweeps             %u (%s)\n", a.sweeps,
@@ -123,17 +92,17 @@ void print_text(const gen::Artifact& a, const InspectOptions& o, const Summary& 
 void print_json(const gen::Artifact& a, const InspectOptions& o, const Summary& s) {
   const gen::ProblemSpec& sp = a.spec;
   std::string j = "{\n";
-  j += "  \"file\": " + json_string(o.file) + ",\n";
+  j += "  \"file\": " + gen::json_quote(o.file) + ",\n";
   j += "  \"format_version\": " + std::to_string(gen::kArtifactVersion) + ",\n";
-  j += "  \"generator_version\": " + json_string(a.generator_version) + ",\n";
-  j += "  \"spec\": {\"name\": " + json_string(sp.name) + ", \"plant\": " + json_string(sp.plant) +
-       ", \"hash\": \"" + hex64(a.spec_hash) + "\", \"torque\": " + json_number(sp.torque) + "},\n";
+  j += "  \"generator_version\": " + gen::json_quote(a.generator_version) + ",\n";
+  j += "  \"spec\": {\"name\": " + gen::json_quote(sp.name) + ", \"plant\": " + gen::json_quote(sp.plant) +
+       ", \"hash\": \"" + gen::hex64(a.spec_hash) + "\", \"torque\": " + json_number(sp.torque) + "},\n";
   j += "  \"axes\": [";
   for (size_t i = 0; i < sp.axes.size(); ++i) {
     const gen::AxisSpec& ax = sp.axes[i];
     const bool angle = ax.kind != AxisKind::bounded;
     j += i ? ",\n    " : "\n    ";
-    j += "{\"name\": " + json_string(ax.name) + ", \"kind\": \"" + kind_name(ax.kind) +
+    j += "{\"name\": " + gen::json_quote(ax.name) + ", \"kind\": \"" + axis_kind_name(ax.kind) +
          "\", \"unit\": \"" + (angle ? "deg" : "deg/s") +
          "\", \"min\": " + json_number(ax.min_rad() * kDegPerRad) +
          ", \"max\": " + json_number(ax.max_rad() * kDegPerRad) +
@@ -157,7 +126,7 @@ void print_json(const gen::Artifact& a, const InspectOptions& o, const Summary& 
   j += "  \"log\": {\"records\": " + std::to_string(a.log.size()) + ", \"last_max_delta\": " +
        (a.log.empty() ? std::string("null") : json_number(a.log.back().max_delta)) + "},\n";
   j += std::string("  \"admissible\": ") + (a.admissible.empty() ? "false" : "true");
-  if (!o.values_npy.empty()) j += ",\n  \"values_npy\": " + json_string(o.values_npy);
+  if (!o.values_npy.empty()) j += ",\n  \"values_npy\": " + gen::json_quote(o.values_npy);
   j += "\n}\n";
   std::fputs(j.c_str(), stdout);
 }

@@ -15,7 +15,7 @@
 
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
-#include "tern/gen/solver.hpp"
+#include "tern/gen/checkpoint.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace tern::cli {
@@ -127,30 +127,21 @@ void run(const SolveArgs& args) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  const gen::SolveResult r = gen::solve(spec, opt);
+  gen::SolveResult r = gen::solve(spec, opt);
   if (r.interrupted)
     throw CommandError{kInterrupted, "interrupted after sweep " + std::to_string(r.sweeps) + "; checkpoint in " + ckpt +
                                          "; run the same command with --resume to continue"};
 
-  gen::Artifact a;
-  a.generator_version = TERN_VERSION;
-  a.spec = spec;
-  a.spec_toml = gen::to_toml(spec);
-  a.spec_hash = gen::spec_hash(spec);
-  a.sweeps = r.sweeps;
-  a.converged = r.converged;
-  a.values = r.values;
-  a.policy = r.policy;
-  a.admissible = r.admissible;
-  a.log = r.log;
+  // r keeps its timings and counts; its values, policy and log move into the artifact.
+  const gen::Artifact a = gen::make_artifact(spec, std::move(r));
   try {
     gen::write_artifact(a, args.output);
     const std::string log_path = args.log_file.empty() ? args.output + ".log.csv" : args.log_file;
     std::string csv = "sweep,max_delta,changed,seconds\n";
     char line[128];
-    for (size_t i = 0; i < r.log.size(); ++i) {
-      std::snprintf(line, sizeof line, "%u,%.9g,%u,%.6f\n", r.log[i].sweep, static_cast<double>(r.log[i].max_delta),
-                    r.log[i].changed, r.sweep_seconds[i]);
+    for (size_t i = 0; i < a.log.size(); ++i) {
+      std::snprintf(line, sizeof line, "%u,%.9g,%u,%.6f\n", a.log[i].sweep, static_cast<double>(a.log[i].max_delta),
+                    a.log[i].changed, r.sweep_seconds[i]);
       csv += line;
     }
     gen::write_file_atomic(log_path, csv.data(), csv.size());
@@ -158,7 +149,7 @@ void run(const SolveArgs& args) {
     if (!args.npy.empty()) {
       std::vector<uint32_t> shape;
       for (const auto& ax : spec.axes) shape.push_back(ax.count());
-      gen::write_npy(args.npy, r.values, shape);
+      gen::write_npy(args.npy, a.values, shape);
     }
   } catch (const std::exception& e) {
     throw CommandError{kIoError, e.what()};
@@ -180,10 +171,10 @@ void run(const SolveArgs& args) {
                   "  \"transitions\": %llu,\n  \"transitions_seconds\": %.6f,\n  \"sweeps\": %u,\n  \"converged\": %s,\n"
                   "  \"sweeps_seconds\": %.6f,\n  \"updates_per_second\": %.6g,\n  \"total_seconds\": %.6f,\n"
                   "  \"last_max_delta\": %.9g,\n  \"peak_rss_bytes\": %lld,\n  \"sweep_seconds\": [",
-                  r.values.size(), r.dynamic_nodes, args.threads > 0 ? args.threads : omp_get_max_threads(),
+                  a.values.size(), r.dynamic_nodes, args.threads > 0 ? args.threads : omp_get_max_threads(),
                   static_cast<unsigned long long>(st.transitions), st.seconds, r.sweeps, r.converged ? "true" : "false",
                   sweep_total, sweep_total > 0 ? static_cast<double>(st.transitions) * r.sweeps / sweep_total : 0.0,
-                  r.total_seconds, r.log.empty() ? 0.0 : static_cast<double>(r.log.back().max_delta),
+                  r.total_seconds, a.log.empty() ? 0.0 : static_cast<double>(a.log.back().max_delta),
                   static_cast<long long>(ru.ru_maxrss) * 1024);
     std::string json = "{\n  \"spec\": \"" + name + "\",\n" + buf;
     for (size_t i = 0; i < r.sweep_seconds.size(); ++i) {
@@ -201,8 +192,8 @@ void run(const SolveArgs& args) {
                "%s: %s %u nodes (%u swept), %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal, "
                "%.1f sub-steps per hold), "
                "sweeps %.2f s (%.3f s each, %.3g state-action updates/s), total %.2f s\n",
-               args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(r.values.size()), r.dynamic_nodes, r.sweeps,
-               r.converged ? "converged" : "NOT converged", r.log.empty() ? 0.0 : static_cast<double>(r.log.back().max_delta),
+               args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(a.values.size()), r.dynamic_nodes, r.sweeps,
+               r.converged ? "converged" : "NOT converged", a.log.empty() ? 0.0 : static_cast<double>(a.log.back().max_delta),
                st.seconds, 100.0 * static_cast<double>(st.out) / static_cast<double>(st.transitions),
                100.0 * static_cast<double>(st.goal) / static_cast<double>(st.transitions),
                static_cast<double>(st.substeps_total) * gen::kLanes / static_cast<double>(st.transitions), sweep_total,

@@ -7,15 +7,10 @@
 
 #include "commands.hpp"
 #include "tern/gen/spec.hpp"
+#include "tern/gen/text.hpp"
 
 namespace tern::cli {
 namespace {
-
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 void run_list() {
   std::printf("%-14s %-10s %-22s %s\n", "preset", "plant", "grid", "nodes");
@@ -43,7 +38,7 @@ void run_check(const std::string& path) {
     throw CommandError{kIoError, e.what()};  // "cannot read <path>: <reason>"
   }
   std::printf("%s: ok, %s, %llu nodes, hash %s\n", path.c_str(), s.plant.c_str(),
-              static_cast<unsigned long long>(gen::node_count(s)), hex64(gen::spec_hash(s)).c_str());
+              static_cast<unsigned long long>(gen::node_count(s)), gen::hex64(gen::spec_hash(s)).c_str());
 }
 
 // The spec hash alone, for build systems that cache artifacts by it (tern_add_policy).
@@ -61,7 +56,7 @@ void run_hash(const std::string& path, const std::string& preset_name) {
       throw CommandError{kIoError, e.what()};
     }
   }
-  std::printf("%s\n", hex64(gen::spec_hash(s)).c_str());
+  std::printf("%s\n", gen::hex64(gen::spec_hash(s)).c_str());
 }
 
 const Registrar registrar(10, [](CLI::App& app) {

@@ -35,6 +35,7 @@
 #include "tern/fw/rng.hpp"
 #include "tern/emb/semihost.h"
 #include "tern/fw/controller.hpp"
+#include "tern/checksum.hpp"
 
 extern "C" uint32_t tern_stack_peak(void);
 extern "C" uint32_t tern_stack_size(void);
@@ -282,11 +283,7 @@ void print_trial(uint32_t i, const TrialResult& r) {
 }
 
 // FNV-1a over the compiled-in table: the host checks it is the table it simulates.
-uint32_t table_fnv1a() {
-  uint32_t h = 2166136261u;
-  for (uint32_t i = 0; i < policy::kView.table_bytes; ++i) h = (h ^ policy::kView.table[i]) * 16777619u;
-  return h;
-}
+uint32_t table_fnv1a() { return tern::fnv1a32(policy::kView.table, policy::kView.table_bytes); }
 
 }  // namespace
 

@@ -18,7 +18,7 @@
 #include "tern/fw/sim.hpp"
 #include "tern/fw/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
-#include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
 
 namespace {
 

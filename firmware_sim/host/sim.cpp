@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "tern/fw/rng.hpp"
-#include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
 #include "tern/gen/plant_dynamics.hpp"
 
 #ifdef _OPENMP

@@ -37,6 +37,8 @@
 //   log         SweepRecord per sweep: u32 sweep, f32 max_delta, u32 changed (12 bytes)
 
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/text.hpp"
+#include "tern/checksum.hpp"
 
 #include <zstd.h>
 
@@ -83,15 +85,6 @@ constexpr SectionKind kSections[] = {
 };
 constexpr size_t kSectionKinds = sizeof(kSections) / sizeof(kSections[0]);
 
-uint64_t fnv1a64(const uint8_t* p, size_t n) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
 void put_u32(std::vector<uint8_t>& out, uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
 }
@@ -117,12 +110,6 @@ float bits_float(uint32_t u) {
   float f;
   std::memcpy(&f, &u, sizeof f);
   return f;
-}
-
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
 }
 
 bool printable_ascii(std::string_view s) {
@@ -563,6 +550,21 @@ Artifact parse_artifact(const std::vector<uint8_t>& bytes, const std::string& or
       a.log[i].changed = get_u32(r + 8);
     }
   }
+  return a;
+}
+
+Artifact make_artifact(const ProblemSpec& spec, SolveResult&& result) {
+  Artifact a;
+  a.generator_version = TERN_VERSION;
+  a.spec = spec;
+  a.spec_toml = to_toml(spec);
+  a.spec_hash = spec_hash(spec);
+  a.sweeps = result.sweeps;
+  a.converged = result.converged;
+  a.values = std::move(result.values);
+  a.policy = std::move(result.policy);
+  a.admissible = std::move(result.admissible);
+  a.log = std::move(result.log);
   return a;
 }
 

@@ -10,7 +10,9 @@
 #include <fstream>
 #include <iterator>
 
-#include "tern/gen/solver.hpp"
+#include "tern/checksum.hpp"
+#include "tern/gen/artifact.hpp"  // ArtifactError, write_file_atomic
+#include "tern/gen/checkpoint.hpp"
 
 namespace tern::gen {
 namespace {
@@ -19,12 +21,6 @@ static_assert(sizeof(float) == 4, "checkpoints store IEEE float32");
 constexpr char kMagic[8] = {'T', 'E', 'R', 'N', 'C', 'K', 'P', 'T'};
 constexpr uint32_t kVersion = 1;
 constexpr size_t kHeader = 8 + 4 + 8 + 4 + 8 + 8 + 4 + 8 + 8;
-
-uint64_t fnv(const uint8_t* p, size_t n) {
-  uint64_t h = 1469598103934665603ull;
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
-}
 
 template <class T>
 void put(std::vector<uint8_t>& out, T v) {
@@ -63,9 +59,9 @@ void write_checkpoint(const SolveState& s, const std::string& path) {
   put(out, static_cast<uint64_t>(s.policy.size()));
   put(out, static_cast<uint32_t>(s.log.size()));
   put(out, static_cast<uint64_t>(z));
-  put(out, fnv(raw.data(), raw.size()));
+  put(out, fnv1a64(raw.data(), raw.size()));
   out.insert(out.end(), packed.begin(), packed.begin() + static_cast<int64_t>(z));
-  put(out, fnv(out.data(), out.size()));
+  put(out, fnv1a64(out.data(), out.size()));
   write_file_atomic(path, out.data(), out.size());
 }
 
@@ -78,7 +74,7 @@ SolveState read_checkpoint(const std::string& path) {
   };
   if (b.size() < kHeader + 8 || std::memcmp(b.data(), kMagic, 8) != 0) throw bad("bad magic or truncated");
   if (get<uint32_t>(&b[8]) != kVersion) throw bad("unsupported version");
-  if (get<uint64_t>(&b[b.size() - 8]) != fnv(b.data(), b.size() - 8)) throw bad("checksum mismatch");
+  if (get<uint64_t>(&b[b.size() - 8]) != fnv1a64(b.data(), b.size() - 8)) throw bad("checksum mismatch");
   SolveState s;
   s.spec_hash = get<uint64_t>(&b[12]);
   s.sweeps = get<uint32_t>(&b[20]);
@@ -90,7 +86,7 @@ SolveState read_checkpoint(const std::string& path) {
   const uint64_t raw_size = nv * 4 + np + uint64_t{nl} * 12;
   std::vector<uint8_t> raw(raw_size);
   const size_t got = ZSTD_decompress(raw.data(), raw.size(), &b[kHeader], z);
-  if (ZSTD_isError(got) || got != raw_size || fnv(raw.data(), raw.size()) != raw_hash) throw bad("corrupt payload");
+  if (ZSTD_isError(got) || got != raw_size || fnv1a64(raw.data(), raw.size()) != raw_hash) throw bad("corrupt payload");
   const uint8_t* p = raw.data();
   s.values.resize(nv);
   for (auto& v : s.values) v = get<float>(p), p += 4;

@@ -5,7 +5,8 @@
 // snprintf conversions of integers), so the same input gives byte-identical output.
 
 #include "tern/gen/compile.hpp"
-#include "tern/gen/solver.hpp"
+#include "tern/gen/text.hpp"
+#include "tern/gen/grid_nodes.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -27,15 +28,6 @@ constexpr size_t kMaxNameLength = 48;
 constexpr size_t kArrayBytesPerLine = 16;
 constexpr size_t kStringBytesPerLine = 64;
 
-const char* kind_name(AxisKind k) {
-  switch (k) {
-    case AxisKind::bounded: return "bounded";
-    case AxisKind::periodic: return "periodic";
-    case AxisKind::mirror: return "mirror";
-  }
-  return "unknown";
-}
-
 const char* kind_enumerator(AxisKind k) {
   switch (k) {
     case AxisKind::bounded: return "tern::AxisKind::bounded";
@@ -43,12 +35,6 @@ const char* kind_enumerator(AxisKind k) {
     case AxisKind::mirror: return "tern::AxisKind::mirror";
   }
   throw CompileError("internal error: unknown axis kind");
-}
-
-std::string hex64(uint64_t v) {
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "0x%016llxull", static_cast<unsigned long long>(v));
-  return buf;
 }
 
 std::string dec(uint64_t v) { return std::to_string(v); }
@@ -117,13 +103,10 @@ std::string pad(std::string s, size_t width) {
 
 const char kHexDigits[] = "0123456789abcdef";
 
-const char* encoding_name(Encoding e) {
-  switch (e) {
-    case Encoding::packed2: return "packed2";
-    case Encoding::base3: return "base3";
-    case Encoding::blocks: return "blocks";
-  }
-  throw CompileError("internal error: unknown encoding");
+const char* encoding_enumerator(Encoding e) {
+  const char* n = encoding_name(e);
+  if (std::string_view(n) == "unknown") throw CompileError("internal error: unknown encoding");
+  return n;
 }
 
 std::string table_comment(Encoding e) {
@@ -184,7 +167,7 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
        ").\n";
   h += "//\n";
   h += "// Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding " + table_format_name(c.format) +
-       ", spec hash " + hex64(hash).substr(0, 18) + ",\n";
+       ", spec hash " + "0x" + hex64(hash) + ",\n";
   h += "// solved by tern " + comment_safe(a.generator_version) + " (" + dec(a.sweeps) + " sweeps, " +
        (a.converged ? "converged" : "NOT converged") + ").\n";
   std::string shape;
@@ -197,12 +180,12 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   for (size_t d = 0; d < a.spec.axes.size(); ++d) {
     const AxisSpec& ax = a.spec.axes[d];
     const char* u = unit_of(ax);
-    h += "//   axis " + dec(d) + "  " + pad(comment_safe(ax.name), width) + "  " + pad(kind_name(ax.kind), 8) + "  " +
+    h += "//   axis " + dec(d) + "  " + pad(comment_safe(ax.name), width) + "  " + pad(axis_kind_name(ax.kind), 8) + "  " +
          num(ax.min) + " .. " + num(ax.max) + " " + u + ", step " + num(ax.step) + " " + u + " (" +
          dec(ax.count()) + " nodes)\n";
   }
   h += "// Actions: -torque, 0, +torque with torque = " + num(a.spec.torque) + ". Table: " + dec(c.table.size()) +
-       " bytes (" + table_form_name(c.form) + " form).\n";
+       " bytes (" + table_storage_name(c.storage) + " form).\n";
   if (c.format != TableFormat::packed2) {
     h += "// Encoding: " + comment_safe(c.layout) + " (see tern/formats.hpp).\n";
     h += c.exact ? "// Every node decodes to the artifact's own action.\n"
@@ -215,7 +198,7 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   h += "//   a.sign * torque, a.status says ok, clamped or invalid (see tern/policy.hpp for edge inputs).\n";
   h += "//   The compiled lookup: the view checked once at compile time, the axis loops unrolled; the same\n";
   h += "//   result, bit for bit, as the generic tern::lookup(" + ns + "::kView, state).\n";
-  if (c.form == TableForm::incbin) {
+  if (c.storage == TableStorage::incbin) {
     h += "// The table is not in this header: " + c.incbin_file + " holds it and the assembly file beside this\n";
     h += "// header puts it in .rodata. Add that .S to the build with this folder on the include path (-I).\n";
   }
@@ -248,7 +231,7 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   h += "inline constexpr uint32_t kFormatVersion = " + std::to_string(TERN_FORMAT_VERSION) + "u;\n";
   h += "inline constexpr char kName[] = " + c_string(c.name) + ";\n";
   h += "inline constexpr char kGeneratorVersion[] = " + c_string(TERN_VERSION) + ";\n";
-  h += "inline constexpr uint64_t kSpecHash = " + hex64(hash) + ";\n\n";
+  h += "inline constexpr uint64_t kSpecHash = 0x" + hex64(hash) + "ull;\n\n";
   h += "inline constexpr uint32_t kDims = " + dec(g.dims) + "u;\n";
   h += "inline constexpr const char* kAxisNames[kDims] = {";
   for (uint32_t d = 0; d < g.dims; ++d) h += (d ? ", " : "") + c_string(a.spec.axes[d].name);
@@ -270,13 +253,13 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   h += "}};\n";
   h += "inline constexpr float kTorque = " + hex_float_literal(static_cast<float>(a.spec.torque)) + ";  // " +
        num(a.spec.torque) + "\n";
-  h += std::string("inline constexpr tern::Encoding kEncoding = tern::Encoding::") + encoding_name(c.encoding) + ";\n";
+  h += std::string("inline constexpr tern::Encoding kEncoding = tern::Encoding::") + encoding_enumerator(c.encoding) + ";\n";
   h += "inline constexpr uint32_t kNodes = " + dec(c.nodes) + "u;\n";
   h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n\n";
 
   const std::vector<uint8_t>& t = c.table;
-  switch (c.form) {
-    case TableForm::array: {
+  switch (c.storage) {
+    case TableStorage::array: {
       h += table_comment(c.encoding);
       h += "alignas(16) inline constexpr uint8_t kTable[kTableBytes] = {\n";
       std::string line;
@@ -291,7 +274,7 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
       h += "};\n";
       break;
     }
-    case TableForm::string: {
+    case TableStorage::string: {
       h += table_comment(c.encoding);
       h += "// One string literal (read-only data, fast to compile); the array holds one more byte than\n";
       h += "// kTableBytes, the literal's terminating NUL.\n";
@@ -307,14 +290,14 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
       h += "    ;\n";
       break;
     }
-    case TableForm::incbin: {
+    case TableStorage::incbin: {
       const std::string sym = ns + "_table";
       h += "// Defined by the assembly file generated beside this header (.incbin of " + c.incbin_file + ").\n";
       h += "extern \"C\" const uint8_t " + sym + "[kTableBytes];\n";
       h += "inline constexpr const uint8_t (&kTable)[kTableBytes] = " + sym + ";\n";
       break;
     }
-    case TableForm::automatic: throw CompileError("internal error: unresolved table form");
+    case TableStorage::automatic: throw CompileError("internal error: unresolved table form");
   }
   h += "\n";
   h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
@@ -325,13 +308,13 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   if (!reads_table) {
     h += "static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,\n";
     h += "              \"" + ns + ": kTableBytes does not fit kNodes; regenerate this header\");\n";
-  } else if (c.form != TableForm::incbin) {
+  } else if (c.storage != TableStorage::incbin) {
     h += "static_assert(tern::encoded_table_bytes(kView) == kTableBytes,\n";
     h += "              \"" + ns + ": the table's own header disagrees with kTableBytes; regenerate this header\");\n";
   }
-  if (c.form == TableForm::string)
+  if (c.storage == TableStorage::string)
     h += "static_assert(sizeof(kTable) == kTableBytes + 1u, \"" + ns + ": the table literal has the wrong length; regenerate this header\");\n";
-  if (!reads_table || c.form != TableForm::incbin) {
+  if (!reads_table || c.storage != TableStorage::incbin) {
     h += "static_assert(tern::check_view(kView) == tern::Status::ok,\n";
     h += "              \"" + ns + ": the runtime cannot use this policy (tern::check_view); regenerate this header\");\n\n";
   } else {
@@ -358,7 +341,7 @@ std::string assembly(const Artifact& a, const CompiledPolicy& c, uint64_t hash) 
   s += "/* " + sym + ": the table of the ternary policy " + comment_safe(c_string(a.spec.name)) + ",\n";
   s += "   generated by tern " TERN_VERSION " (`tern compile --table-form incbin`). DO NOT EDIT.\n";
   s += "   Policy format " + std::to_string(TERN_FORMAT_VERSION) + ", encoding " + table_format_name(c.format) + ", spec hash " +
-       hex64(hash).substr(0, 18) + ", " + n + " bytes.\n";
+       "0x" + hex64(hash) + ", " + n + " bytes.\n";
   s += "   Assemble with the folder of " + c.incbin_file + " on the include path (-I DIR); the table\n";
   s += "   lands in a read-only section (flash), aligned to 16 bytes. */\n";
   s += "\t.section .rodata." + ns + ",\"a\",%progbits\n";
@@ -380,25 +363,25 @@ std::string assembly(const Artifact& a, const CompiledPolicy& c, uint64_t hash) 
 
 }  // namespace
 
-const char* table_form_name(TableForm f) {
+const char* table_storage_name(TableStorage f) {
   switch (f) {
-    case TableForm::automatic: return "auto";
-    case TableForm::array: return "array";
-    case TableForm::string: return "string";
-    case TableForm::incbin: return "incbin";
+    case TableStorage::automatic: return "auto";
+    case TableStorage::array: return "array";
+    case TableStorage::string: return "string";
+    case TableStorage::incbin: return "incbin";
   }
   return "unknown";
 }
 
-std::optional<TableForm> parse_table_form(std::string_view text) {
-  for (TableForm f : {TableForm::automatic, TableForm::array, TableForm::string, TableForm::incbin})
-    if (text == table_form_name(f)) return f;
+std::optional<TableStorage> parse_table_storage(std::string_view text) {
+  for (TableStorage f : {TableStorage::automatic, TableStorage::array, TableStorage::string, TableStorage::incbin})
+    if (text == table_storage_name(f)) return f;
   return std::nullopt;
 }
 
-TableForm resolve_table_form(TableForm requested, size_t table_bytes) {
-  if (requested != TableForm::automatic) return requested;
-  return table_bytes <= kArrayFormMaxBytes ? TableForm::array : TableForm::string;
+TableStorage resolve_table_storage(TableStorage requested, size_t table_bytes) {
+  if (requested != TableStorage::automatic) return requested;
+  return table_bytes <= kArrayStorageMaxBytes ? TableStorage::array : TableStorage::string;
 }
 
 std::string default_policy_name(const ProblemSpec& spec) {
@@ -462,34 +445,6 @@ std::vector<int8_t> decode_packed2(const std::vector<uint8_t>& table, size_t nod
   return out;
 }
 
-std::string hex_float_literal(float f) {
-  if (!std::isfinite(f)) throw std::invalid_argument("hex_float_literal: not a finite float");
-  uint32_t bits = 0;
-  std::memcpy(&bits, &f, sizeof bits);
-  std::string out = (bits >> 31) ? "-" : "";
-  uint32_t exp = (bits >> 23) & 0xffu, man = bits & 0x7fffffu;
-  if (exp == 0 && man == 0) return out + "0x0p+0f";
-  int e = static_cast<int>(exp) - 127;
-  if (exp == 0) {  // subnormal: normalise (the literal is still exact)
-    e = -126;
-    while (!(man & 0x800000u)) {
-      man <<= 1;
-      --e;
-    }
-    man &= 0x7fffffu;
-  }
-  std::string digits;
-  const uint32_t m = man << 1;  // 24 bits: six hex digits
-  for (int k = 5; k >= 0; --k) digits += kHexDigits[(m >> (4 * k)) & 15u];
-  while (!digits.empty() && digits.back() == '0') digits.pop_back();
-  out += "0x1";
-  if (!digits.empty()) out += "." + digits;
-  out += "p";
-  out += e < 0 ? "-" : "+";
-  out += std::to_string(e < 0 ? -e : e);
-  return out + "f";
-}
-
 CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) {
   CompiledPolicy c;
   c.name = options.name.empty() ? default_policy_name(a.spec) : options.name;
@@ -515,8 +470,8 @@ CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) 
     c.layout = t.layout;
     c.table = std::move(t.bytes);
   }
-  c.form = resolve_table_form(options.table_form, c.table.size());
-  if (c.form == TableForm::incbin) {
+  c.storage = resolve_table_storage(options.table_storage, c.table.size());
+  if (c.storage == TableStorage::incbin) {
     c.incbin_file = options.incbin_file.empty() ? "policy_" + c.name + ".bin" : options.incbin_file;
     for (char ch : c.incbin_file)
       if (ch == '"' || ch == '\\' || ch == '\n' || static_cast<unsigned char>(ch) < 0x20)
@@ -525,7 +480,7 @@ CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) 
   }
   const uint64_t hash = a.spec_hash ? a.spec_hash : spec_hash(a.spec);
   c.header = banner_and_guard(a, c, g, hash) + body(a, c, g, hash);
-  if (c.form == TableForm::incbin) c.assembly = assembly(a, c, hash);
+  if (c.storage == TableStorage::incbin) c.assembly = assembly(a, c, hash);
   return c;
 }
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "tern/formats.hpp"
-#include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
 
 namespace tern::gen {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "tern/gen/compile.hpp"
-#include "tern/gen/solver.hpp"
+#include "tern/gen/encode.hpp"
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/policy.hpp"
 
 namespace tern::gen {

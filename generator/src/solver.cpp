@@ -1,5 +1,7 @@
 #include "tern/gen/solver.hpp"
 
+#include "tern/gen/grid_nodes.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -236,25 +238,6 @@ uint32_t extended_index(const GridSpec& g, const ExtendedLayout& e, uint32_t nod
     x += (i + e.offset[d]) * e.stride[d];
   }
   return x;
-}
-
-void node_state(const GridSpec& g, uint32_t node, float* x) {
-  for (int d = static_cast<int>(g.dims) - 1; d >= 0; --d) {
-    const uint32_t i = node % g.axis[d].count;
-    node /= g.axis[d].count;
-    x[d] = g.axis[d].min + g.axis[d].step * static_cast<float>(i);
-  }
-}
-
-int64_t mirror_partner(const GridSpec& g, uint32_t node) {
-  if (mirror_axis(g) < 0) return -1;
-  float x[kMaxAxes] = {0, 0, 0, 0}, y[kMaxAxes] = {0, 0, 0, 0};
-  node_state(g, node, x);
-  const float t = x[mirror_axis(g)], seam = 1e-5f;
-  if (t > seam && t < kPi - seam) return -1;  // off the seams: its reflection is folded back
-  for (uint32_t d = 0; d < g.dims; ++d) y[d] = -x[d];
-  const NodeRef r = nearest_node(g, y);
-  return r.sign > 0 && r.status == Status::ok ? static_cast<int64_t>(r.index) : -1;
 }
 
 Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x) {

@@ -125,15 +125,6 @@ std::vector<std::string> plant_names() {
   return v;
 }
 
-const char* kind_name(AxisKind k) {
-  switch (k) {
-    case AxisKind::bounded: return "bounded";
-    case AxisKind::periodic: return "periodic";
-    case AxisKind::mirror: return "mirror";
-  }
-  return "?";
-}
-
 std::string axis_path(size_t i) { return "axis[" + std::to_string(i) + "]"; }
 
 // ---------------------------------------------------------------------------
@@ -248,7 +239,7 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
                               "use periodic for a full turn, or mirror to store only [0, 180 deg]");
     if (!angle[i] && a.kind != AxisKind::bounded)
       r.fail(p + ".kind", "axis " + std::to_string(i) + " of plant '" + plant->name +
-                              "' is not an angle, so its kind must be bounded (got \"" + kind_name(a.kind) + "\")");
+                              "' is not an angle, so its kind must be bounded (got \"" + axis_kind_name(a.kind) + "\")");
     if (a.kind == AxisKind::mirror) {
       if (mirror >= 0)
         r.fail(p + ".kind", "at most one axis can be mirror, and " + axis_path(mirror) +
@@ -728,7 +719,7 @@ std::string to_toml(const ProblemSpec& s) {
     out += '\n';
     line(out, "[[axis]]", "one per state dimension, in the plant's state order, 1 to 4 of them");
     line(out, "name = " + quote(a.name));
-    line(out, std::string("kind = \"") + kind_name(a.kind) + "\"", "mirror | periodic | bounded");
+    line(out, std::string("kind = \"") + axis_kind_name(a.kind) + "\"", "mirror | periodic | bounded");
     line(out, std::string("unit = \"") + (a.degrees ? "deg" : "rad") + "\"", "deg (deg or deg/s) | rad ; default deg");
     line(out, "min = " + toml_float(a.min));
     line(out, "max = " + toml_float(a.max));

@@ -24,7 +24,7 @@
 
 #include "bench_table.hpp"
 #include "tern/gen/artifact.hpp"
-#include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace {

@@ -40,6 +40,11 @@ enum class AxisKind : uint8_t {
   mirror = 2,    // an angle stored over [0, pi] only; the other half by reflection
 };
 
+// The kind's name as specs, headers and `tern inspect` spell it.
+inline constexpr const char* axis_kind_name(AxisKind k) {
+  return k == AxisKind::bounded ? "bounded" : k == AxisKind::periodic ? "periodic" : k == AxisKind::mirror ? "mirror" : "unknown";
+}
+
 // One axis of the grid: nodes at min + i*step, i = 0..count-1.
 struct Axis {
   float min;

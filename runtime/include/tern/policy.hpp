@@ -57,6 +57,11 @@ enum class Encoding : uint8_t {
   blocks = 3,
 };
 
+// The encoding's enumerator name ("packed2", "base3", "blocks"), or "unknown".
+inline constexpr const char* encoding_name(Encoding e) {
+  return e == Encoding::packed2 ? "packed2" : e == Encoding::base3 ? "base3" : e == Encoding::blocks ? "blocks" : "unknown";
+}
+
 // The packed2 codes and bit positions, shared by the generator's encoder.
 inline constexpr uint8_t kCodeZero = 0u, kCodePos = 1u, kCodeNeg = 2u, kCodeReserved = 3u;
 inline constexpr uint32_t packed2_byte(uint32_t node) { return node >> 2; }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tern/gen/solution.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace tern::gen {
@@ -20,17 +21,6 @@ class ArtifactError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// One record per value-iteration sweep. Deterministic fields only: timings are
-// written to a separate log so that artifacts stay byte-identical across runs.
-struct SweepRecord {
-  uint32_t sweep = 0;
-  float max_delta = 0;       // max |V_{k+1} - V_k|
-  uint32_t changed = 0;      // nodes whose greedy action changed in this sweep
-};
-
-// Per-node admissible-action bits (issue: compression by determinisation).
-inline constexpr uint8_t kAdmitNeg = 1, kAdmitZero = 2, kAdmitPos = 4;
-
 struct Artifact {
   std::string generator_version;  // e.g. "0.1.0"
   ProblemSpec spec;               // parsed from the stored canonical TOML
@@ -43,6 +33,10 @@ struct Artifact {
   std::vector<uint8_t> admissible;  // optional, one per node: kAdmit* bits
   std::vector<SweepRecord> log;
 };
+
+// The artifact of a finished solve of spec: its values, policy, admissible sets and log
+// (moved out of result), stamped with this generator's version and the spec's hash.
+Artifact make_artifact(const ProblemSpec& spec, SolveResult&& result);
 
 // Writes atomically; throws std::runtime_error naming the path on I/O failure.
 void write_artifact(const Artifact& a, const std::string& path);

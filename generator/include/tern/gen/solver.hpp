@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "tern/gen/artifact.hpp"
 #include "tern/gen/huge_buffer.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/solution.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace tern::gen {
@@ -47,13 +47,6 @@ inline constexpr uint32_t kSuccOut = 0xFFFFFFFFu;
 // Where a continuous end-of-hold state lands on the grid (uses the runtime's fold
 // and locate). Returns kSuccOut when a bounded coordinate is outside the grid.
 Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x);
-
-struct TransitionStats {
-  uint64_t transitions = 0, goal = 0, out = 0;
-  uint64_t substeps_total = 0;  // sum over batches x actions of sub-steps used
-  uint32_t substeps_max = 0;
-  double seconds = 0;
-};
 
 struct Transitions {
   HugeBuffer<Successor> succ;  // [node * kActions + action]
@@ -102,15 +95,6 @@ struct SparseTransitions {
 // sub-cell centres when K = 2^m (m <= D, axes split in order), else a Halton set.
 std::vector<float> sample_offsets(uint32_t dims, uint32_t k);
 
-
-// The stored node that node's reflection Mx lands on without being folded back, or
-// -1. Only nodes on theta1 = 0 or pi (grids with nodes there) have one; the mirror
-// contract then requires policy[partner] = -policy[node] (a self-mirror node: 0).
-int64_t mirror_partner(const GridSpec& g, uint32_t node);
-
-// Node coordinates (radians, rad/s) of a flat node index.
-void node_state(const GridSpec& g, uint32_t node, float* x);
-
 struct SweepProgress {
   SweepRecord record;
   double seconds = 0;        // this sweep
@@ -128,10 +112,6 @@ struct SolveState {
   std::vector<SweepRecord> log;
 };
 
-// Checkpoint files: versioned, checksummed, zstd-compressed; written atomically.
-void write_checkpoint(const SolveState& s, const std::string& path);
-SolveState read_checkpoint(const std::string& path);  // throws ArtifactError when unusable
-
 struct SolveOptions {
   int threads = 0;  // 0: all cores
   std::function<void(const char* phase, double fraction)> on_phase;
@@ -143,20 +123,6 @@ struct SolveOptions {
   double checkpoint_seconds = 0;  // 0: never
   std::function<void(const SolveState&)> on_checkpoint;
   std::function<bool()> stop_requested;
-};
-
-struct SolveResult {
-  std::vector<float> values;     // per node
-  std::vector<int8_t> policy;    // per node: -1, 0, +1
-  std::vector<uint8_t> admissible;  // per node: kAdmit* bits (Q within admissible_delta of the best)
-  std::vector<SweepRecord> log;
-  std::vector<double> sweep_seconds;
-  TransitionStats transition_stats;
-  uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
-  uint32_t sweeps = 0;
-  bool converged = false;
-  bool interrupted = false;  // stop_requested() ended the solve early; values are partial
-  double total_seconds = 0;
 };
 
 // Bytes the solve will allocate, for refusing grids that do not fit (before allocating).

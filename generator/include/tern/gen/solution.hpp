@@ -1,0 +1,44 @@
+// What a solve produces, as the artifact stores it: the per-sweep log, the admissible
+// action bits and the solve's result. Upstream of the artifact (which stores these) and
+// of the encoders (which read the admissible sets); the solver fills them in.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace tern::gen {
+
+// One record per value-iteration sweep. Deterministic fields only: timings are
+// kept apart (SolveResult::sweep_seconds) so that artifacts stay byte-identical across runs.
+struct SweepRecord {
+  uint32_t sweep = 0;
+  float max_delta = 0;       // max |V_{k+1} - V_k|
+  uint32_t changed = 0;      // nodes whose greedy action changed in this sweep
+};
+
+// Per-node admissible-action bits: the actions whose Q-value is within the spec's
+// admissible_delta of the best, among which a compressor may choose.
+inline constexpr uint8_t kAdmitNeg = 1, kAdmitZero = 2, kAdmitPos = 4;
+
+struct TransitionStats {
+  uint64_t transitions = 0, goal = 0, out = 0;
+  uint64_t substeps_total = 0;  // sum over batches x actions of sub-steps used
+  uint32_t substeps_max = 0;
+  double seconds = 0;
+};
+
+struct SolveResult {
+  std::vector<float> values;     // per node
+  std::vector<int8_t> policy;    // per node: -1, 0, +1
+  std::vector<uint8_t> admissible;  // per node: kAdmit* bits (Q within admissible_delta of the best)
+  std::vector<SweepRecord> log;
+  std::vector<double> sweep_seconds;
+  TransitionStats transition_stats;
+  uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
+  uint32_t sweeps = 0;
+  bool converged = false;
+  bool interrupted = false;  // stop_requested() ended the solve early; values are partial
+  double total_seconds = 0;
+};
+
+}  // namespace tern::gen
