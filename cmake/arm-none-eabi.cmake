@@ -8,7 +8,7 @@
 # hold images for several cores: embedded/CMakeLists.txt adds
 #   Cortex-M4F  -mcpu=cortex-m4 -mfloat-abi=hard -mfpu=fpv4-sp-d16
 #   Cortex-M0+  -mcpu=cortex-m0plus -mfloat-abi=soft
-# (see /work/shared/design/EMBEDDED.md). TERN_ARM_TOOLCHAIN_PREFIX overrides the
+# (a user's project gets them from TernBoards.cmake). TERN_ARM_TOOLCHAIN_PREFIX overrides the
 # tool prefix (default arm-none-eabi-, found on PATH).
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)

@@ -43,7 +43,7 @@ set(CMAKE_EXECUTABLE_SUFFIX ".elf")
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
-# -O2 everywhere (the EMBEDDED.md flags); -g only adds non-loaded debug sections.
+# -O2 everywhere (tern's Cortex-M optimisation level); -g only adds non-loaded debug sections.
 set(CMAKE_C_FLAGS_RELEASE "-O2 -g")
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -g")
 

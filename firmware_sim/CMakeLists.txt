@@ -12,7 +12,7 @@ target_link_libraries(tern_firmware_host PUBLIC tern::generator tern::runtime PR
 target_compile_options(tern_firmware_host PRIVATE -Wall -Wextra)
 
 # The firmware translation unit's flags: what a microcontroller build uses (see
-# /work/shared/design/EMBEDDED.md), plus strict warnings. Host-compiled here.
+# cmake/arm-none-eabi.cmake and embedded/CMakeLists.txt), plus strict warnings. Host-compiled here.
 set(TERN_FIRMWARE_FLAGS -ffreestanding -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit
     -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Werror)
 set(TERN_FWSIM_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "firmware_sim source folder")
