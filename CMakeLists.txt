@@ -68,11 +68,12 @@ configure_package_config_file(cmake/ternConfig.cmake.in ${CMAKE_CURRENT_BINARY_D
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake COMPATIBILITY SameMinorVersion
   ARCH_INDEPENDENT)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake
-              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake cmake/TernBoards.cmake cmake/arm-none-eabi.cmake
+              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake cmake/TernBoards.cmake cmake/TernFirmwareFlags.cmake
+              cmake/arm-none-eabi.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
 # Firmware side beyond the lookup: the fixed-rate controller and scheduler (freestanding,
 # part of tern::runtime's include folder), and the emulated boards of tern_qemu_board().
-install(FILES firmware_sim/include/tern/fw/controller.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tern/fw)
+install(DIRECTORY firmware_sim/firmware/include/tern DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES embedded/include/tern/emb/semihost.h embedded/include/tern/emb/board.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tern/emb)
 install(FILES embedded/src/startup.c embedded/src/semihost.c embedded/src/mem.c

@@ -38,7 +38,9 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 # Shared by every core. -ffreestanding on the runtime's own sources is added per
 # target (the image's plant model uses newlib's <math.h>, a hosted header).
 set(CMAKE_C_FLAGS_INIT "-mthumb -ffunction-sections -fdata-sections")
+include("${CMAKE_CURRENT_LIST_DIR}/TernFirmwareFlags.cmake")
+list(JOIN TERN_FIRMWARE_CXX_FLAGS " " _tern_fw_cxx)
 set(CMAKE_CXX_FLAGS_INIT
-    "-mthumb -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit -fno-unwind-tables -fno-asynchronous-unwind-tables")
+    "-mthumb -ffunction-sections -fdata-sections ${_tern_fw_cxx} -fno-unwind-tables -fno-asynchronous-unwind-tables")
 set(CMAKE_ASM_FLAGS_INIT "-mthumb")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-nostartfiles -Wl,--gc-sections")

@@ -64,12 +64,11 @@ set(TERN_LDSCRIPT_m4f ${CMAKE_CURRENT_SOURCE_DIR}/ld/${TERN_LDSCRIPT_NAME_m4f})
 set(TERN_LDSCRIPT_m0plus ${CMAKE_CURRENT_SOURCE_DIR}/ld/${TERN_LDSCRIPT_NAME_m0plus})
 
 # The runtime's translation units: freestanding, strict, warnings are errors.
-set(TERN_STRICT_FLAGS -ffreestanding -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion -Werror
-    -fstack-usage)
+include(${TERN_ROOT}/cmake/TernFirmwareFlags.cmake)
+set(TERN_STRICT_FLAGS -ffreestanding ${TERN_FIRMWARE_WARNINGS} -Wdouble-promotion -fstack-usage)
 
 set(TERN_MODES nearest vote both compiled)  # TERN_RUNTIME_MODE 0, 1, 2, 3 of src/runtime_size.cpp
-# generator/include: only tern/gen/plant_dynamics.hpp (freestanding) is used here.
-set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/include ${TERN_ROOT}/generator/include
+set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/firmware/include ${TERN_ROOT}/generator/plants/include
   ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 # The input sections ld/mps2_an386.ld puts in PSRAM: the tables of TERN_PSRAM_POLICIES.

@@ -1,20 +1,30 @@
-# firmware_sim: the software-in-the-loop simulation.
+# firmware_sim: the software-in-the-loop simulation, one folder per kind of code.
 #
-#   include/tern/fw/controller.hpp  firmware: Controller + FixedRateScheduler (runtime only, freestanding)
-#   include/tern/fw/sim.hpp, host/  host: plant (RK4, double), sensors, actuator, Monte Carlo, reports
-#   header_build/                   the controller built against a header written by `tern compile`
+#   firmware/include/tern/fw/   freestanding firmware: Controller, FixedRateScheduler, the seeded
+#                               RNG (runtime only; installed with tern::runtime)
+#   host/include/tern/sim/, host/src/   the host simulator (namespace tern::sim): plant (RK4,
+#                               double), sensors, actuator, Monte Carlo, CSV/JSON reports
+#   header_sil/                 a SIL executable: the firmware compiled against a header written
+#                               by `tern compile`, run by the host simulator (tern_add_firmware_sim)
 
-# Host side of the software-in-the-loop simulation (plant, sensors, Monte Carlo).
-file(GLOB TERN_FWSIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
-add_library(tern_firmware_host STATIC ${TERN_FWSIM_SOURCES})
-target_include_directories(tern_firmware_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tern_firmware_host PUBLIC tern::generator tern::runtime PRIVATE OpenMP::OpenMP_CXX)
-target_compile_options(tern_firmware_host PRIVATE -Wall -Wextra)
+# The freestanding firmware side.
+add_library(tern_firmware INTERFACE)
+add_library(tern::firmware ALIAS tern_firmware)
+target_include_directories(tern_firmware INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/firmware/include>)
+target_link_libraries(tern_firmware INTERFACE tern::runtime)
+
+# The host simulator.
+file(GLOB TERN_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/src/*.cpp)
+add_library(tern_sim STATIC ${TERN_SIM_SOURCES})
+add_library(tern::sim ALIAS tern_sim)
+target_include_directories(tern_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/include)
+target_link_libraries(tern_sim PUBLIC tern::generator tern::firmware PRIVATE OpenMP::OpenMP_CXX)
+target_compile_options(tern_sim PRIVATE -Wall -Wextra)
 
 # The firmware translation unit's flags: what a microcontroller build uses (see
 # cmake/arm-none-eabi.cmake and embedded/CMakeLists.txt), plus strict warnings. Host-compiled here.
-set(TERN_FIRMWARE_FLAGS -ffreestanding -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit
-    -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Werror)
+include(${PROJECT_SOURCE_DIR}/cmake/TernFirmwareFlags.cmake)
+set(TERN_FIRMWARE_FLAGS -ffreestanding ${TERN_FIRMWARE_CXX_FLAGS} ${TERN_FIRMWARE_WARNINGS})
 set(TERN_FWSIM_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "firmware_sim source folder")
 
 # tern_add_firmware_sim(TARGET HEADER <policy.hpp> NAME <name> [DEPENDS <files or targets>...])
@@ -36,9 +46,9 @@ function(tern_add_firmware_sim target)
   # The firmware: controller + compiled-in policy, built with the embedded flags.
   # (The header is not listed as a source: a header generated at build time is made by
   # the DEPENDS target alone, and the compiler's dependency scan tracks its content.)
-  add_library(${target}_firmware OBJECT ${TERN_FWSIM_DIR}/header_build/firmware.cpp)
-  target_include_directories(${target}_firmware PRIVATE ${header_dir} ${TERN_FWSIM_DIR}/include)
-  target_link_libraries(${target}_firmware PRIVATE tern::runtime)
+  add_library(${target}_firmware OBJECT ${TERN_FWSIM_DIR}/header_sil/firmware.cpp)
+  target_include_directories(${target}_firmware PRIVATE ${header_dir})
+  target_link_libraries(${target}_firmware PRIVATE tern::firmware)
   target_compile_definitions(${target}_firmware PRIVATE TERN_POLICY_HEADER="${header_file}"
                                                         TERN_POLICY_NS=tern_policy_${A_NAME})
   target_compile_options(${target}_firmware PRIVATE ${TERN_FIRMWARE_FLAGS})
@@ -55,8 +65,8 @@ function(tern_add_firmware_sim target)
     add_dependencies(${target}_firmware ${target}_header)
   endif()
   # The host: plant, sensors and Monte Carlo around that firmware.
-  add_executable(${target} ${TERN_FWSIM_DIR}/header_build/main.cpp $<TARGET_OBJECTS:${target}_firmware>)
-  target_link_libraries(${target} PRIVATE tern_firmware_host CLI11::CLI11)
+  add_executable(${target} ${TERN_FWSIM_DIR}/header_sil/main.cpp $<TARGET_OBJECTS:${target}_firmware>)
+  target_link_libraries(${target} PRIVATE tern::sim CLI11::CLI11)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
 endfunction()
 

@@ -6,7 +6,7 @@ file(GLOB TERN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*
 foreach(src ${TERN_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE tern_doctest_main tern::generator tern_firmware_host)
+  target_link_libraries(${name} PRIVATE tern_doctest_main tern::generator tern::sim)
   target_compile_definitions(${name} PRIVATE TERN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                               TERN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name})
@@ -66,6 +66,19 @@ if(TARGET test_generated_header_pendulum)
   target_compile_definitions(test_generated_header_pendulum PRIVATE
     TERN_GENERATED_DIR="${TERN_GENERATED_DIR}" TERN_TOOL="$<TARGET_FILE:tern>")
 endif()
+# Strict-flag check: the runtime and generated policy headers (the golden ones in
+# tests/golden, all three table storages) must compile warning-free with firmware flags:
+# freestanding without C++ standard headers, no exceptions, RTTI or thread-safe statics.
+# test_generated_header_guards reads the object with nm (no heap, no throw, no guards,
+# no libm). Built with `all`, so a violation breaks every build of the tests.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  include(${PROJECT_SOURCE_DIR}/cmake/TernFirmwareFlags.cmake)
+  add_library(tern_runtime_strict OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/strict/strict.cpp)
+  target_link_libraries(tern_runtime_strict PRIVATE tern::runtime)
+  target_include_directories(tern_runtime_strict PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+  target_compile_options(tern_runtime_strict PRIVATE -ffreestanding -nostdinc++ ${TERN_FIRMWARE_CXX_FLAGS}
+    ${TERN_FIRMWARE_WARNINGS} -Wpedantic -Wdouble-promotion -Wcast-align -Wold-style-cast -Wundef)
+endif()
 if(TARGET test_generated_header_guards AND TARGET tern_runtime_strict)
   add_dependencies(test_generated_header_guards tern_runtime_strict)
   target_compile_definitions(test_generated_header_guards PRIVATE
@@ -107,10 +120,10 @@ add_test(NAME closed_loop_header_vs_tern_sim
   COMMAND ${CMAKE_COMMAND} -DTERN=$<TARGET_FILE:tern> -DFWSIM=$<TARGET_FILE:tern_fw_sim_test_pendulum>
           -DARTIFACT=${TERN_FWSIM_TEST_TERN} -DOUT=${TERN_FWSIM_TEST_DIR}/compare
           "-DARGS=--trials;200;--seed;5;--rate;50;--lookup;vote;--noise-angle;0.5;--noise-velocity;2;--delay-ticks;1"
-          -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/compare_sim.cmake)
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_sim.cmake)
 add_test(NAME closed_loop_firmware_symbols
   COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} "-DOBJECTS=$<TARGET_OBJECTS:tern_fw_sim_test_pendulum_firmware>"
-          -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/check_symbols.cmake)
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 # ---- end of the firmware_sim block ----
 
 # ---- solver robustness (lead) ----

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "tern/fw/controller.hpp"
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
@@ -114,7 +114,7 @@ TEST_CASE("the controller and scheduler allocate nothing") {
   gen::SolveOptions opt;
   opt.threads = 1;
   const gen::SolveResult solved = gen::solve(spec, opt);
-  const fw::PolicyImage image = fw::make_policy_image(spec, solved.policy);
+  const sim::PolicyImage image = sim::make_policy_image(spec, solved.policy);
   const PolicyView view = image.view();
   uint64_t s = 42;
   std::vector<float> states(2 * 10000);
@@ -218,9 +218,9 @@ TEST_CASE("the scheduler counts late releases and over-budget steps") {
 TEST_CASE("the host loop holds the torque between ticks and delays it as asked") {
   const gen::ProblemSpec spec = gen::preset("pendulum");
   const gen::SolveResult solved = gen::solve(spec);
-  const fw::PolicyImage image = fw::make_policy_image(spec, solved.policy);
-  const fw::Simulator sim(spec);
-  fw::SimSettings s = fw::default_settings(spec);
+  const sim::PolicyImage image = sim::make_policy_image(spec, solved.policy);
+  const sim::Simulator sim(spec);
+  sim::SimSettings s = sim::default_settings(spec);
   CHECK(s.rate_hz == doctest::Approx(5.0));
   CHECK(s.duration == 10.0);
   CHECK(sim.plant_step_for(s) == doctest::Approx(1e-3));
@@ -233,8 +233,8 @@ TEST_CASE("the host loop holds the torque between ticks and delays it as asked")
       s.rate_hz = hz;
       s.delay_ticks = delay;
       s.duration = 4.0;
-      std::vector<fw::TrajectorySample> traj;
-      const fw::TrialResult r = sim.trial(image.view(), s, 5, &traj);
+      std::vector<sim::TrajectorySample> traj;
+      const sim::TrialResult r = sim.trial(image.view(), s, 5, &traj);
       const size_t per_tick = static_cast<size_t>(std::llround(1.0 / hz / 1e-3));
       REQUIRE(traj.size() == static_cast<size_t>(std::llround(4.0 / 1e-3)) + 1);
       CHECK(r.ticks == static_cast<uint32_t>(std::llround(4.0 * hz)));

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include TERN_FWSIM_POLICY_HEADER
@@ -32,7 +32,7 @@ const gen::Artifact& artifact() {
 TEST_CASE("the header carries the artifact's grid, torque and packed bytes") {
   const gen::Artifact& a = artifact();
   CHECK(compiled::kSpecHash == gen::spec_hash(a.spec));
-  const fw::PolicyImage image = fw::make_policy_image(a.spec, a.policy);
+  const sim::PolicyImage image = sim::make_policy_image(a.spec, a.policy);
   REQUIRE(compiled::kTableBytes == image.table.size());
   CHECK(std::memcmp(compiled::kTable, image.table.data(), image.table.size()) == 0);
   CHECK(compiled::kTorque == image.torque);
@@ -47,8 +47,8 @@ TEST_CASE("the header carries the artifact's grid, torque and packed bytes") {
 
 TEST_CASE("header-built and in-memory controllers give identical per-trial results") {
   const gen::Artifact& a = artifact();
-  const fw::PolicyImage image = fw::make_policy_image(a.spec, a.policy);
-  const fw::Simulator sim(a.spec);
+  const sim::PolicyImage image = sim::make_policy_image(a.spec, a.policy);
+  const sim::Simulator sim(a.spec);
   struct Case {
     const char* what;
     double hz;
@@ -64,7 +64,7 @@ TEST_CASE("header-built and in-memory controllers give identical per-trial resul
   };
   for (const Case& c : cases) {
     CAPTURE(c.what);
-    fw::SimSettings s = fw::default_settings(a.spec);
+    sim::SimSettings s = sim::default_settings(a.spec);
     s.trials = 120;
     s.seed = 11;
     s.rate_hz = c.hz;
@@ -73,13 +73,13 @@ TEST_CASE("header-built and in-memory controllers give identical per-trial resul
     s.noise_velocity = c.noise_degps * M_PI / 180;
     s.encoder_counts = c.encoder;
     s.delay_ticks = c.delay;
-    const fw::RunResult header = sim.run(compiled::kView, s);
-    const fw::RunResult memory = sim.run(image.view(), s);
+    const sim::RunResult header = sim.run(compiled::kView, s);
+    const sim::RunResult memory = sim.run(image.view(), s);
     REQUIRE(header.trials.size() == memory.trials.size());
     size_t same = 0;
-    for (size_t i = 0; i < header.trials.size(); ++i) same += fw::same_outcome(header.trials[i], memory.trials[i]);
+    for (size_t i = 0; i < header.trials.size(); ++i) same += sim::same_outcome(header.trials[i], memory.trials[i]);
     CHECK(same == header.trials.size());
-    CHECK(fw::trials_csv(a.spec, {&header}) == fw::trials_csv(a.spec, {&memory}));
+    CHECK(sim::trials_csv(a.spec, {&header}) == sim::trials_csv(a.spec, {&memory}));
     CHECK(header.summary.successes == memory.summary.successes);
     MESSAGE(c.what << ": " << header.summary.successes << "/" << header.summary.trials << " both ways");
   }
@@ -87,7 +87,7 @@ TEST_CASE("header-built and in-memory controllers give identical per-trial resul
 
 TEST_CASE("the header's view and the in-memory view answer every probe alike") {
   const gen::Artifact& a = artifact();
-  const fw::PolicyImage image = fw::make_policy_image(a.spec, a.policy);
+  const sim::PolicyImage image = sim::make_policy_image(a.spec, a.policy);
   const PolicyView mem = image.view();
   fw::Controller ch(compiled::kView), cm(mem), vh(compiled::kView, LookupMode::vote), vm(mem, LookupMode::vote);
   uint64_t s = 7;

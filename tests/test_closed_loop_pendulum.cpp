@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
@@ -44,8 +44,8 @@ const Fixture& fine_fixture() {  // holds integrated with sub-steps of at most 0
   return f;
 }
 
-fw::SimSettings protocol(uint32_t trials, double hz, LookupMode mode = LookupMode::nearest) {
-  fw::SimSettings s = fw::default_settings(fixture().spec);
+sim::SimSettings protocol(uint32_t trials, double hz, LookupMode mode = LookupMode::nearest) {
+  sim::SimSettings s = sim::default_settings(fixture().spec);
   s.trials = trials;
   s.seed = 2024;
   s.rate_hz = hz;
@@ -54,11 +54,11 @@ fw::SimSettings protocol(uint32_t trials, double hz, LookupMode mode = LookupMod
   return s;
 }
 
-fw::Summary run(const std::vector<int8_t>& policy, const fw::SimSettings& s, const Fixture& f = fixture()) {
-  const fw::PolicyImage image = fw::make_policy_image(f.spec, policy);
-  const fw::Simulator sim(f.spec);
-  const fw::RunResult r = sim.run(image.view(), s);
-  MESSAGE(s.trials << " trials, " << std::string(fw::lookup_name(s.lookup)) << " " << s.rate_hz << " Hz, noise "
+sim::Summary run(const std::vector<int8_t>& policy, const sim::SimSettings& s, const Fixture& f = fixture()) {
+  const sim::PolicyImage image = sim::make_policy_image(f.spec, policy);
+  const sim::Simulator sim(f.spec);
+  const sim::RunResult r = sim.run(image.view(), s);
+  MESSAGE(s.trials << " trials, " << std::string(sim::lookup_name(s.lookup)) << " " << s.rate_hz << " Hz, noise "
                    << s.noise_angle << " rad / " << s.noise_velocity << " rad/s, delay " << s.delay_ticks
                    << ": success " << r.summary.successes << ", hold " << r.summary.hold << ", t_goal median "
                    << r.summary.t_goal_median << " s, p90 " << r.summary.t_goal_p90 << " s");
@@ -68,7 +68,7 @@ fw::Summary run(const std::vector<int8_t>& policy, const fw::SimSettings& s, con
 }  // namespace
 
 TEST_CASE("the report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] for 10 s") {
-  const fw::SimSettings s = fw::default_settings(fixture().spec);
+  const sim::SimSettings s = sim::default_settings(fixture().spec);
   CHECK(s.trials == 400u);
   CHECK(s.duration == 10.0);
   CHECK(s.rate_hz == doctest::Approx(5.0));
@@ -76,13 +76,13 @@ TEST_CASE("the report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi]
   CHECK(s.init_hi[0] == doctest::Approx(2 * M_PI));
   CHECK(s.init_lo[1] == doctest::Approx(-M_PI));
   CHECK(s.init_hi[1] == doctest::Approx(M_PI));
-  const fw::Simulator sim(fixture().spec);
-  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
+  const sim::Simulator sim(fixture().spec);
+  const sim::PolicyImage image = sim::make_policy_image(fixture().spec, fixture().policy);
   double lo0 = 1e9, hi0 = -1e9, lo1 = 1e9, hi1 = -1e9;
   for (uint32_t i = 0; i < 200; ++i) {
-    fw::SimSettings one = s;
+    sim::SimSettings one = s;
     one.duration = 0.001;
-    const fw::TrialResult t = sim.trial(image.view(), one, i);
+    const sim::TrialResult t = sim.trial(image.view(), one, i);
     lo0 = std::min(lo0, t.x0[0]), hi0 = std::max(hi0, t.x0[0]);
     lo1 = std::min(lo1, t.x0[1]), hi1 = std::max(hi1, t.x0[1]);
   }
@@ -98,7 +98,7 @@ TEST_CASE("the report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi]
 
 TEST_CASE("the solved pendulum policy swings up from seeded random starts") {
   SUBCASE("5 Hz (the policy's hold time), nearest node") {
-    const fw::Summary m = run(fixture().policy, protocol(100, 5.0));
+    const sim::Summary m = run(fixture().policy, protocol(100, 5.0));
     CHECK(m.successes >= 95u);
     CHECK(m.start_in_goal == 0u);
     CHECK(m.t_goal_median > 0.5);
@@ -108,30 +108,30 @@ TEST_CASE("the solved pendulum policy swings up from seeded random starts") {
     CHECK(m.ticks == 100u * 50u);
   }
   SUBCASE("5 Hz, vote of the surrounding nodes") {
-    const fw::Summary m = run(fixture().policy, protocol(100, 5.0, LookupMode::vote));
+    const sim::Summary m = run(fixture().policy, protocol(100, 5.0, LookupMode::vote));
     CHECK(m.successes >= 95u);
   }
   SUBCASE("50 Hz (finely integrated holds): reaches and holds within 10 degrees of upright") {
-    const fw::Summary m = run(fine_fixture().policy, protocol(100, 50.0), fine_fixture());
+    const sim::Summary m = run(fine_fixture().policy, protocol(100, 50.0), fine_fixture());
     CHECK(m.successes >= 95u);
     CHECK(m.hold >= 95u);
     CHECK(m.ticks == 100u * 500u);
   }
   SUBCASE("5 Hz with sensor noise (0.5 deg, 2 deg/s) and a 4096-count encoder") {
-    fw::SimSettings s = protocol(100, 5.0);
+    sim::SimSettings s = protocol(100, 5.0);
     s.noise_angle = 0.5 * M_PI / 180;
     s.noise_velocity = 2.0 * M_PI / 180;
     s.encoder_counts = 4096;
-    const fw::Summary m = run(fixture().policy, s);
+    const sim::Summary m = run(fixture().policy, s);
     CHECK(m.successes >= 95u);
   }
   SUBCASE("50 Hz (finely integrated holds) with noise, a 4096-count encoder and one tick of delay") {
-    fw::SimSettings s = protocol(100, 50.0);
+    sim::SimSettings s = protocol(100, 50.0);
     s.noise_angle = 0.5 * M_PI / 180;
     s.noise_velocity = 2.0 * M_PI / 180;
     s.encoder_counts = 4096;
     s.delay_ticks = 1;
-    const fw::Summary m = run(fine_fixture().policy, s, fine_fixture());
+    const sim::Summary m = run(fine_fixture().policy, s, fine_fixture());
     CHECK(m.successes >= 95u);
   }
 }
@@ -139,7 +139,7 @@ TEST_CASE("the solved pendulum policy swings up from seeded random starts") {
 TEST_CASE("deliberately wrong policies fail under the same protocol") {
   SUBCASE("all zeros: the pendulum just swings") {
     const std::vector<int8_t> zeros(fixture().policy.size(), 0);
-    const fw::Summary m = run(zeros, protocol(100, 5.0));
+    const sim::Summary m = run(zeros, protocol(100, 5.0));
     CHECK(m.successes <= 5u);
   }
   SUBCASE("seeded random actions") {
@@ -149,55 +149,55 @@ TEST_CASE("deliberately wrong policies fail under the same protocol") {
       s = s * 6364136223846793005ull + 1442695040888963407ull;
       a = static_cast<int8_t>(static_cast<int>((s >> 33) % 3) - 1);
     }
-    const fw::Summary m = run(random, protocol(100, 5.0));
+    const sim::Summary m = run(random, protocol(100, 5.0));
     CHECK(m.successes <= 30u);
   }
   SUBCASE("the right policy with its sign flipped") {
     std::vector<int8_t> flipped = fixture().policy;
     for (auto& a : flipped) a = static_cast<int8_t>(-a);
-    const fw::Summary m = run(flipped, protocol(100, 5.0));
+    const sim::Summary m = run(flipped, protocol(100, 5.0));
     CHECK(m.successes <= 30u);
   }
 }
 
 TEST_CASE("results are reproducible and do not depend on the thread count") {
-  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
-  const fw::Simulator sim(fixture().spec);
-  fw::SimSettings s = protocol(40, 5.0);
+  const sim::PolicyImage image = sim::make_policy_image(fixture().spec, fixture().policy);
+  const sim::Simulator sim(fixture().spec);
+  sim::SimSettings s = protocol(40, 5.0);
   s.noise_angle = 0.01, s.noise_velocity = 0.03;
   s.threads = 1;
-  const fw::RunResult a = sim.run(image.view(), s);
+  const sim::RunResult a = sim.run(image.view(), s);
   s.threads = 2;
-  const fw::RunResult b = sim.run(image.view(), s);
-  const fw::RunResult c = sim.run(image.view(), s);
+  const sim::RunResult b = sim.run(image.view(), s);
+  const sim::RunResult c = sim.run(image.view(), s);
   REQUIRE(a.trials.size() == 40u);
   for (size_t i = 0; i < a.trials.size(); ++i) {
     CAPTURE(i);
-    CHECK(fw::same_outcome(a.trials[i], b.trials[i]));
-    CHECK(fw::same_outcome(b.trials[i], c.trials[i]));
+    CHECK(sim::same_outcome(a.trials[i], b.trials[i]));
+    CHECK(sim::same_outcome(b.trials[i], c.trials[i]));
     // One trial alone gives the same result as inside the batch.
-    CHECK(fw::same_outcome(a.trials[i], sim.trial(image.view(), s, static_cast<uint32_t>(i))));
+    CHECK(sim::same_outcome(a.trials[i], sim.trial(image.view(), s, static_cast<uint32_t>(i))));
   }
-  CHECK(fw::trials_csv(fixture().spec, {&a}) == fw::trials_csv(fixture().spec, {&b}));
+  CHECK(sim::trials_csv(fixture().spec, {&a}) == sim::trials_csv(fixture().spec, {&b}));
   // Another seed gives other starts; noise settings do not move the starts.
-  fw::SimSettings other = s;
+  sim::SimSettings other = s;
   other.seed = s.seed + 1;
   CHECK(sim.trial(image.view(), other, 0).x0[0] != a.trials[0].x0[0]);
-  fw::SimSettings quiet = s;
+  sim::SimSettings quiet = s;
   quiet.noise_angle = quiet.noise_velocity = 0;
   CHECK(sim.trial(image.view(), quiet, 3).x0[1] == a.trials[3].x0[1]);
 }
 
 TEST_CASE("the metrics follow their definitions on recorded trajectories") {
-  const fw::PolicyImage image = fw::make_policy_image(fixture().spec, fixture().policy);
-  const fw::Simulator sim(fixture().spec);
+  const sim::PolicyImage image = sim::make_policy_image(fixture().spec, fixture().policy);
+  const sim::Simulator sim(fixture().spec);
   for (double hz : {5.0, 50.0}) {
-    fw::SimSettings s = protocol(1, hz);
+    sim::SimSettings s = protocol(1, hz);
     for (uint32_t i = 0; i < 10; ++i) {
       CAPTURE(hz);
       CAPTURE(i);
-      std::vector<fw::TrajectorySample> traj;
-      const fw::TrialResult r = sim.trial(image.view(), s, i, &traj);
+      std::vector<sim::TrajectorySample> traj;
+      const sim::TrialResult r = sim.trial(image.view(), s, i, &traj);
       double first = -1;
       for (const auto& p : traj)
         if (p.in_goal) {
@@ -220,17 +220,17 @@ TEST_CASE("the metrics follow their definitions on recorded trajectories") {
 
 TEST_CASE("disturbances and model error are seeded, and strong ones defeat the controller") {
   const gen::ProblemSpec& spec = fixture().spec;
-  const fw::PolicyImage image = fw::make_policy_image(spec, fixture().policy);
-  fw::Simulator sim(spec);
-  fw::SimSettings s = fw::default_settings(spec);
+  const sim::PolicyImage image = sim::make_policy_image(spec, fixture().policy);
+  sim::Simulator sim(spec);
+  sim::SimSettings s = sim::default_settings(spec);
   s.trials = 60;
   s.seed = 11;
   const double clean = sim.run(image.view(), s).summary.success_rate();
   s.param_error = 0.05;
   s.disturbance_rate = 0.5;
   s.disturbance_torque = 1.0;
-  const fw::RunResult mild = sim.run(image.view(), s), again = sim.run(image.view(), s);
-  for (size_t i = 0; i < mild.trials.size(); ++i) CHECK(fw::same_outcome(mild.trials[i], again.trials[i]));
+  const sim::RunResult mild = sim.run(image.view(), s), again = sim.run(image.view(), s);
+  for (size_t i = 0; i < mild.trials.size(); ++i) CHECK(sim::same_outcome(mild.trials[i], again.trials[i]));
   MESSAGE("pendulum, 60 trials: clean " << clean << ", 5% model error + 1 N m pulses " << mild.summary.success_rate());
   CHECK(mild.summary.success_rate() >= 0.9);
   s.disturbance_rate = 20;  // a 20 N m pulse train: four times the motor's torque

@@ -9,7 +9,7 @@
 // A change in the header format fails this test. After a deliberate change:
 //   TERN_UPDATE_GOLDEN=1 ./test_generated_header_golden    (from the build's tests/ folder)
 // then review `git diff tests/golden` and commit it with the change.
-// runtime/check/strict.cpp compiles these same golden headers under firmware flags.
+// tests/strict/strict.cpp compiles these same golden headers under firmware flags.
 #include <doctest/doctest.h>
 
 #include <cmath>

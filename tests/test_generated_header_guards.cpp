@@ -1,8 +1,8 @@
 // Guards around the runtime and generated headers:
 //   - a header generated for another policy format fails to compile, and the first
 //     error is the header's static_assert with its plain-English message;
-//   - the strict-flag object (runtime/check/strict.cpp: runtime + the golden headers,
-//     built by runtime/CMakeLists.txt with -fno-exceptions -fno-rtti
+//   - the strict-flag object (tests/strict/strict.cpp: runtime + the golden headers,
+//     built by tests/CMakeLists.txt with -fno-exceptions -fno-rtti
 //     -fno-threadsafe-statics -Werror ...) holds no malloc/free/operator new/delete,
 //     __cxa_throw, __cxa_guard, unwinder, RTTI or libm symbols (nm -C);
 //   - tables sit in read-only sections, including the incbin form's;

@@ -1,6 +1,6 @@
 file(GLOB TERN_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(tern ${TERN_TOOL_SOURCES})
-target_link_libraries(tern PRIVATE tern::generator tern_firmware_host CLI11::CLI11)
+target_link_libraries(tern PRIVATE tern::generator tern::sim CLI11::CLI11)
 target_compile_options(tern PRIVATE -Wall -Wextra)
 
 # ---- `tern bench`: the report and its lookup executables (owner: bench) ----
@@ -27,7 +27,7 @@ string(STRIP "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${TERN_B
 string(REGEX REPLACE "  +" " " TERN_BENCH_FLAGS_TEXT "${TERN_BENCH_FLAGS_TEXT}")
 add_library(tern_bench_report STATIC ${CMAKE_CURRENT_SOURCE_DIR}/bench_report.cpp)
 target_include_directories(tern_bench_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tern_bench_report PUBLIC tern::generator tern_firmware_host)
+target_link_libraries(tern_bench_report PUBLIC tern::generator tern::sim)
 target_compile_options(tern_bench_report PRIVATE -Wall -Wextra)
 target_compile_definitions(tern_bench_report PRIVATE
   TERN_BENCH_CXX="${CMAKE_CXX_COMPILER}" TERN_BENCH_SIZE="${TERN_BENCH_SIZE_TOOL}" TERN_BENCH_NM="${CMAKE_NM}"

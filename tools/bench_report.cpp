@@ -23,7 +23,7 @@
 #include <sstream>
 
 #include "bench/bench_table.hpp"
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 
@@ -1414,8 +1414,8 @@ Report run(const Options& in) {
     // 2. Per format: table, sizes, closed loop.
     const gen::Artifact a = gen::read_artifact(artifact);
     const GridSpec grid = gen::grid_of(a.spec);
-    const fw::Simulator sim(a.spec);
-    fw::SimSettings settings = fw::default_settings(a.spec);
+    const sim::Simulator sim(a.spec);
+    sim::SimSettings settings = sim::default_settings(a.spec);
     settings.trials = o.trials;
     for (const gen::TableFormat format : formats) {
       const std::string fname = gen::table_format_name(format);
@@ -1486,7 +1486,7 @@ Report run(const Options& in) {
       const PolicyView view{&grid, static_cast<float>(a.spec.torque), c.encoding, c.table.data(),
                             static_cast<uint32_t>(c.table.size())};
       if (check_view(view) == Status::ok) {
-        const fw::RunResult res = sim.run(view, settings);
+        const sim::RunResult res = sim.run(view, settings);
         row.successes = res.summary.successes;
         row.trials = res.summary.trials;
         row.success_rate = res.summary.success_rate();

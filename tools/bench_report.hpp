@@ -17,7 +17,7 @@
 //            header with the table inside (array/string form) compiled for the first
 //            plant gives the generated object's sections (size -A). The runtime alone
 //            (grid and table at run time) per encoding, with its symbols (nm -S).
-//   success  the closed loop of tern sim (fw::Simulator) on each encoded table, the
+//   success  the closed loop of tern sim (sim::Simulator) on each encoded table, the
 //            report's protocol (400 trials; --quick: 40).
 // Nothing here judges a time: the report states what was measured, on what.
 #pragma once

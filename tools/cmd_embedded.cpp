@@ -11,7 +11,7 @@
 //       goal, height) must agree; the float differences (start state, t_goal, end state
 //       in ulps) are listed. Exit 1 when an outcome differs.
 //
-// The sim options are those of `tern sim` (firmware_sim/include/tern/fw/sim_cli.hpp),
+// The sim options are those of `tern sim` (firmware_sim/host/include/tern/sim/sim_cli.hpp),
 // resolved the same way, so the image runs exactly the trials `tern sim` would.
 #include <algorithm>
 #include <cinttypes>
@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "tern/fw/sim.hpp"
-#include "tern/fw/sim_cli.hpp"
+#include "tern/sim/sim.hpp"
+#include "tern/sim/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/spec.hpp"
@@ -46,14 +46,14 @@ constexpr double kDeg = M_PI / 180.0;  // as generator/src/plants.cpp
 struct EmbeddedArgs {
   std::string artifact, output, log, table, format = "packed2";
   bool lossless = false;
-  fw::SimCliOptions sim;
+  sim::SimCliOptions sim;
 };
 
-fw::SimSettings settings_for(const EmbeddedArgs& args, const gen::ProblemSpec& spec) {
-  fw::SimSettings s;
+sim::SimSettings settings_for(const EmbeddedArgs& args, const gen::ProblemSpec& spec) {
+  sim::SimSettings s;
   try {
-    s = fw::resolve_sim_options(args.sim, spec);
-    fw::check_settings(s, spec);
+    s = sim::resolve_sim_options(args.sim, spec);
+    sim::check_settings(s, spec);
   } catch (const std::invalid_argument& e) {
     throw CommandError{kUsage, e.what()};
   }
@@ -64,11 +64,6 @@ fw::SimSettings settings_for(const EmbeddedArgs& args, const gen::ProblemSpec& s
   return s;
 }
 
-bool has_goal_param(const gen::ProblemSpec& s, const char* key) {
-  for (const auto& kv : s.goal_params)
-    if (kv.first == key) return true;
-  return false;
-}
 
 // ---- config ----
 
@@ -77,7 +72,7 @@ struct Timing {
   uint64_t period_ns, per_tick, steps;
   double h;
 };
-Timing timing_of(const fw::SimSettings& s) {
+Timing timing_of(const sim::SimSettings& s) {
   Timing t{};
   t.period_ns = fw::period_ns_from_hz(s.rate_hz);
   const double period = static_cast<double>(t.period_ns) * 1e-9;
@@ -87,25 +82,17 @@ Timing timing_of(const fw::SimSettings& s) {
   return t;
 }
 
-std::string image_config(const gen::Artifact& a, const std::string& artifact_path, const fw::SimSettings& s) {
+std::string image_config(const gen::Artifact& a, const std::string& artifact_path, const sim::SimSettings& s) {
   const gen::ProblemSpec& spec = a.spec;
   const size_t dims = spec.axes.size();
-  std::string plant;
-  if (spec.plant == "pendulum") {
-    plant = "using Plant = tern::emb::Pendulum<" + std::to_string(dims) + ">;\n";
-    plant += "inline constexpr Plant kPlantModel{" + gen::hex_float(spec.param("m")) + ", " + gen::hex_float(spec.param("l")) + ", " +
-             gen::hex_float(spec.param("g")) + ", " + gen::hex_float(spec.goal_param("angle_tolerance") * kDeg) + ", " +
-             gen::hex_float(spec.goal_param("velocity_tolerance") * kDeg) + "};  // m, l, g, angle_tol, vel_tol\n";
-  } else if (spec.plant == "acrobot") {
-    plant = "using Plant = tern::emb::Acrobot;\n";
-    plant += "inline constexpr Plant kPlantModel{";
-    for (const char* k : {"m1", "l1", "lc1", "m2", "l2", "lc2", "g"}) plant += gen::hex_float(spec.param(k)) + ", ";
-    plant += gen::hex_float(spec.goal_param("height")) + ", " + gen::hex_float(spec.goal_param("velocity_tolerance") * kDeg) +
-             "};  // m1, l1, lc1, m2, l2, lc2, g, height, vel_tol\n";
-  } else {
-    throw CommandError{kBadInput, "the firmware image models the pendulum and the acrobot, not the plant '" +
-                                      spec.plant + "'"};
-  }
+  const gen::PlantInfo* info = gen::find_plant(spec.plant);
+  if (!info || !info->image_model)
+    throw CommandError{kBadInput, "the firmware image has no model of the plant '" + spec.plant + "'"};
+  const gen::ModelLiteral model = info->image_model(spec);
+  std::string plant = "using Plant = tern::emb::" + model.type + ";\n";
+  plant += "inline constexpr Plant kPlantModel{";
+  for (size_t i = 0; i < model.fields.size(); ++i) plant += (i ? ", " : "") + gen::hex_float(model.fields[i]);
+  plant += "};  // " + model.field_names + "\n";
   if (s.noise_angle > 0 || s.noise_velocity > 0)
     std::fprintf(stderr,
                  "tern embedded: note: the image draws sensor noise through newlib's log and cos, which may round "
@@ -124,14 +111,14 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
     for (size_t d = 0; d < 4; ++d) o += std::string(d ? ", " : "") + gen::hex_float(d < dims ? v[d] : 0.0);
     return o + "}";
   };
-  std::string settings = fw::settings_line(spec, s, t.h);
+  std::string settings = sim::settings_line(spec, s, t.h);
   while (!settings.empty() && settings.back() == '\n') settings.pop_back();
   for (size_t p = 0; (p = settings.find('\n', p)) != std::string::npos; p += 4) settings.replace(p, 1, "\n// ");
-  const bool has_height = has_goal_param(spec, "height");
+  const bool has_height = spec.has_goal_param("height");
   std::string h;
   h += "// tern firmware image configuration: the plant and the trial protocol of\n";
   h += "//   tern sim " + artifact_path + " --trials " + std::to_string(s.trials) + " --seed " + std::to_string(s.seed) +
-       " --lookup " + fw::lookup_name(s.lookup) + " ...\n";
+       " --lookup " + sim::lookup_name(s.lookup) + " ...\n";
   h += "// for embedded/src/firmware_main.cpp. Written by `tern embedded config`. DO NOT EDIT.\n";
   h += "// " + settings + "\n";
   h += "#pragma once\n\n#include <stdint.h>\n\n#include \"tern/emb/plants.hpp\"\n#include \"tern/policy.hpp\"\n\n";
@@ -143,7 +130,7 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   h += plant;
   h += "inline constexpr uint32_t kTrials = " + std::to_string(s.trials) + "u;\n";
   h += "inline constexpr uint64_t kSeed = " + std::to_string(s.seed) + "ull;\n";
-  h += "inline constexpr tern::LookupMode kLookup = tern::LookupMode::" + std::string(fw::lookup_name(s.lookup)) + ";\n";
+  h += "inline constexpr tern::LookupMode kLookup = tern::LookupMode::" + std::string(sim::lookup_name(s.lookup)) + ";\n";
   h += "inline constexpr uint64_t kPeriodNs = " + std::to_string(t.period_ns) + "ull;  // " + gen::hex_float(s.rate_hz) + " Hz\n";
   h += "inline constexpr uint64_t kPerTick = " + std::to_string(t.per_tick) + "ull;  // plant steps per control period\n";
   h += "inline constexpr double kH = " + gen::hex_float(t.h) + ";  // plant step [s]\n";
@@ -155,10 +142,10 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   h += "inline constexpr double kNoiseVelocity = " + gen::hex_float(s.noise_velocity) + ";  // [rad/s]\n";
   h += "inline constexpr uint32_t kEncoderCounts = " + std::to_string(s.encoder_counts) + "u;\n";
   h += "inline constexpr uint32_t kDelayTicks = " + std::to_string(s.delay_ticks) + "u;\n";
-  h += "inline constexpr uint32_t kMaxDelayTicks = " + std::to_string(fw::kMaxDelayTicks) + "u;\n";
+  h += "inline constexpr uint32_t kMaxDelayTicks = " + std::to_string(sim::kMaxDelayTicks) + "u;\n";
   h += "inline constexpr double kBudgetS = " + gen::hex_float(s.budget) + ";\n";
   h += "inline constexpr double kHoldAngle = " + gen::hex_float(s.hold_angle) + ";\n";
-  h += std::string("inline constexpr bool kHasHold = ") + (spec.plant == "pendulum" ? "true" : "false") + ";\n";
+  h += std::string("inline constexpr bool kHasHold = ") + (info->reach_and_hold ? "true" : "false") + ";\n";
   h += std::string("inline constexpr bool kHasHeight = ") + (has_height ? "true" : "false") + ";\n";
   h += "inline constexpr double kHeight = " + gen::hex_float(has_height ? spec.goal_param("height") : 0.0) + ";\n";
   h += "\n}  // namespace tern_image\n";
@@ -167,7 +154,7 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
 
 void run_config(const EmbeddedArgs& args) {
   const gen::Artifact a = load_artifact(args.artifact);
-  const fw::SimSettings s = settings_for(args, a.spec);
+  const sim::SimSettings s = settings_for(args, a.spec);
   const std::string text = image_config(a, args.artifact, s);
   try {
     gen::write_file_atomic(args.output, text.data(), text.size());
@@ -175,7 +162,7 @@ void run_config(const EmbeddedArgs& args) {
     throw CommandError{kIoError, e.what()};
   }
   std::fprintf(stderr, "%s: firmware image configuration for %s (%u trials, seed %" PRIu64 ", %s, %g Hz)\n",
-               args.output.c_str(), args.artifact.c_str(), s.trials, s.seed, fw::lookup_name(s.lookup), s.rate_hz);
+               args.output.c_str(), args.artifact.c_str(), s.trials, s.seed, sim::lookup_name(s.lookup), s.rate_hz);
 }
 
 // ---- check ----
@@ -233,7 +220,7 @@ std::map<std::string, std::string> fields_of(const std::string& line) {
 
 void run_check(const EmbeddedArgs& args) {
   const gen::Artifact a = load_artifact(args.artifact);
-  const fw::SimSettings s = settings_for(args, a.spec);
+  const sim::SimSettings s = settings_for(args, a.spec);
   const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
   if (!format || *format == gen::TableFormat::automatic)
     throw CommandError{kUsage, "--format: the concrete format the image was built with (packed2, base3, blocks, ...)"};
@@ -301,7 +288,7 @@ void run_check(const EmbeddedArgs& args) {
   std::snprintf(sum, sizeof sum, "%08x", tern::fnv1a32(bytes.data(), bytes.size()));
   if (image["spec_hash"] != hash) problems.push_back("spec hash " + image["spec_hash"] + " is not the artifact's " + hash);
   if (image["seed"] != std::to_string(s.seed)) problems.push_back("the image ran seed " + image["seed"]);
-  if (image["lookup"] != fw::lookup_name(s.lookup)) problems.push_back("the image ran lookup " + image["lookup"]);
+  if (image["lookup"] != sim::lookup_name(s.lookup)) problems.push_back("the image ran lookup " + image["lookup"]);
   if (image["trials"] != std::to_string(s.trials)) problems.push_back("the image ran " + image["trials"] + " trials");
   if (image["table_fnv1a"] != sum)
     problems.push_back("the image's table (" + image["table_bytes"] + " bytes, FNV-1a " + image["table_fnv1a"] +
@@ -311,7 +298,7 @@ void run_check(const EmbeddedArgs& args) {
   if (trials.size() != s.trials)
     problems.push_back(std::to_string(trials.size()) + " @trial lines for " + std::to_string(s.trials) + " trials");
 
-  const fw::Simulator sim(a.spec);
+  const sim::Simulator sim(a.spec);
   const size_t dims = a.spec.axes.size();
   uint32_t agree = 0, x0_same = 0, tgoal_same = 0, steps_same = 0, end_same = 0;
   double end_max_abs = 0;
@@ -319,14 +306,14 @@ void run_check(const EmbeddedArgs& args) {
   std::printf("firmware image (%s, %s, policy %s) vs host firmware_sim: %s, format %s, %u trials, seed %" PRIu64
               ", %s, %g Hz\n",
               image["board"].c_str(), image["cpu"].c_str(), image["policy"].c_str(), args.artifact.c_str(),
-              args.format.c_str(), s.trials, s.seed, fw::lookup_name(s.lookup), s.rate_hz);
+              args.format.c_str(), s.trials, s.seed, sim::lookup_name(s.lookup), s.rate_hz);
   std::printf("trial  success host/image  hold  start  t_goal host / image        steps  end state: max |diff|, ulps\n");
   for (const ImageTrial& t : trials) {
     if (t.i >= s.trials) {
       problems.push_back("trial index " + std::to_string(t.i) + " out of range");
       continue;
     }
-    const fw::TrialResult h = sim.trial(view, s, t.i);
+    const sim::TrialResult h = sim.trial(view, s, t.i);
     const bool outcome =
         h.success == t.success && h.hold == t.hold && h.start_in_goal == t.start && h.height_only == t.height;
     bool x0 = t.x0.size() == dims, end = t.end.size() == dims;
@@ -367,7 +354,7 @@ void run_check(const EmbeddedArgs& args) {
               "x0_identical=%u t_goal_identical=%u steps_identical=%u end_identical=%u end_max_abs_diff=%.3g "
               "end_max_ulps=%s\n",
               image["board"].c_str(), image["cpu"].c_str(), image["policy"].c_str(), args.format.c_str(),
-              fw::lookup_name(s.lookup), s.rate_hz, n, agree, x0_same, tgoal_same, steps_same, end_same, end_max_abs,
+              sim::lookup_name(s.lookup), s.rate_hz, n, agree, x0_same, tgoal_same, steps_same, end_same, end_max_abs,
               ulps_text(end_max_ulps).c_str());
   std::fflush(stdout);
   for (const std::string& p : problems) std::fprintf(stderr, "tern embedded check: %s\n", p.c_str());
@@ -382,7 +369,7 @@ const Registrar reg(75, [](CLI::App& app) {
   CLI::App* c = e->add_subcommand("config", "Write the firmware image's plant and trial protocol header for ARTIFACT");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact the image's policy was compiled from")->required();
   c->add_option("-o,--output", args->output, "Header to write (embedded/src/firmware_main.cpp includes it)")->required();
-  fw::add_sim_options(c, args->sim);
+  sim::add_sim_options(c, args->sim);
   c->callback([args] { run_config(*args); });
   CLI::App* k = e->add_subcommand(
       "check", "Compare a firmware image's trials (its QEMU output) with the host simulation of the same table and seeds");
@@ -393,7 +380,7 @@ const Registrar reg(75, [](CLI::App& app) {
   k->add_flag("--lossless", args->lossless, "The image's table was compiled with --lossless");
   k->add_option("--table", args->table,
                 "The table file itself (the .bin of --table-form incbin) instead of compiling the artifact again");
-  fw::add_sim_options(k, args->sim);
+  sim::add_sim_options(k, args->sim);
   k->callback([args] { run_check(*args); });
   e->footer(
       "The sim options are tern sim's, resolved the same way: the image runs the trials `tern sim` would.\n"

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/policy.hpp"
 
@@ -76,9 +76,9 @@ std::vector<uint8_t> npy_int8(const std::vector<int8_t>& data, const std::vector
 
 void run(const ExportArgs& args) {
   const gen::Artifact a = load_artifact(args.artifact);
-  fw::PolicyImage image;
+  sim::PolicyImage image;
   try {
-    image = fw::make_policy_image(a.spec, a.policy);
+    image = sim::make_policy_image(a.spec, a.policy);
   } catch (const std::exception& e) {
     throw CommandError{kBadInput, args.artifact + ": " + e.what()};
   }
@@ -135,7 +135,7 @@ void run(const ExportArgs& args) {
   j += "  \"torque\": " + num(a.spec.torque) + ",\n  \"dt\": " + num(a.spec.dt) + ",\n";
   j += "  \"lookup\": " + jstr(args.lookup) + ",\n";
   j += "  \"dtype\": \"int8\",\n  \"values\": \"-1: -torque, 0: no torque, +1: +torque\",\n";
-  if (a.spec.plant == "acrobot") {
+  if (a.spec.has_goal_param("height")) {
     char h[64];
     std::snprintf(h, sizeof h, "%.9g", a.spec.goal_param("height"));
     j += std::string("  \"height\": ") + h + ",\n";

@@ -1,5 +1,5 @@
 // `tern sim ARTIFACT`: the software-in-the-loop simulation. The firmware's
-// Controller and FixedRateScheduler (firmware_sim/include/tern/fw/controller.hpp)
+// Controller and FixedRateScheduler (firmware_sim/firmware/include/tern/fw/controller.hpp)
 // run over the same packed bytes a generated header carries, viewed in memory,
 // against the plant integrated by RK4 at 1 ms; Monte Carlo by the report's protocol.
 #include <chrono>
@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "tern/fw/sim.hpp"
-#include "tern/fw/sim_cli.hpp"
+#include "tern/sim/sim.hpp"
+#include "tern/sim/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/encode.hpp"
 
@@ -22,7 +22,7 @@ namespace {
 struct SimArgs {
   std::string artifact, json, csv, trajectory_csv;
   std::optional<uint32_t> trajectory;
-  fw::SimCliOptions sim;
+  sim::SimCliOptions sim;
   std::string format;  // --format: run over this encoding of the policy (tern compile --format)
   bool lossless = false;
   bool compare = false;
@@ -42,9 +42,9 @@ void run(const SimArgs& args) {
   if (args.trajectory.has_value() != !args.trajectory_csv.empty())
     throw CommandError{kUsage, "--trajectory TRIAL and --trajectory-csv FILE go together"};
   const gen::Artifact a = load_artifact(args.artifact);
-  fw::PolicyImage image;
+  sim::PolicyImage image;
   try {
-    image = fw::make_policy_image(a.spec, a.policy);
+    image = sim::make_policy_image(a.spec, a.policy);
   } catch (const std::exception& e) {
     throw CommandError{kBadInput, args.artifact + ": " + e.what()};
   }
@@ -67,20 +67,20 @@ void run(const SimArgs& args) {
   if (check_view(view) != Status::ok)
     throw CommandError{kBadInput, args.artifact + ": the runtime cannot use this policy's grid (check_view)"};
 
-  fw::SimSettings base;
+  sim::SimSettings base;
   try {
-    base = fw::resolve_sim_options(args.sim, a.spec);
-    fw::check_settings(base, a.spec);
+    base = sim::resolve_sim_options(args.sim, a.spec);
+    sim::check_settings(base, a.spec);
   } catch (const std::invalid_argument& e) {
     throw CommandError{kUsage, e.what()};
   }
-  std::vector<fw::SimSettings> configs;
+  std::vector<sim::SimSettings> configs;
   if (args.compare) {
     std::vector<double> rates = {base.rate_hz};
     if (base.rate_hz != 50.0) rates.push_back(50.0);
     for (LookupMode m : {LookupMode::nearest, LookupMode::vote})
       for (double hz : rates) {
-        fw::SimSettings s = base;
+        sim::SimSettings s = base;
         s.lookup = m;
         s.rate_hz = hz;
         configs.push_back(s);
@@ -89,28 +89,28 @@ void run(const SimArgs& args) {
     configs.push_back(base);
   }
 
-  const fw::Simulator sim(a.spec);
+  const sim::Simulator sim(a.spec);
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<fw::RunResult> results;
-  for (const fw::SimSettings& s : configs) results.push_back(sim.run(view, s));
+  std::vector<sim::RunResult> results;
+  for (const sim::SimSettings& s : configs) results.push_back(sim.run(view, s));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::vector<const fw::RunResult*> runs;
+  std::vector<const sim::RunResult*> runs;
   for (const auto& r : results) runs.push_back(&r);
 
   std::printf("tern sim %s\n%s\n%s", args.artifact.c_str(),
-              fw::settings_line(a.spec, base, results[0].plant_step_used).c_str(),
-              fw::summary_table(a.spec, runs).c_str());
+              sim::settings_line(a.spec, base, results[0].plant_step_used).c_str(),
+              sim::summary_table(a.spec, runs).c_str());
   if (!args.quiet)
     std::printf("(%zu run(s) x %u trials in %.2f s; success = the goal set reached at any plant step, true state)\n",
                 runs.size(), base.trials, seconds);
-  if (!args.json.empty()) write_text(args.json, fw::summary_json(a.spec, args.artifact, runs));
-  if (!args.csv.empty()) write_text(args.csv, fw::trials_csv(a.spec, runs));
+  if (!args.json.empty()) write_text(args.json, sim::summary_json(a.spec, args.artifact, runs));
+  if (!args.csv.empty()) write_text(args.csv, sim::trials_csv(a.spec, runs));
   if (args.trajectory) {
-    std::vector<fw::TrajectorySample> samples;
-    const fw::TrialResult t = sim.trial(view, configs[0], *args.trajectory, &samples);
-    write_text(args.trajectory_csv, fw::trajectory_csv(a.spec, samples));
+    std::vector<sim::TrajectorySample> samples;
+    const sim::TrialResult t = sim.trial(view, configs[0], *args.trajectory, &samples);
+    write_text(args.trajectory_csv, sim::trajectory_csv(a.spec, samples));
     if (!args.quiet) {
-      std::printf("trajectory of trial %u (%s, %g Hz): %s", t.trial, fw::lookup_name(configs[0].lookup),
+      std::printf("trajectory of trial %u (%s, %g Hz): %s", t.trial, sim::lookup_name(configs[0].lookup),
                   configs[0].rate_hz, t.success ? "reached the goal" : "did not reach the goal");
       if (t.success) std::printf(" at %.3f s", t.t_goal);
       std::printf(", %zu samples -> %s\n", samples.size(), args.trajectory_csv.c_str());
@@ -130,7 +130,7 @@ const Registrar reg(40, [](CLI::App& app) {
       "sim",
       "Simulate the firmware controller in closed loop with the plant (the report's Monte Carlo protocol)");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact (from `tern solve`)")->required();
-  fw::add_sim_options(c, args->sim);
+  sim::add_sim_options(c, args->sim);
   c->add_option("--json", args->json, "Write the metrics as JSON (success_rate, successes, trials, times, settings)");
   c->add_option("--csv", args->csv, "Write one row per trial (initial state, success, t_goal, height_only, ...)");
   c->add_option("--format", args->format,

@@ -121,5 +121,5 @@ Outputs in $out:
   *_compare.json                 nearest/vote x {5 Hz, 50 Hz}
   *_trajectory_N.csv/.png        one successful (and one failed) trial
   *_policy.png, *_success_map.png, convergence.png   figures
-Firmware simulators: $build/firmware_sim/tern_fw_sim_<name> (built from firmware_sim/header_build/ against the headers).
+Firmware simulators: $build/firmware_sim/tern_fw_sim_<name> (built from firmware_sim/header_sil/ against the headers).
 EOF

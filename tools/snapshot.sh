@@ -7,7 +7,8 @@
 #
 # Per preset: the artifact (`tern solve`, 1 and 2 threads), its inspection, the generated
 # headers for every format x table storage (with the .bin/.S of incbin), and the per-trial
-# CSVs of `tern sim` (nearest and vote, policy rate and 50 Hz, every format).
+# CSVs of `tern sim` (nearest and vote, policy rate and 50 Hz, every format), and the firmware
+# image's configuration (`tern embedded config`).
 # Times go to OUT_DIR/times.txt, outside the manifest.
 set -euo pipefail
 build="${1:?usage: tools/snapshot.sh BUILD_DIR OUT_DIR [PRESET ...]}"
@@ -46,6 +47,8 @@ for p in "${presets[@]}"; do
   for f in "${formats[@]}"; do
     "$tern" sim "$d/$p.tern" --trials 100 --seed 3 --format "$f" --csv "$d/sim.format-$f.csv" -q > /dev/null
   done
+  # The firmware image's configuration (plants the image models).
+  (cd "$d" && "$tern" embedded config "$p.tern" -o image_config.hpp --trials 4 2> /dev/null) || rm -f "$d/image_config.hpp"
   "$tern" sim "$d/$p.tern" --trials 50 --seed 5 --noise-angle 0.5 --noise-velocity 2 --delay-ticks 1 \
       --param-error 5 --disturbance-rate 0.5 --disturbance-torque 1 --csv "$d/sim.perturbed.csv" -q > /dev/null
 done

@@ -97,7 +97,7 @@ tern::fw::Rng* g_noise = nullptr;
 inline void barrier() { __asm__ volatile("" ::: "memory"); }
 
 // ---------------------------------------------------------------------------------
-// Plant side: sensors and actuator of the simulated plant (firmware_sim/host/sim.cpp).
+// Plant side: sensors and actuator of the simulated plant (firmware_sim/host/src/sim.cpp).
 
 void read_sensors(float* y) {
   for (uint32_t d = 0; d < kDims; ++d) {

@@ -25,7 +25,7 @@ find_package(tern 0.1 REQUIRED)
 
 add_executable(controller main.cpp)
 target_compile_options(controller PRIVATE
-  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wconversion -Werror -fno-exceptions -fno-rtti>)
+  "$<$<COMPILE_LANGUAGE:CXX>:${TERN_FIRMWARE_CXX_FLAGS};${TERN_FIRMWARE_WARNINGS}>")
 if(CMAKE_CROSSCOMPILING)
   # Startup, semihosting output, linker script and CPU flags of the emulated board.
   tern_qemu_board(TARGET controller CORE m4f)

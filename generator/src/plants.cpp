@@ -1,10 +1,12 @@
-// The plants tern knows: the models of tern/gen/plant_dynamics.hpp (parameters,
+// The plants tern knows: the models of tern/plants/dynamics.hpp (parameters,
 // dynamics written once as a template over float/double, goal set), each with one
 // registry entry.
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "tern/gen/fastmath.hpp"
-#include "tern/gen/plant_dynamics.hpp"
+#include "tern/plants/dynamics.hpp"
 #include "tern/gen/plant_model.hpp"
 
 namespace tern::gen {
@@ -29,17 +31,29 @@ struct GenMath {
   static T fnma(T a, T b, T c) { return c - a * b; }
 };
 
-// The equations of motion live in tern/gen/plant_dynamics.hpp, shared with the
+// The equations of motion live in tern/plants/dynamics.hpp, shared with the
 // firmware image's plant model.
 template <int Dims>
-using Pendulum = dyn::Pendulum<Dims, GenMath>;
-using Acrobot = dyn::Acrobot<GenMath>;
+using Pendulum = plants::Pendulum<Dims, GenMath>;
+using Acrobot = plants::Acrobot<GenMath>;
 template <int Dims>
-using Integrator = dyn::Integrator<Dims, GenMath>;
+using Integrator = plants::Integrator<Dims, GenMath>;
 
 template <class M>
 std::unique_ptr<Plant> wrap(const M& m, const ProblemSpec& s) {
   return std::make_unique<PlantModel<M>>(m, s);
+}
+
+// The models' fields from a spec, in their declaration order (shared by the solver's
+// model and the firmware image's).
+std::vector<double> pendulum_fields(const ProblemSpec& s) {
+  return {s.param("m"), s.param("l"), s.param("g"), s.goal_param("angle_tolerance") * kDeg,
+          s.goal_param("velocity_tolerance") * kDeg};
+}
+std::vector<double> acrobot_fields(const ProblemSpec& s) {
+  return {s.param("m1"), s.param("l1"), s.param("lc1"), s.param("m2"),
+          s.param("l2"), s.param("lc2"), s.param("g"),  s.goal_param("height"),
+          s.goal_param("velocity_tolerance") * kDeg};
 }
 
 std::vector<PlantInfo> build_registry() {
@@ -53,10 +67,22 @@ std::vector<PlantInfo> build_registry() {
       {2, 4},
       {{true, false}, {true, true, false, false}},
       [](const ProblemSpec& s) -> std::unique_ptr<Plant> {
-        const double m = s.param("m"), l = s.param("l"), g = s.param("g");
-        const double at = s.goal_param("angle_tolerance") * kDeg, vt = s.goal_param("velocity_tolerance") * kDeg;
-        if (s.axes.size() == 4) return wrap(Pendulum<4>{m, l, g, at, vt}, s);
-        return wrap(Pendulum<2>{m, l, g, at, vt}, s);
+        const std::vector<double> f = pendulum_fields(s);
+        if (s.axes.size() == 4) return wrap(Pendulum<4>{f[0], f[1], f[2], f[3], f[4]}, s);
+        return wrap(Pendulum<2>{f[0], f[1], f[2], f[3], f[4]}, s);
+      },
+      10.0,
+      [](const ProblemSpec& s, double* lo, double* hi) {
+        // At rest but for theta_dot ~ U[-pi, pi) rad/s (the seed report's protocol):
+        // theta_dot is axis 1 of (theta, theta_dot), axis 2 of (theta, x2, theta_dot, x4).
+        const size_t vel = s.axes.size() / 2;
+        for (size_t d = 0; d < s.axes.size(); ++d) lo[d] = hi[d] = 0.0;
+        lo[vel] = -M_PI, hi[vel] = M_PI;
+      },
+      true,
+      [](const ProblemSpec& s) {
+        return ModelLiteral{"Pendulum<" + std::to_string(s.axes.size()) + ">", pendulum_fields(s),
+                            "m, l, g, angle_tol, vel_tol"};
       }});
   r.push_back(PlantInfo{
       "acrobot",
@@ -69,10 +95,16 @@ std::vector<PlantInfo> build_registry() {
       {4},
       {{true, true, false, false}},
       [](const ProblemSpec& s) -> std::unique_ptr<Plant> {
-        return wrap(Acrobot{s.param("m1"), s.param("l1"), s.param("lc1"), s.param("m2"), s.param("l2"),
-                            s.param("lc2"), s.param("g"), s.goal_param("height"),
-                            s.goal_param("velocity_tolerance") * kDeg},
-                    s);
+        const std::vector<double> f = acrobot_fields(s);
+        return wrap(Acrobot{f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]}, s);
+      },
+      20.0,
+      [](const ProblemSpec& s, double* lo, double* hi) {  // at rest (the seed report's protocol)
+        for (size_t d = 0; d < s.axes.size(); ++d) lo[d] = hi[d] = 0.0;
+      },
+      false,
+      [](const ProblemSpec& s) {
+        return ModelLiteral{"Acrobot", acrobot_fields(s), "m1, l1, lc1, m2, l2, lc2, g, height, vel_tol"};
       }});
   r.push_back(PlantInfo{
       "integrator",
@@ -85,7 +117,11 @@ std::vector<PlantInfo> build_registry() {
         const double tol = s.goal_param("tolerance");
         if (s.axes.size() == 1) return wrap(Integrator<1>{tol}, s);
         return wrap(Integrator<2>{tol}, s);
-      }});
+      },
+      10.0,
+      nullptr,  // starts anywhere on the grid
+      false,
+      nullptr});  // no firmware image model
   return r;
 }
 

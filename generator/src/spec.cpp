@@ -644,6 +644,12 @@ double ProblemSpec::goal_param(std::string_view key) const {
   throw SpecError("spec '" + name + "' has no goal parameter '" + std::string(key) + "' (plant '" + plant + "')");
 }
 
+bool ProblemSpec::has_goal_param(std::string_view key) const {
+  for (const auto& kv : goal_params)
+    if (kv.first == key) return true;
+  return false;
+}
+
 void fill_defaults(ProblemSpec& spec) {
   const PlantInfo* plant = find_plant(spec.plant);
   if (!plant) return;

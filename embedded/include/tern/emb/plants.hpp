@@ -2,7 +2,7 @@
 // integrates it.
 //
 // The equations of motion, the RK4 step and the sensor wraps are the generator's and
-// the simulator's own (tern/gen/plant_dynamics.hpp), instantiated here with newlib's
+// the simulator's own (tern/plants/dynamics.hpp), instantiated here with newlib's
 // libm. Bit-identical results are not promised: the host's libm (glibc) and newlib
 // may round sin/cos differently in the last bit, and the host build may contract
 // a*b+c into fused multiply-adds (-march=native); see docs/embedded.md.
@@ -13,11 +13,11 @@
 #include <math.h>
 #include <stdint.h>
 
-#include "tern/gen/plant_dynamics.hpp"
+#include "tern/plants/dynamics.hpp"
 
 namespace tern::emb {
 
-inline constexpr double kPi = dyn::kPi;
+inline constexpr double kPi = plants::kPi;
 
 // a * b + c with one rounding (almost always: Dekker's exact product, then two sums),
 // without an FMA instruction. Only for TERN_IMAGE_HOST_FMA, see ImageMath::fnma.
@@ -52,17 +52,17 @@ struct ImageMath {
 };
 
 template <int Dims>
-using Pendulum = dyn::Pendulum<Dims, ImageMath>;
-using Acrobot = dyn::Acrobot<ImageMath>;
+using Pendulum = plants::Pendulum<Dims, ImageMath>;
+using Acrobot = plants::Acrobot<ImageMath>;
 
-// One RK4 step of h with the torque held, as firmware_sim/host/sim.cpp's rk4().
+// One RK4 step of h with the torque held, as firmware_sim/host/src/sim.cpp's rk4().
 template <class P>
 void rk4(const P& p, double* x, double u, double h) {
-  dyn::rk4([&](const double* s, double* k) { p.deriv(s, u, k); }, static_cast<uint32_t>(P::kDims), x, h);
+  plants::rk4([&](const double* s, double* k) { p.deriv(s, u, k); }, static_cast<uint32_t>(P::kDims), x, h);
 }
 
 // The simulator's sensor wraps: to [0, 2pi) and (-pi, pi].
-inline double wrap_two_pi(double a) { return dyn::wrap_two_pi<ImageMath>(a); }
-inline double wrap_pi(double a) { return dyn::wrap_pi_sensor<ImageMath>(a); }
+inline double wrap_two_pi(double a) { return plants::wrap_two_pi<ImageMath>(a); }
+inline double wrap_pi(double a) { return plants::wrap_pi_sensor<ImageMath>(a); }
 
 }  // namespace tern::emb

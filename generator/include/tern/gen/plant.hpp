@@ -1,9 +1,10 @@
 // Plant models behind one small interface.
 //
 // A plant is a struct with its parameters, a goal predicate and a derivative written
-// once as a template over the scalar type: float for the vectorised transition
-// precompute, double for the simulator. Adding a plant is one such struct plus one
-// registry entry (see plants.cpp: the pendulum is ~40 lines).
+// once as a template over the scalar type (tern/plants/dynamics.hpp): float for the
+// vectorised transition precompute, double for the simulator and the firmware image.
+// Adding a plant is one such struct plus one registry entry in plants.cpp, which holds
+// everything else tern knows of it by name (parameters, goal, simulation defaults).
 #pragma once
 
 #include <cstdint>
@@ -55,6 +56,14 @@ struct ParamInfo {
   std::string doc;
 };
 
+// A plant model as C++ source: its type in the firmware image's namespace (tern::emb,
+// embedded/include/tern/emb/plants.hpp) and its aggregate initialiser, in field order.
+struct ModelLiteral {
+  std::string type;            // e.g. "Pendulum<4>"
+  std::vector<double> fields;  // the values, exact
+  std::string field_names;     // e.g. "m, l, g, angle_tol, vel_tol" (a comment)
+};
+
 struct PlantInfo {
   std::string name;
   std::string doc;
@@ -63,6 +72,15 @@ struct PlantInfo {
   std::vector<uint32_t> allowed_dims;       // e.g. {2, 4} for the pendulum
   std::vector<std::vector<bool>> angle_axes;  // per allowed dim: which axes are angles
   std::function<std::unique_ptr<Plant>(const ProblemSpec&)> make;
+  // `tern sim`'s defaults for this plant: seconds per trial, and the start box of the
+  // trials over the bounded axes (velocities) as [lo, hi) per axis; the angles start
+  // anywhere on the circle. Null start_box: the velocities start anywhere on their range.
+  double trial_seconds = 10.0;
+  std::function<void(const ProblemSpec&, double* lo, double* hi)> start_box;
+  // The simulator also reports "reach and hold" (stays upright after reaching the goal).
+  bool reach_and_hold = false;
+  // The firmware image's model of this plant (tern embedded config); null: none.
+  std::function<ModelLiteral(const ProblemSpec&)> image_model;
 };
 
 const std::vector<PlantInfo>& plant_registry();

@@ -62,6 +62,7 @@ struct ProblemSpec {
 
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
   double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)
+  bool has_goal_param(std::string_view key) const;
 };
 
 // Parses and validates a TOML spec. `origin` names the file in error messages.

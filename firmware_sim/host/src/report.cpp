@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <string>
 
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 
-namespace tern::fw {
+namespace tern::sim {
 namespace {
 
 constexpr double kDegPerRad = 57.29577951308232;
@@ -52,7 +52,7 @@ std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, do
   j += ", \"seed\": " + std::to_string(s.seed);
   j += ", \"duration_s\": " + num9(s.duration);
   j += ", \"rate_hz\": " + num9(s.rate_hz);
-  j += ", \"period_s\": " + num9(static_cast<double>(period_ns_from_hz(s.rate_hz)) * 1e-9);
+  j += ", \"period_s\": " + num9(static_cast<double>(fw::period_ns_from_hz(s.rate_hz)) * 1e-9);
   j += ", \"plant_step_s\": " + num9(plant_step);
   j += ", \"integrator\": \"RK4, double, torque held between ticks\"";
   j += std::string(", \"lookup\": \"") + lookup_name(s.lookup) + "\"";
@@ -240,4 +240,4 @@ std::string summary_table(const gen::ProblemSpec& spec, const std::vector<const 
   return out;
 }
 
-}  // namespace tern::fw
+}  // namespace tern::sim

@@ -25,7 +25,7 @@
 //     }
 //   }
 //
-// The host simulator (tern/fw/sim.hpp, `tern sim`) runs exactly these classes.
+// The host simulator (tern/sim/sim.hpp, `tern sim`) runs exactly these classes.
 #pragma once
 
 #include <stddef.h>

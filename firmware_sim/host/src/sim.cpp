@@ -1,6 +1,6 @@
 // Host side of the software-in-the-loop simulation: plant, sensors, actuator and
-// the Monte Carlo loop around the firmware's Controller and FixedRateScheduler.
-#include "tern/fw/sim.hpp"
+// the Monte Carlo loop around the firmware's fw::Controller and fw::FixedRateScheduler.
+#include "tern/sim/sim.hpp"
 
 #include <algorithm>
 #include <array>
@@ -10,19 +10,19 @@
 
 #include "tern/fw/rng.hpp"
 #include "tern/gen/encode.hpp"
-#include "tern/gen/plant_dynamics.hpp"
+#include "tern/plants/dynamics.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
-namespace tern::fw {
+namespace tern::sim {
 namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
 constexpr double kTwoPiD = 2.0 * kPiD;
 
-// libm for Rng::normal().
+// libm for fw::Rng::normal().
 struct HostMath {
   static double sqrt(double x) { return std::sqrt(x); }
   static double log(double x) { return std::log(x); }
@@ -30,9 +30,9 @@ struct HostMath {
   static double floor(double x) { return std::floor(x); }
 };
 
-// The sensor model's angle wraps, shared with the firmware image (tern/gen/plant_dynamics.hpp).
-double wrap_two_pi(double a) { return dyn::wrap_two_pi<HostMath>(a); }
-double wrap_pi(double a) { return dyn::wrap_pi_sensor<HostMath>(a); }  // (-pi, pi]
+// The sensor model's angle wraps, shared with the firmware image (tern/plants/dynamics.hpp).
+double wrap_two_pi(double a) { return plants::wrap_two_pi<HostMath>(a); }
+double wrap_pi(double a) { return plants::wrap_pi_sensor<HostMath>(a); }  // (-pi, pi]
 
 // Host clock for the scheduler's execution-time measurement: steady_clock, ns.
 struct HostClock {
@@ -44,9 +44,9 @@ struct HostClock {
 };
 
 // e1: external torque on joint 1 (0 without a disturbance there). The RK4 step is
-// the firmware image's (tern/gen/plant_dynamics.hpp).
+// the firmware image's (tern/plants/dynamics.hpp).
 void rk4(const gen::Plant& p, uint32_t n, double* x, double u, double h, double e1 = 0.0) {
-  dyn::rk4([&](const double* s, double* k) { e1 == 0.0 ? p.deriv(s, u, k) : p.deriv_disturbed(s, u, e1, k); }, n, x,
+  plants::rk4([&](const double* s, double* k) { e1 == 0.0 ? p.deriv(s, u, k) : p.deriv_disturbed(s, u, e1, k); }, n, x,
            h);
 }
 
@@ -60,11 +60,6 @@ double quantile(std::vector<double> v, double q) {
   return v[i] + f * (v[i + 1] - v[i]);
 }
 
-bool has_goal_param(const gen::ProblemSpec& s, const char* key) {
-  for (const auto& kv : s.goal_params)
-    if (kv.first == key) return true;
-  return false;
-}
 
 }  // namespace
 
@@ -82,16 +77,14 @@ SimSettings default_settings(const gen::ProblemSpec& spec) {
       s.init_lo[d] = a.min_rad(), s.init_hi[d] = a.max_rad();
     }
   }
-  if (spec.plant == "pendulum") {
-    s.duration = 10.0;
-    for (size_t d = 0; d < n; ++d)
-      if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
-    const size_t vel = n / 2;  // theta_dot: (theta, theta_dot) or (theta, x2, theta_dot, x4)
-    s.init_lo[vel] = -kPiD, s.init_hi[vel] = kPiD;
-  } else if (spec.plant == "acrobot") {
-    s.duration = 20.0;
-    for (size_t d = 0; d < n; ++d)
-      if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
+  if (const gen::PlantInfo* p = gen::find_plant(spec.plant)) {
+    s.duration = p->trial_seconds;
+    if (p->start_box) {
+      double lo[kMaxAxes] = {0, 0, 0, 0}, hi[kMaxAxes] = {0, 0, 0, 0};
+      p->start_box(spec, lo, hi);
+      for (size_t d = 0; d < n; ++d)
+        if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = lo[d], s.init_hi[d] = hi[d];
+    }
   }
   return s;
 }
@@ -127,15 +120,16 @@ bool same_outcome(const TrialResult& a, const TrialResult& b) {
 }
 
 Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::make_plant(spec)) {
-  has_height_ = has_goal_param(spec, "height");
+  has_height_ = spec.has_goal_param("height");
   if (has_height_) height_ = spec.goal_param("height");
-  has_hold_ = spec.plant == "pendulum";
+  const gen::PlantInfo* info = gen::find_plant(spec.plant);
+  has_hold_ = info && info->reach_and_hold;
 }
 
 Simulator::~Simulator() = default;
 
 double Simulator::plant_step_for(const SimSettings& s) const {
-  const double period = static_cast<double>(period_ns_from_hz(s.rate_hz)) * 1e-9;
+  const double period = static_cast<double>(fw::period_ns_from_hz(s.rate_hz)) * 1e-9;
   const double n = std::ceil(period / s.plant_step - 1e-9);
   return period / std::max(1.0, n);
 }
@@ -148,7 +142,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
 
   TrialResult r;
   r.trial = index;
-  Rng init(s.seed, index, 0), noise(s.seed, index, 1), model(s.seed, index, 2), pulses(s.seed, index, 3);
+  fw::Rng init(s.seed, index, 0), noise(s.seed, index, 1), model(s.seed, index, 2), pulses(s.seed, index, 3);
   // The true plant: the nominal one, or with every mass and length off by a factor.
   std::unique_ptr<gen::Plant> perturbed;
   if (s.param_error > 0) {
@@ -178,7 +172,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     r.x0[d] = x[d];
   }
 
-  const uint64_t period_ns = period_ns_from_hz(s.rate_hz);
+  const uint64_t period_ns = fw::period_ns_from_hz(s.rate_hz);
   const double period = static_cast<double>(period_ns) * 1e-9;
   const uint64_t per_tick = static_cast<uint64_t>(std::max(1.0, std::ceil(period / s.plant_step - 1e-9)));
   const double h = period / static_cast<double>(per_tick);
@@ -186,8 +180,8 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   const uint64_t steps = static_cast<uint64_t>(std::llround(std::max(1.0, std::ceil((s.duration - 1e-6) / h))));
   const double res = s.encoder_counts ? kTwoPiD / static_cast<double>(s.encoder_counts) : 0.0;
 
-  Controller controller(policy, s.lookup);
-  FixedRateScheduler<HostClock> scheduler(controller, period_ns,
+  fw::Controller controller(policy, s.lookup);
+  fw::FixedRateScheduler<HostClock> scheduler(controller, period_ns,
                                           static_cast<uint64_t>(std::llround(s.budget * 1e9)), HostClock{});
   std::array<float, kMaxDelayTicks + 1> line{};  // commands in flight; line[k % size] = command of tick k
   uint64_t tick = 0;
@@ -253,7 +247,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   r.invalid = controller.invalid_inputs();
   r.clamped = controller.clamped_inputs();
   r.reserved = controller.reserved_codes();
-  const SchedulerStats& st = scheduler.stats();
+  const fw::SchedulerStats& st = scheduler.stats();
   r.missed_releases = st.missed_releases;
   r.overruns = st.overruns;
   r.max_step_s = static_cast<double>(st.max_step) * 1e-9;
@@ -322,4 +316,4 @@ PolicyImage make_policy_image(const gen::ProblemSpec& spec, const std::vector<in
   return p;
 }
 
-}  // namespace tern::fw
+}  // namespace tern::sim

@@ -1,5 +1,5 @@
 // Strict-flag check of the runtime and of generated policy headers (all three table
-// forms: array, string literal, incbin). runtime/CMakeLists.txt compiles this file
+// forms: array, string literal, incbin). tests/CMakeLists.txt compiles this file
 // as the OBJECT library tern_runtime_strict with firmware flags: -ffreestanding
 // -nostdinc++ (no C++ standard headers reachable), -fno-exceptions -fno-rtti
 // -fno-threadsafe-statics, -Wall -Wextra -Wconversion -Wsign-conversion

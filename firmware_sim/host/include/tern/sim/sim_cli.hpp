@@ -9,9 +9,9 @@
 #include <optional>
 #include <string>
 
-#include "tern/fw/sim.hpp"
+#include "tern/sim/sim.hpp"
 
-namespace tern::fw {
+namespace tern::sim {
 
 struct SimCliOptions {
   std::optional<uint32_t> trials;
@@ -80,4 +80,4 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   return s;
 }
 
-}  // namespace tern::fw
+}  // namespace tern::sim

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "firmware_image.hpp"
-#include "tern/fw/sim.hpp"
-#include "tern/fw/sim_cli.hpp"
+#include "tern/sim/sim.hpp"
+#include "tern/sim/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/encode.hpp"
 
@@ -24,7 +24,7 @@ namespace {
 
 struct Args {
   std::string artifact, csv, json;
-  tern::fw::SimCliOptions sim;
+  tern::sim::SimCliOptions sim;
 };
 
 bool write_text(const std::string& path, const std::string& text) {
@@ -87,24 +87,24 @@ int run(const Args& args) {
     std::fprintf(stderr, "error: the firmware's controller and a host controller disagree on the same view\n");
     return 1;
   }
-  tern::fw::SimSettings s;
+  tern::sim::SimSettings s;
   try {
-    s = tern::fw::resolve_sim_options(args.sim, art.spec);
-    tern::fw::check_settings(s, art.spec);
+    s = tern::sim::resolve_sim_options(args.sim, art.spec);
+    tern::sim::check_settings(s, art.spec);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
-  tern::fw::Simulator sim(art.spec);
-  const tern::fw::RunResult r = sim.run(view, s);
-  const std::vector<const tern::fw::RunResult*> runs = {&r};
+  tern::sim::Simulator sim(art.spec);
+  const tern::sim::RunResult r = sim.run(view, s);
+  const std::vector<const tern::sim::RunResult*> runs = {&r};
   std::printf("firmware simulator for policy tern_policy_%s (compiled-in table, %u bytes, %u firmware self-test "
               "steps agree)\n",
               tern_fw_image::policy_name(), view.table_bytes, tern_fw_image::control_steps());
-  std::printf("%s\n%s", tern::fw::settings_line(art.spec, s, r.plant_step_used).c_str(),
-              tern::fw::summary_table(art.spec, runs).c_str());
-  if (!args.csv.empty() && !write_text(args.csv, tern::fw::trials_csv(art.spec, runs))) return 4;
-  if (!args.json.empty() && !write_text(args.json, tern::fw::summary_json(art.spec, args.artifact, runs))) return 4;
+  std::printf("%s\n%s", tern::sim::settings_line(art.spec, s, r.plant_step_used).c_str(),
+              tern::sim::summary_table(art.spec, runs).c_str());
+  if (!args.csv.empty() && !write_text(args.csv, tern::sim::trials_csv(art.spec, runs))) return 4;
+  if (!args.json.empty() && !write_text(args.json, tern::sim::summary_json(art.spec, args.artifact, runs))) return 4;
   return 0;
 }
 
@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
                tern_fw_image::policy_name() + " (the same protocol and outputs as `tern sim`)."};
   app.add_option("ARTIFACT", args.artifact, "The .tern artifact the header was compiled from (for the plant)")
       ->required();
-  tern::fw::add_sim_options(&app, args.sim);
+  tern::sim::add_sim_options(&app, args.sim);
   app.add_option("--csv", args.csv, "Per-trial CSV (same format as `tern sim --csv`)");
   app.add_option("--json", args.json, "Metrics JSON (same format as `tern sim --json`)");
   try {

@@ -21,7 +21,7 @@
 
 #include <stdint.h>
 
-namespace tern::dyn {
+namespace tern::plants {
 
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kTwoPi = 2.0 * kPi;
@@ -169,4 +169,4 @@ void rk4(F&& f, uint32_t n, double* x, double h) {
   for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
 }
 
-}  // namespace tern::dyn
+}  // namespace tern::plants

@@ -1,12 +1,12 @@
 // tern firmware_sim, host side: the plant, its sensors and actuator, and the Monte
-// Carlo protocol of the report, around the firmware's Controller and scheduler.
+// Carlo protocol of the report, around the firmware's fw::Controller and scheduler.
 //
 // One trial: the true state is integrated by RK4 in double through Plant::deriv with
 // a fixed step of at most `plant_step` (chosen to divide the control period), the
-// torque held between control ticks. At each release of the FixedRateScheduler the
+// torque held between control ticks. At each release of the fw::FixedRateScheduler the
 // sensors are read (angles wrapped to [0, 2pi), Gaussian noise added, angles then
 // quantised by an encoder of N counts per turn: reading floor(angle / res) * res),
-// the Controller looks the action up, and the command enters an actuation delay
+// the fw::Controller looks the action up, and the command enters an actuation delay
 // line of `delay_ticks` ticks (0 before the first command arrives).
 //
 // Metrics, all on the TRUE state, tested at t = 0 and after every plant step up to
@@ -33,7 +33,7 @@
 #include "tern/gen/plant.hpp"
 #include "tern/gen/spec.hpp"
 
-namespace tern::fw {
+namespace tern::sim {
 
 struct SimSettings {
   uint32_t trials = 400;
@@ -85,7 +85,7 @@ struct TrialResult {
   bool height_only = false;
   double t_height = -1;
   bool hold = false;
-  // Controller counters (deterministic).
+  // fw::Controller counters (deterministic).
   uint32_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
   // Scheduler timing (wall clock: varies from run to run).
   uint32_t missed_releases = 0, overruns = 0;
@@ -175,4 +175,4 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
 
 const char* lookup_name(LookupMode m);
 
-}  // namespace tern::fw
+}  // namespace tern::sim
