@@ -84,7 +84,9 @@ void run(const BenchArgs& args) {
   if (!args.quiet) std::fprintf(stderr, "bench: wrote %s and %s\n", args.json.c_str(), args.markdown.c_str());
 }
 
-const Registrar reg(70, [](CLI::App& app) {
+}  // namespace
+
+void add_bench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* c = app.add_subcommand(
       "bench", "Measure solver speed, lookup latency, instructions, sizes and closed-loop success in one report");
@@ -117,7 +119,6 @@ const Registrar reg(70, [](CLI::App& app) {
       "closed-loop success (tern sim's protocol). The full run solves the acrobot: minutes, both cores.\n"
       "Nothing is judged: exit 0 unless a stage could not run at all.");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

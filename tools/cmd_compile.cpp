@@ -85,7 +85,9 @@ void run(const CompileArgs& args) {
   std::fprintf(stderr, "%s\n", note.c_str());
 }
 
-const Registrar reg(30, [](CLI::App& app) {
+}  // namespace
+
+void add_compile(CLI::App& app) {
   auto args = std::make_shared<CompileArgs>();
   CLI::App* c = app.add_subcommand("compile", "Compile an artifact's policy into a C++ header for firmware");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact (from `tern solve`)")->required();
@@ -103,7 +105,6 @@ const Registrar reg(30, [](CLI::App& app) {
   c->add_flag("--lossless", args->lossless,
               "Store the artifact's own actions (default: any admissible action, chosen to compress)");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -384,7 +384,9 @@ void run_check(const EmbeddedArgs& args) {
   if (!problems.empty()) throw CommandError{kFailure, "the firmware image's trials disagree with the host (see above)"};
 }
 
-const Registrar reg(75, [](CLI::App& app) {
+}  // namespace
+
+void add_embedded(CLI::App& app) {
   auto args = std::make_shared<EmbeddedArgs>();
   CLI::App* e = app.add_subcommand(
       "embedded", "Host side of the Cortex-M firmware image: its trial configuration, and its trials checked (tools/embedded.sh)");
@@ -409,7 +411,6 @@ const Registrar reg(75, [](CLI::App& app) {
       "The sim options are tern sim's, resolved the same way: the image runs the trials `tern sim` would.\n"
       "check: exit 0 when every trial's outcome (success, hold, start in goal, height) agrees, 1 otherwise;\n"
       "float differences (libm, fused multiply-adds) are listed, not judged. See docs/embedded.md.");
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

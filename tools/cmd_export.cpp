@@ -163,7 +163,9 @@ void run(const ExportArgs& args) {
   (void)clamped;
 }
 
-const Registrar reg(60, [](CLI::App& app) {
+}  // namespace
+
+void add_export(CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
   CLI::App* c = app.add_subcommand("export", "Export an artifact's policy over the full circle for plotting (.npy)");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact")->required();
@@ -175,7 +177,6 @@ const Registrar reg(60, [](CLI::App& app) {
       ->check(CLI::IsMember({"nearest", "vote"}))
       ->capture_default_str();
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -183,7 +183,9 @@ void run_inspect(const InspectOptions& o) {
     print_text(a, o, s);
 }
 
-const Registrar registrar(50, [](CLI::App& app) {
+}  // namespace
+
+void add_inspect(CLI::App& app) {
   auto opts = std::make_shared<InspectOptions>();
   CLI::App* sub = app.add_subcommand(
       "inspect", "Show what a .tern artifact holds: spec, grid, convergence, action histogram");
@@ -192,7 +194,6 @@ const Registrar registrar(50, [](CLI::App& app) {
                   "also write the value function as a float32 .npy file, shaped like the grid");
   sub->add_flag("--json", opts->json, "print the summary as JSON instead of text");
   sub->callback([opts] { run_inspect(*opts); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -124,7 +124,9 @@ void run(const SimArgs& args) {
   }
 }
 
-const Registrar reg(40, [](CLI::App& app) {
+}  // namespace
+
+void add_sim(CLI::App& app) {
   auto args = std::make_shared<SimArgs>();
   CLI::App* c = app.add_subcommand(
       "sim",
@@ -154,7 +156,6 @@ const Registrar reg(40, [](CLI::App& app) {
       "Trial i's start and noise come from (seed, i) alone: results do not depend on --threads.\n"
       "Exit codes: 0 ok, 1 success rate below --require-success, 2 usage, 3 bad artifact, 4 I/O error.");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -211,7 +211,9 @@ void run(const SolveArgs& args) {
   if (!r.converged) throw CommandError{kFailure, "value iteration did not converge within max_sweeps; artifact written anyway"};
 }
 
-const Registrar reg(20, [](CLI::App& app) {
+}  // namespace
+
+void add_solve(CLI::App& app) {
   auto args = std::make_shared<SolveArgs>();
   CLI::App* c = app.add_subcommand("solve", "Solve a problem spec by value iteration and write a .tern artifact");
   c->add_option("--preset", args->preset, "Built-in problem (see `tern spec list`)");
@@ -228,7 +230,6 @@ const Registrar reg(20, [](CLI::App& app) {
                  "Also write the summary as JSON (threads, transitions and per-sweep seconds, updates/s, peak memory)");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -64,7 +64,9 @@ void run_hash(const std::string& path, const std::string& preset_name) {
   std::printf("%s\n", hex64(gen::spec_hash(s)).c_str());
 }
 
-const Registrar registrar(10, [](CLI::App& app) {
+}  // namespace
+
+void add_spec(CLI::App& app) {
   CLI::App* spec = app.add_subcommand("spec", "Problem specs: list the presets, print one as TOML, check a file");
   spec->require_subcommand(1);
 
@@ -88,7 +90,6 @@ const Registrar registrar(10, [](CLI::App& app) {
   hash->add_option("FILE", *hash_file, "Spec file (TOML)");
   hash->add_option("--preset", *hash_preset, "Preset name");
   hash->callback([hash_file, hash_preset] { run_hash(*hash_file, *hash_preset); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -1,12 +1,10 @@
-// The tern command-line tool: each verb lives in its own cmd_<verb>.cpp and
-// registers itself here, so adding a verb touches no other file.
+// The tern command-line tool: each verb lives in its own cmd_<verb>.cpp, whose
+// add_<verb>() adds the subcommand; tools/tern.cpp lists them in `tern --help` order.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
-#include <functional>
 #include <string>
-#include <vector>
 
 #include "tern/gen/artifact.hpp"
 
@@ -32,12 +30,14 @@ struct CommandError {
 // unreadable file with kIoError, each with the reader's message.
 gen::Artifact load_artifact(const std::string& path);
 
-using Setup = std::function<void(CLI::App& app)>;
-
-struct Registrar {
-  Registrar(int order, Setup setup);
-};
-
-std::vector<std::pair<int, Setup>>& registry();
+// The verbs, one per cmd_<verb>.cpp.
+void add_spec(CLI::App& app);
+void add_solve(CLI::App& app);
+void add_compile(CLI::App& app);
+void add_sim(CLI::App& app);
+void add_inspect(CLI::App& app);
+void add_export(CLI::App& app);
+void add_bench(CLI::App& app);
+void add_embedded(CLI::App& app);
 
 }  // namespace tern::cli

@@ -1,4 +1,3 @@
-#include <algorithm>
 #include <cstdio>
 #include <exception>
 
@@ -6,13 +5,26 @@
 #include "tern/gen/spec.hpp"
 
 namespace tern::cli {
+namespace {
 
-std::vector<std::pair<int, Setup>>& registry() {
-  static std::vector<std::pair<int, Setup>> r;
-  return r;
-}
+struct Verb {
+  const char* name;
+  void (*add)(CLI::App& app);
+};
 
-Registrar::Registrar(int order, Setup setup) { registry().emplace_back(order, std::move(setup)); }
+// Every verb, in the order `tern --help` lists them.
+constexpr Verb kVerbs[] = {
+    {"spec", add_spec},
+    {"solve", add_solve},
+    {"compile", add_compile},
+    {"sim", add_sim},
+    {"inspect", add_inspect},
+    {"export", add_export},
+    {"bench", add_bench},
+    {"embedded", add_embedded},
+};
+
+}  // namespace
 
 gen::Artifact load_artifact(const std::string& path) {
   try {
@@ -35,9 +47,7 @@ int main(int argc, char** argv) {
                "Exit codes: 0 ok, 1 failure, 2 usage, 3 bad spec/artifact, 4 I/O error, 130 interrupted."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("tern ") + TERN_VERSION);
-  auto verbs = registry();
-  std::sort(verbs.begin(), verbs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (auto& v : verbs) v.second(app);
+  for (const Verb& v : kVerbs) v.add(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
