@@ -973,61 +973,6 @@ std::string to_markdown(const Report& r) {
 }
 
 // ============================================================================
-// Quick mode
-// ============================================================================
-
-gen::ProblemSpec coarsen(const gen::ProblemSpec& spec, uint32_t factor) {
-  if (factor < 1) throw gen::SpecError("coarsen: factor must be at least 1");
-  gen::ProblemSpec s = spec;
-  if (factor == 1) return s;
-  for (gen::AxisSpec& a : s.axes) {
-    const double half = a.degrees ? 180.0 : 3.14159265358979323846;
-    const double tol = 1e-9 * std::max(1.0, std::fabs(a.max) + std::fabs(a.min));
-    const double step = a.step * factor;
-    switch (a.kind) {
-      case AxisKind::mirror:
-        if (std::fabs(a.min) <= tol) a.min = 0, a.max = half;
-        else a.min = step / 2, a.max = half - step / 2;
-        break;
-      case AxisKind::periodic: {
-        const double turn = 2 * half;
-        if (std::fabs(a.min) <= tol) a.min = 0;
-        else if (std::fabs(a.min - a.step / 2) <= tol) a.min = step / 2;
-        a.max = a.min + turn - step;
-        break;
-      }
-      case AxisKind::bounded: {
-        const double count = std::floor((a.max - a.min) / step + 1e-9) + 1;
-        if (std::fabs(a.min + a.max) <= tol) a.min = -(count - 1) * step / 2, a.max = -a.min;
-        else a.max = a.min + (count - 1) * step;
-        break;
-      }
-    }
-    a.step = step;
-  }
-  s.name = spec.name + "-x" + std::to_string(factor);
-  gen::validate(s);
-  return s;
-}
-
-gen::ProblemSpec quick_spec(const gen::ProblemSpec& spec, uint64_t max_nodes) {
-  if (gen::node_count(spec) <= max_nodes) return spec;
-  for (uint32_t k = 2; k <= 64; ++k) {
-    try {
-      gen::ProblemSpec s = coarsen(spec, k);
-      if (gen::node_count(s) <= max_nodes) {
-        s.name = spec.name + "-quick";
-        return s;
-      }
-    } catch (const gen::SpecError&) {
-      // this factor does not fit an axis: try the next
-    }
-  }
-  throw gen::SpecError("quick mode: no coarsening of '" + spec.name + "' gets under " + with_commas(max_nodes) +
-                       " nodes");
-}
-
-// ============================================================================
 // Running it
 // ============================================================================
 
@@ -1397,7 +1342,7 @@ Report run(const Options& in) {
   bool objects_done = false;
   for (const std::string& preset : o.presets) {
     gen::ProblemSpec spec = gen::preset(preset);
-    if (o.quick) spec = quick_spec(spec, o.quick_max_nodes);
+    if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
     const std::string id = ident(preset);
     const std::string toml = dir + "/" + id + ".toml", artifact = dir + "/" + id + ".tern";
     const std::string json = dir + "/" + id + ".solve.json";

@@ -211,22 +211,12 @@ std::string bytes_text(uint64_t b);         // "1.6 GB", "12.3 MB", "5.1 kB", "3
 std::string rate_text(double per_second);   // "1.23e+09"
 double median(std::vector<double> v);       // 0 for an empty vector
 
-// ---- Quick mode: coarser grids of the presets ----
-
-// Every axis step times `factor`, the ranges adjusted to keep the grid's contract
-// (mirror over [0, pi] at 0 or step/2, periodic over one turn, bounded ranges
-// symmetric when they were). Throws SpecError when the factor does not fit an axis.
-gen::ProblemSpec coarsen(const gen::ProblemSpec& spec, uint32_t factor);
-// The spec itself when it has at most max_nodes nodes, else the least coarsening
-// that brings it there (name suffixed "-quick").
-gen::ProblemSpec quick_spec(const gen::ProblemSpec& spec, uint64_t max_nodes);
-
 // ---- Running it ----
 
 struct Options {
   bool quick = false;
   std::vector<std::string> presets;        // default: every preset (gen::preset_names())
-  uint64_t quick_max_nodes = 60000;        // --quick: grids coarsened to at most this
+  uint64_t quick_max_nodes = 60000;        // --quick: grids coarsened to at most this (gen::quick_spec)
   int threads = 0;                         // tern solve --threads (0: all cores)
   uint32_t trials = 0;                     // closed-loop trials (0: 400, --quick 40)
   std::vector<std::string> formats;        // table formats (default: gen::concrete_table_formats())

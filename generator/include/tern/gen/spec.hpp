@@ -86,6 +86,15 @@ void fill_defaults(ProblemSpec& spec);
 // 0 when there are no axes or an axis is unusable.
 uint64_t node_count(const ProblemSpec& spec);
 
+// Every axis step times `factor`, the ranges adjusted to keep the grid's contract
+// (mirror over [0, pi] at 0 or step/2, periodic over one turn, bounded ranges
+// symmetric when they were); name suffixed "-x<factor>". Throws SpecError when the
+// factor does not fit an axis.
+ProblemSpec coarsen(const ProblemSpec& spec, uint32_t factor);
+// The spec itself when it has at most max_nodes nodes, else the least coarsening
+// that brings it there, named "<name>-quick" (`tern bench --quick`'s grids).
+ProblemSpec quick_spec(const ProblemSpec& spec, uint64_t max_nodes);
+
 // The runtime grid descriptor of a spec (float, radians).
 GridSpec grid_of(const ProblemSpec& spec);
 
