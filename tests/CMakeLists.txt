@@ -126,12 +126,12 @@ add_test(NAME install_and_cross_build_example_for_cortex_m
           ${CMAKE_CURRENT_BINARY_DIR}/install_and_use_cortex_m cortex-m)
 set_tests_properties(install_and_cross_build_example_for_cortex_m PROPERTIES SKIP_RETURN_CODE 77)
 
-# ---- tern bench: the report's logic (owner: bench) ----
-# test_bench_report formats a fixed report, parses the tools' outputs, and runs a quick
-# bench of the pendulum through tern_bench_report with the real tern binary and lookup
+# ---- tern bench ----
+# test_bench_report formats a fixed bench report, parses the tools' outputs, and runs a
+# quick bench of the pendulum through tern_bench with the real tern binary and lookup
 # executables (no time is asserted).
-if(TARGET test_bench_report AND TARGET tern_bench_report)
-  target_link_libraries(test_bench_report PRIVATE tern_bench_report)
+if(TARGET test_bench_report AND TARGET tern_bench)
+  target_link_libraries(test_bench_report PRIVATE tern_bench)
   add_dependencies(test_bench_report tern lookup_count)
   set(TERN_BENCH_TEST_DEFS TERN_BENCH_TEST_TERN="$<TARGET_FILE:tern>"
                            TERN_BENCH_TEST_LOOKUP_COUNT="$<TARGET_FILE:lookup_count>")
@@ -142,7 +142,6 @@ if(TARGET test_bench_report AND TARGET tern_bench_report)
   target_compile_definitions(test_bench_report PRIVATE ${TERN_BENCH_TEST_DEFS})
   set_tests_properties(test_bench_report PROPERTIES TIMEOUT 300)
 endif()
-# ---- end of the tern bench block ----
 
 # ---- compressed table formats (owner: compressed formats) ----
 # test_compressed_formats compiles the headers it generates in every format with the

@@ -1,7 +1,7 @@
-// `tern bench`'s own logic (tools/bench_report.{hpp,cpp}): the JSON reader and writer,
-// the parsers of what the measuring tools print, the report's Markdown and JSON from a
-// fixed result, embedded numbers, and a quick bench of the pendulum
-// run through every stage. Benchmarks are not tests: no time is asserted anywhere.
+// `tern bench`'s own logic (tools/bench/): its JSON reading and writing, the parsers
+// of what the measuring tools print, the bench report's Markdown and JSON from a fixed
+// result, embedded numbers, and a quick bench of the pendulum run through every stage.
+// Benchmarks are not tests: no time is asserted anywhere.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -13,10 +13,13 @@
 #include <string>
 #include <vector>
 
-#include "bench_report.hpp"
+#include "bench/embedded.hpp"
+#include "bench/format.hpp"
+#include "bench/json.hpp"
+#include "bench/report.hpp"
+#include "bench/run.hpp"
+#include "bench/tool_output.hpp"
 #include "tern/gen/compile.hpp"
-#include "tern/gen/spec.hpp"
-#include "tern/policy.hpp"
 
 using namespace tern;
 using tern::bench::Json;
@@ -24,6 +27,10 @@ using tern::bench::Json;
 namespace {
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// A JSON array's elements, an object's members: a type_error when the value is not one.
+const Json::array_t& items(const Json& j) { return j.get_ref<const Json::array_t&>(); }
+const Json::object_t& members(const Json& j) { return j.get_ref<const Json::object_t&>(); }
 
 std::string temp_dir() {
   std::string p = (std::filesystem::temp_directory_path() / "tern-test-bench-XXXXXX").string();
@@ -109,27 +116,27 @@ TEST_CASE("JSON: values print and parse back") {
       R"( "n": null, "o": {"x": {}, "y": []}})";
   const Json j = bench::parse_json(text);
   REQUIRE(j.is_object());
-  CHECK(j.at("a").items().size() == 4);
-  CHECK(j.at("a").items()[1].as_number() == -2.5);
-  CHECK(j.at("a").items()[2].as_number() == 300);
-  CHECK(j.at("a").items()[3].as_number() == 12345678901.0);
-  CHECK(j.at("s").as_string() == "q\"uote\\ tab\t nl\n \xc3\xa9 \xf0\x9f\x98\x80");
-  CHECK(j.at("t").as_bool());
-  CHECK_FALSE(j.at("f").as_bool());
+  CHECK(items(j.at("a")).size() == 4);
+  CHECK(j.at("a")[1].get<double>() == -2.5);
+  CHECK(j.at("a")[2].get<double>() == 300);
+  CHECK(j.at("a")[3].get<double>() == 12345678901.0);
+  CHECK(j.at("s").get<std::string>() == "q\"uote\\ tab\t nl\n \xc3\xa9 \xf0\x9f\x98\x80");
+  CHECK(j.at("t").get<bool>());
+  CHECK_FALSE(j.at("f").get<bool>());
   CHECK(j.at("n").is_null());
-  CHECK(j.at("o").at("x").members().empty());
-  CHECK(j.find("missing") == nullptr);
+  CHECK(members(j.at("o").at("x")).empty());
+  CHECK(bench::member(j, "missing") == nullptr);
   // Printing and parsing again gives the same values (numbers round-trip exactly).
   Json k = Json::object();
-  k.set("pi", Json::number(3.141592653589793));
-  k.set("third", Json::number(1.0 / 3.0));
-  k.set("s", j.at("s"));
-  k.set("nested", j);
+  k["pi"] = 3.141592653589793;
+  k["third"] = 1.0 / 3.0;
+  k["s"] = j.at("s");
+  k["nested"] = j;
   const Json back = bench::parse_json(bench::to_json_text(k));
-  CHECK(back.at("pi").as_number() == 3.141592653589793);
-  CHECK(back.at("third").as_number() == 1.0 / 3.0);
-  CHECK(back.at("s").as_string() == j.at("s").as_string());
-  CHECK(back.at("nested").at("a").items()[3].as_number() == 12345678901.0);
+  CHECK(back.at("pi").get<double>() == 3.141592653589793);
+  CHECK(back.at("third").get<double>() == 1.0 / 3.0);
+  CHECK(back.at("s").get<std::string>() == j.at("s").get<std::string>());
+  CHECK(back.at("nested").at("a")[3].get<double>() == 12345678901.0);
 }
 
 TEST_CASE("JSON: malformed text is refused with an offset") {
@@ -137,8 +144,8 @@ TEST_CASE("JSON: malformed text is refused with an offset") {
     CAPTURE(bad);
     CHECK_THROWS_WITH_AS(bench::parse_json(bad), doctest::Contains("offset"), std::runtime_error);
   }
-  CHECK_THROWS_AS(bench::parse_json("[1]").at("x"), std::runtime_error);
-  CHECK_THROWS_AS(bench::parse_json("\"s\"").as_number(), std::runtime_error);
+  CHECK_THROWS_AS(bench::parse_json("[1]").at("x"), Json::type_error);
+  CHECK_THROWS_AS(bench::parse_json("\"s\"").get<double>(), Json::type_error);
 }
 
 TEST_CASE("tern solve --json is read") {
@@ -229,7 +236,7 @@ TEST_CASE("size -A, nm -S, callgrind and Google Benchmark outputs are read") {
   CHECK(wall.at("p/base3/vote") == doctest::Approx(30.0));
 }
 
-TEST_CASE("the report's Markdown and JSON from a fixed result") {
+TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   const bench::Report r = fixed_report();
   const std::string md = bench::to_markdown(r);
   CHECK(contains(md, "Produced by `build/tools/tern bench --quick`"));
@@ -246,30 +253,30 @@ TEST_CASE("the report's Markdown and JSON from a fixed result") {
   CHECK_FALSE(contains(md, "Embedded targets"));
 
   const Json j = bench::parse_json(bench::to_json(r));
-  CHECK(j.at("command").as_string() == r.command);
-  CHECK(j.at("quick").as_bool());
-  CHECK(j.at("machine").at("cores").as_number() == 2);
-  const Json& solve = j.at("solver").items().at(0);
-  CHECK(solve.at("nodes").as_number() == 1296);
-  CHECK(solve.at("seconds_per_sweep_median").as_number() == 0.002);
-  CHECK(solve.at("sweep_seconds").items().size() == 3);
-  CHECK(j.at("reference").at("seconds_per_sweep").as_number() == 45);
-  const auto& rows = j.at("policies").items();
+  CHECK(j.at("command").get<std::string>() == r.command);
+  CHECK(j.at("quick").get<bool>());
+  CHECK(j.at("machine").at("cores").get<double>() == 2);
+  const Json& solve = j.at("solver").at(0);
+  CHECK(solve.at("nodes").get<double>() == 1296);
+  CHECK(solve.at("seconds_per_sweep_median").get<double>() == 0.002);
+  CHECK(items(solve.at("sweep_seconds")).size() == 3);
+  CHECK(j.at("reference").at("seconds_per_sweep").get<double>() == 45);
+  const Json::array_t& rows = items(j.at("policies"));
   REQUIRE(rows.size() == 2);
   for (const char* key : {"plant", "format", "data_bytes", "decoder_bytes", "total_bytes", "ns_per_lookup",
                           "success_rate"}) {
     CAPTURE(key);
-    CHECK(rows[0].find(key) != nullptr);
+    CHECK(bench::member(rows[0], key) != nullptr);
   }
-  CHECK(rows[0].at("total_bytes").as_number() == 734);
-  CHECK(rows[0].at("instructions_per_lookup_vote").as_number() == 222.25);
-  CHECK(rows[1].at("exact").as_bool() == false);
+  CHECK(rows[0].at("total_bytes").get<double>() == 734);
+  CHECK(rows[0].at("instructions_per_lookup_vote").get<double>() == 222.25);
+  CHECK(rows[1].at("exact").get<bool>() == false);
   CHECK(rows[1].at("decoder_bytes").is_null());
   CHECK(rows[1].at("total_bytes").is_null());
-  CHECK(rows[1].at("success_rate").as_number() == 0.975);
-  CHECK(j.at("objects").items().at(0).at("sections").at(".text.tern_bench_lookup").as_number() == 300);
-  CHECK(j.at("objects").items().at(0).at("loaded_bytes").as_number() == 632);
-  CHECK(j.at("runtime").items().at(0).at("symbols").items().size() == 2);
+  CHECK(rows[1].at("success_rate").get<double>() == 0.975);
+  CHECK(j.at("objects").at(0).at("sections").at(".text.tern_bench_lookup").get<double>() == 300);
+  CHECK(j.at("objects").at(0).at("loaded_bytes").get<double>() == 632);
+  CHECK(items(j.at("runtime").at(0).at("symbols")).size() == 2);
   CHECK(j.at("embedded").is_null());
 }
 
@@ -309,12 +316,12 @@ TEST_CASE("embedded numbers: JSON rows and @result lines") {
       "@result size board=microbit cpu=cortex-m0 flash=8900 ram=580\n"
       "== results: out/results.txt\n";
   const Json parsed = bench::parse_result_lines(results);
-  const auto& tables = parsed.at("tables").items();
+  const Json::array_t& tables = items(parsed.at("tables"));
   REQUIRE(tables.size() == 2);
-  CHECK(tables[0].at("title").as_string() == "size");
-  CHECK(tables[0].at("rows").items().size() == 2);
-  CHECK(tables[0].at("rows").items()[1].at("flash").as_number() == 8900);
-  CHECK(tables[0].at("rows").items()[1].at("cpu").as_string() == "cortex-m0");
+  CHECK(tables[0].at("title").get<std::string>() == "size");
+  CHECK(items(tables[0].at("rows")).size() == 2);
+  CHECK(tables[0].at("rows")[1].at("flash").get<double>() == 8900);
+  CHECK(tables[0].at("rows")[1].at("cpu").get<std::string>() == "cortex-m0");
   const std::string md2 = bench::embedded_markdown(parsed);
   CHECK(contains(md2, "| board | cpu | flash | ram |"));
   CHECK(contains(md2, "| mps2-an386 | pendulum | 400 | 400 |"));
@@ -325,7 +332,7 @@ TEST_CASE("embedded numbers: JSON rows and @result lines") {
   CHECK(bench::read_embedded(dir, &source).is_null());
   CHECK(source.empty());
   std::ofstream(dir + "/results.txt") << results;
-  CHECK(bench::read_embedded(dir, &source).at("tables").items().size() == 2);
+  CHECK(items(bench::read_embedded(dir, &source).at("tables")).size() == 2);
   CHECK(source == dir + "/results.txt");
   std::ofstream(dir + "/bench.json") << R"([{"a": 1}])";
   CHECK(bench::read_embedded(dir, &source).is_array());
@@ -404,8 +411,8 @@ TEST_CASE("a quick bench of the pendulum runs through every stage") {
   }
 
   const Json j = bench::parse_json(bench::to_json(r));
-  CHECK(j.at("policies").items().size() == formats.size());
-  CHECK(j.at("solver").items().at(0).at("preset").as_string() == "pendulum");
+  CHECK(items(j.at("policies")).size() == formats.size());
+  CHECK(j.at("solver").at(0).at("preset").get<std::string>() == "pendulum");
   const std::string md = bench::to_markdown(r);
   CHECK(contains(md, "| pendulum | packed2 | 324 | "));
   CHECK(contains(md, "### Solver"));

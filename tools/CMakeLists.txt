@@ -3,17 +3,14 @@ add_executable(tern ${TERN_TOOL_SOURCES})
 target_link_libraries(tern PRIVATE tern::generator tern_firmware_host CLI11::CLI11)
 target_compile_options(tern PRIVATE -Wall -Wextra)
 
-# ---- `tern bench`: the report and its lookup executables (owner: bench) ----
-# tools/bench_report.cpp holds the report's logic in a library that tern and
-# tests/test_bench_report.cpp share; it is taken out of the glob above so that it is
-# built once, with the paths `tern bench` needs at run time (compiler, size, nm,
-# valgrind, runtime headers). tools/bench/lookup_bench.cpp times lookups with Google
-# Benchmark (Debian's libbenchmark-dev; skipped when absent); tools/bench/lookup_count.cpp
-# performs exactly N lookups for callgrind. Both land beside tern, where `tern bench`
-# looks for them.
-get_target_property(TERN_BENCH_TERN_SOURCES tern SOURCES)
-list(REMOVE_ITEM TERN_BENCH_TERN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/bench_report.cpp)
-set_property(TARGET tern PROPERTY SOURCES ${TERN_BENCH_TERN_SOURCES})
+# ---- `tern bench`: its library and its lookup executables ----
+# tools/bench/*.cpp: the bench report's parts, in a library that tern and
+# tests/test_bench_report.cpp share, built with the paths `tern bench` needs at run
+# time (compiler, size, nm, valgrind, runtime headers). tools/bench/lookup_bench.cpp
+# times lookups with Google Benchmark (Debian's libbenchmark-dev; skipped when
+# absent); tools/bench/lookup_count.cpp performs exactly N lookups for callgrind. Both
+# land beside tern, where `tern bench` looks for them.
+find_package(nlohmann_json 3 REQUIRED)
 find_program(TERN_BENCH_SIZE_TOOL NAMES size)
 find_program(TERN_BENCH_VALGRIND_TOOL NAMES valgrind)
 if(NOT TERN_BENCH_SIZE_TOOL)
@@ -25,18 +22,20 @@ endif()
 string(TOUPPER "${CMAKE_BUILD_TYPE}" TERN_BENCH_BUILD_TYPE)
 string(STRIP "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${TERN_BENCH_BUILD_TYPE}}" TERN_BENCH_FLAGS_TEXT)
 string(REGEX REPLACE "  +" " " TERN_BENCH_FLAGS_TEXT "${TERN_BENCH_FLAGS_TEXT}")
-add_library(tern_bench_report STATIC ${CMAKE_CURRENT_SOURCE_DIR}/bench_report.cpp)
-target_include_directories(tern_bench_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tern_bench_report PUBLIC tern::generator tern_firmware_host)
-target_compile_options(tern_bench_report PRIVATE -Wall -Wextra)
-target_compile_definitions(tern_bench_report PRIVATE
+add_library(tern_bench STATIC
+  bench/embedded.cpp bench/format.cpp bench/json.cpp bench/machine.cpp bench/objects.cpp bench/process.cpp
+  bench/report.cpp bench/run.cpp bench/tool_output.cpp)
+target_include_directories(tern_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tern_bench PUBLIC tern::generator tern_firmware_host nlohmann_json::nlohmann_json)
+target_compile_options(tern_bench PRIVATE -Wall -Wextra)
+target_compile_definitions(tern_bench PRIVATE
   TERN_BENCH_CXX="${CMAKE_CXX_COMPILER}" TERN_BENCH_SIZE="${TERN_BENCH_SIZE_TOOL}" TERN_BENCH_NM="${CMAKE_NM}"
   TERN_BENCH_VALGRIND="${TERN_BENCH_VALGRIND_TOOL}"
   TERN_BENCH_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime/include" TERN_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TERN_BENCH_BINARY_DIR="${PROJECT_BINARY_DIR}"
   "TERN_BENCH_FLAGS=\"${TERN_BENCH_FLAGS_TEXT}\"")
 # tern solve --json reports the thread count (omp_get_max_threads).
-target_link_libraries(tern PRIVATE tern_bench_report OpenMP::OpenMP_CXX)
+target_link_libraries(tern PRIVATE tern_bench OpenMP::OpenMP_CXX)
 
 add_executable(lookup_count ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_count.cpp)
 target_link_libraries(lookup_count PRIVATE tern::runtime)
@@ -49,4 +48,3 @@ if(benchmark_FOUND)
 else()
   message(STATUS "Google Benchmark not found (libbenchmark-dev): `tern bench` will skip ns/lookup")
 endif()
-# ---- end of the `tern bench` block ----

@@ -1,6 +1,6 @@
 // `tern bench`: solver speed, lookup latency and instruction counts, policy sizes and
-// closed-loop success per table format, in one report (JSON + Markdown). The work is
-// in bench_report.cpp; this file is the command line.
+// closed-loop success per table format, in one bench report (JSON + Markdown). The
+// work is in tools/bench/ (run.hpp); this file is the command line.
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "bench_report.hpp"
+#include "bench/report.hpp"
+#include "bench/run.hpp"
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/spec.hpp"
@@ -26,7 +27,7 @@ struct BenchArgs {
   int repetitions = 0;
 };
 
-// The command line as typed (argv[0] as given), for the report.
+// The command line as typed (argv[0] as given), for the bench report.
 std::string command_line() {
   std::ifstream f("/proc/self/cmdline", std::ios::binary);
   std::string all, arg, out;

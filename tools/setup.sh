@@ -8,7 +8,7 @@ build="${1:-$here/build}"
 packages=(g++ cmake make libeigen3-dev libzstd-dev doctest-dev libcli11-dev libtomlplusplus-dev
           python3-matplotlib python3-numpy
           clang-14 libfuzzer-14-dev libomp-14-dev
-          libbenchmark-dev valgrind
+          libbenchmark-dev valgrind nlohmann-json3-dev
           gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)  # Cortex-M builds under QEMU: tools/embedded.sh
 missing=()
 for p in "${packages[@]}"; do

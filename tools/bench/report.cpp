@@ -1,0 +1,241 @@
+#include "bench/report.hpp"
+
+#include "bench/embedded.hpp"
+#include "bench/format.hpp"
+#include "bench/lines.hpp"
+
+namespace tern::bench {
+
+std::optional<uint64_t> PolicyRow::total_bytes() const {
+  if (!decoder_bytes) return std::nullopt;
+  return data_bytes + *decoder_bytes;
+}
+
+namespace {
+template <class T>
+Json opt_json(const std::optional<T>& v) {
+  return v ? Json(*v) : Json();
+}
+}  // namespace
+
+std::string to_json(const Report& r) {
+  Json j = Json::object();
+  j["tern_bench"] = 1;
+  j["command"] = r.command;
+  j["version"] = r.version;
+  j["commit"] = r.commit;
+  j["date"] = r.date;
+  j["machine"] = Json::object({{"cpu", r.machine.cpu},
+                               {"cores", r.machine.cores},
+                               {"memory_bytes", r.machine.memory_bytes},
+                               {"load", r.machine.load}});
+  j["compiler"] = r.compiler;
+  j["flags"] = r.flags;
+  j["size_compiler"] = r.size_compiler;
+  j["quick"] = r.quick;
+  j["trials"] = r.trials;
+
+  Json solver = Json::array();
+  for (const SolveFigures& s : r.solves) {
+    Json o = Json::object();
+    o["preset"] = s.preset;
+    o["spec"] = s.spec;
+    o["nodes"] = s.nodes;
+    o["dynamic_nodes"] = s.dynamic_nodes;
+    o["threads"] = s.threads;
+    o["transitions"] = s.transitions;
+    o["transitions_seconds"] = s.transitions_seconds;
+    o["sweeps"] = s.sweeps;
+    o["converged"] = s.converged;
+    o["seconds_per_sweep_median"] = s.median_sweep_seconds();
+    o["sweeps_seconds"] = s.sweeps_seconds;
+    o["total_seconds"] = s.total_seconds;
+    o["updates_per_second"] = s.updates_per_second;
+    o["peak_rss_bytes"] = s.peak_rss_bytes;
+    o["wall_seconds"] = s.wall_seconds;
+    o["sweep_seconds"] = s.sweep_seconds;
+    solver.push_back(std::move(o));
+  }
+  j["solver"] = std::move(solver);
+  const ReferenceFigures ref;
+  j["reference"] = Json::object({{"what", ref.what},
+                                 {"nodes", ref.nodes},
+                                 {"sweeps", ref.sweeps},
+                                 {"seconds_per_sweep", ref.seconds_per_sweep},
+                                 {"total_seconds", ref.total_seconds}});
+
+  Json rows = Json::array();
+  for (const PolicyRow& p : r.rows) {
+    Json o = Json::object();
+    o["plant"] = p.plant;
+    o["format"] = p.format;
+    o["nodes"] = p.nodes;
+    o["exact"] = p.exact;
+    o["data_bytes"] = p.data_bytes;
+    o["decoder_bytes"] = opt_json(p.decoder_bytes);
+    o["total_bytes"] = opt_json(p.total_bytes());
+    o["decoder_bytes_vote"] = opt_json(p.vote_code_bytes);
+    o["ns_per_lookup"] = opt_json(p.ns_per_lookup);
+    o["ns_per_lookup_vote"] = opt_json(p.ns_per_lookup_vote);
+    o["instructions_per_lookup"] = opt_json(p.instructions_per_lookup);
+    o["instructions_per_lookup_vote"] = opt_json(p.instructions_per_lookup_vote);
+    o["success_rate"] = opt_json(p.success_rate);
+    o["successes"] = p.successes;
+    o["trials"] = p.trials;
+    o["layout"] = p.layout;
+    rows.push_back(std::move(o));
+  }
+  j["policies"] = std::move(rows);
+
+  Json objects = Json::array();
+  for (const ObjectSizes& ob : r.objects) {
+    Json secs = Json::object();
+    for (const Section& s : ob.sections) secs[s.name] = s.size;
+    objects.push_back(Json::object({{"plant", ob.plant},
+                                    {"format", ob.format},
+                                    {"form", ob.form},
+                                    {"sections", std::move(secs)},
+                                    {"loaded_bytes", loaded_bytes(ob.sections)}}));
+  }
+  j["objects"] = std::move(objects);
+
+  Json runtime = Json::array();
+  for (const RuntimeCode& rc : r.runtime) {
+    Json syms = Json::array();
+    for (const Symbol& s : rc.symbols)
+      syms.push_back(Json::object({{"name", s.name}, {"size", s.size}, {"type", std::string(1, s.type)}}));
+    runtime.push_back(
+        Json::object({{"encoding", rc.encoding}, {"code_bytes", rc.code_bytes}, {"symbols", std::move(syms)}}));
+  }
+  j["runtime"] = std::move(runtime);
+  j["embedded_source"] = r.embedded_source.empty() ? Json() : Json(r.embedded_source);
+  j["embedded"] = r.embedded;
+  j["notes"] = r.notes;
+  return to_json_text(j) + "\n";
+}
+
+namespace {
+template <class T, class F>
+std::string opt_text(const std::optional<T>& v, F f) {
+  return v ? f(*v) : std::string("–");
+}
+}  // namespace
+
+std::string to_markdown(const Report& r) {
+  std::string md = "## tern bench\n\n";
+  md += "Produced by `" + r.command + "`";
+  if (r.quick)
+    md += " (**quick**: grids coarsened, " + std::to_string(r.trials) +
+          " closed-loop trials; a smoke run, not the figures to quote)";
+  md += ".\n";
+  md += "tern " + r.version + (r.commit.empty() ? "" : " (" + r.commit + ")") + ", " + r.date + "; " + r.machine.cpu +
+        ", " + std::to_string(r.machine.cores) + " cores, " + bytes_text(r.machine.memory_bytes) + " RAM, load " +
+        r.machine.load + "; tools built by " + r.compiler + (r.flags.empty() ? "" : " " + r.flags) + ".\n\n";
+
+  // Solver
+  md += "### Solver\n\n";
+  md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
+        "updates/s | peak memory |\n";
+  md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const SolveFigures& s : r.solves) {
+    const std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    md += "| " + markdown_cell(name) + " | " + with_commas(s.nodes) + " | " + with_commas(s.dynamic_nodes) + " | " +
+          std::to_string(s.threads) + " | " + seconds_text(s.transitions_seconds) + " | " + std::to_string(s.sweeps) +
+          (s.converged ? "" : " (not converged)") + " | " + seconds_text(s.median_sweep_seconds()) + " | " +
+          seconds_text(s.total_seconds) + " | " + rate_text(s.updates_per_second) + " | " +
+          (s.peak_rss_bytes ? bytes_text(s.peak_rss_bytes) : std::string("–")) + " |\n";
+  }
+  const ReferenceFigures ref;
+  md += std::string("| ") + ref.what + " | " + with_commas(ref.nodes) + " | | 1 | | " + std::to_string(ref.sweeps) +
+        " | " + seconds_text(ref.seconds_per_sweep) + " | ~" + seconds_text(ref.total_seconds) + " | | |\n\n";
+
+  // Policies
+  md += "### Policies: size, lookup, closed loop\n\n";
+  md += "| plant | format | data bytes | decoder bytes | total bytes | ns/lookup | ns/lookup (vote) | instr/lookup | "
+        "instr/lookup (vote) | decoder bytes (vote) | success |\n";
+  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  bool any_inexact = false;
+  for (const PolicyRow& p : r.rows) {
+    any_inexact |= !p.exact;
+    auto bytes = [](uint64_t b) { return with_commas(b); };
+    auto ns = [](double v) { return fixed(v, v < 100 ? 1 : 0); };
+    auto ins = [](double v) { return fixed(v, 1); };
+    const std::string success =
+        p.success_rate ? std::to_string(p.successes) + "/" + std::to_string(p.trials) + " (" +
+                             fixed(100.0 * *p.success_rate, 1) + "%)"
+                       : std::string("–");
+    md += "| " + markdown_cell(p.plant) + " | " + markdown_cell(p.format) + (p.exact ? "" : "*") + " | " +
+          with_commas(p.data_bytes) + " | " + opt_text(p.decoder_bytes, bytes) + " | " +
+          opt_text(p.total_bytes(), bytes) + " | " + opt_text(p.ns_per_lookup, ns) + " | " +
+          opt_text(p.ns_per_lookup_vote, ns) + " | " + opt_text(p.instructions_per_lookup, ins) + " | " +
+          opt_text(p.instructions_per_lookup_vote, ins) + " | " + opt_text(p.vote_code_bytes, bytes) + " | " +
+          success + " |\n";
+  }
+  md += "\n";
+  if (any_inexact)
+    md += "\\* the table stores, at some nodes, another admissible action (Q within admissible_delta of the best) "
+          "than the artifact's, chosen to compress.\n";
+  md += "Data: the encoded table. Decoder: everything `tern::lookup(kView, state)` links in (index math, decoder, "
+        "constants), compiled " +
+        (r.size_compiler.empty() ? std::string("-Os") : r.size_compiler) +
+        " from the header `tern compile` writes, with the table outside the object; nearest, vote in its own column. "
+        "Total = data + decoder. ns/lookup: Google Benchmark, CPU time, median of repetitions, one dependent lookup "
+        "at a time on random states, view at run time. instr/lookup: callgrind, exact. Success: `tern sim`'s protocol at the "
+        "policy's rate, nearest lookup.\n";
+  bool any_layout = false;
+  for (const PolicyRow& p : r.rows)
+    if (!p.layout.empty() && p.format != "packed2" && p.format != "base3") {
+      if (!any_layout) md += "\nLayouts:\n";
+      any_layout = true;
+      md += "- " + p.plant + ": " + p.layout + "\n";
+    }
+  md += "\n";
+
+  // Generated objects
+  if (!r.objects.empty()) {
+    md += "### Generated object (`size -A`, " + r.size_compiler + ")\n\n";
+    md += "The header of `tern compile` (table inside) and one nearest lookup in one object.\n\n";
+    md += "| plant | format | form | .text | .rodata | .data | .bss | not loaded | loaded total |\n";
+    md += "|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+    for (const ObjectSizes& o : r.objects) {
+      uint64_t text = 0, rodata = 0, data = 0, bss = 0, other = 0;
+      for (const Section& s : o.sections) {
+        if (s.name == ".text" || starts_with(s.name, ".text.")) text += s.size;
+        else if (starts_with(s.name, ".rodata")) rodata += s.size;
+        else if (starts_with(s.name, ".data") || starts_with(s.name, ".sdata")) data += s.size;
+        else if (starts_with(s.name, ".bss") || starts_with(s.name, ".sbss")) bss += s.size;
+        else other += s.size;
+      }
+      md += "| " + markdown_cell(o.plant) + " | " + markdown_cell(o.format) + " | " + o.form + " | " +
+            with_commas(text) + " | " + with_commas(rodata) + " | " + with_commas(data) + " | " + with_commas(bss) +
+            " | " + with_commas(other) + " | " + with_commas(loaded_bytes(o.sections)) + " |\n";
+    }
+    md += "\n";
+  }
+
+  // Runtime alone
+  if (!r.runtime.empty()) {
+    md += "### Runtime code (grid and table at run time, " + r.size_compiler + ")\n\n";
+    md += "| encoding | code bytes (nearest + vote) | largest symbols (`nm -S`) |\n|---|---:|---|\n";
+    for (const RuntimeCode& rc : r.runtime) {
+      std::string syms;
+      for (size_t i = 0; i < rc.symbols.size() && i < 4; ++i)
+        syms += (i ? ", " : "") + std::string("`") + rc.symbols[i].name + "` " + std::to_string(rc.symbols[i].size);
+      md += "| " + rc.encoding + " | " + with_commas(rc.code_bytes) + " | " + markdown_cell(syms) + " |\n";
+    }
+    md += "\n";
+  }
+
+  // Embedded
+  const std::string emb = embedded_markdown(r.embedded);
+  if (!emb.empty()) md += "### Embedded targets (from `" + r.embedded_source + "`)\n\n" + emb + "\n";
+
+  if (!r.notes.empty()) {
+    md += "### Notes\n\n";
+    for (const std::string& n : r.notes) md += "- " + n + "\n";
+    md += "\n";
+  }
+  return md;
+}
+
+}  // namespace tern::bench

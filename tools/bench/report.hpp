@@ -1,0 +1,78 @@
+// The bench report: what `tern bench` measured, on what, and its two forms (JSON for
+// programs, Markdown for people). Nothing here judges a time: the bench report
+// states what was measured.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bench/json.hpp"
+#include "bench/tool_output.hpp"
+
+namespace tern::bench {
+
+struct PolicyRow {
+  std::string plant, format, layout;
+  uint64_t nodes = 0;
+  bool exact = true;            // decodes to the artifact's own policy at every node
+  uint64_t data_bytes = 0;      // the encoded table
+  std::optional<uint64_t> decoder_bytes;    // -Os code (+ constants) of lookup(kView, x), nearest
+  std::optional<uint64_t> vote_code_bytes;  // the same, vote
+  std::optional<double> ns_per_lookup, ns_per_lookup_vote;
+  std::optional<double> instructions_per_lookup, instructions_per_lookup_vote;
+  std::optional<double> success_rate;
+  uint32_t successes = 0, trials = 0;
+  std::optional<uint64_t> total_bytes() const;  // data + decoder
+};
+
+struct ObjectSizes {        // a compiled generated header (size -A)
+  std::string plant, format, form;
+  std::vector<Section> sections;
+};
+
+struct RuntimeCode {        // the runtime alone, grid and table at run time, one encoding
+  std::string encoding;
+  uint64_t code_bytes = 0;  // .text* of nearest + vote + decode
+  std::vector<Symbol> symbols;
+};
+
+struct MachineInfo {
+  std::string cpu;
+  unsigned cores = 0;
+  uint64_t memory_bytes = 0;
+  std::string load;         // /proc/loadavg at the start
+};
+
+struct Report {
+  std::string command;      // as typed, e.g. "tern bench --quick"
+  std::string version, commit, date;
+  MachineInfo machine;
+  std::string compiler, flags;     // the build of the tools (solver, lookup benchmarks)
+  std::string size_compiler;       // what compiled the size objects, e.g. "c++ -Os (x86-64)"
+  bool quick = false;
+  uint32_t trials = 0;
+  std::vector<SolveFigures> solves;
+  std::vector<PolicyRow> rows;
+  std::vector<ObjectSizes> objects;
+  std::vector<RuntimeCode> runtime;
+  std::string embedded_source;     // the file the embedded numbers came from ("" when none)
+  Json embedded;                   // that file's content, as read
+  std::vector<std::string> notes;  // what was skipped and why, protocol remarks
+};
+
+// The seed report's figures for its own code (built -O3, this machine kind, one
+// core): the reference row of the solver table.
+struct ReferenceFigures {
+  const char* what = "report's code, -O3, 1 core (acrobot)";
+  uint64_t nodes = 30233088;
+  uint32_t sweeps = 68;
+  double seconds_per_sweep = 45;
+  double total_seconds = 50 * 60;  // ~50 min
+};
+
+std::string to_json(const Report& r);
+std::string to_markdown(const Report& r);
+
+}  // namespace tern::bench

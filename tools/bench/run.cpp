@@ -1,0 +1,418 @@
+#include "bench/run.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include "bench/bench_table.hpp"
+#include "bench/embedded.hpp"
+#include "bench/format.hpp"
+#include "bench/machine.hpp"
+#include "bench/objects.hpp"
+#include "bench/process.hpp"
+#include "bench/tool_output.hpp"
+#include "tern/fw/sim.hpp"
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/compile.hpp"
+#include "tern/gen/spec.hpp"
+
+// Where the build put things; CMake defines them (tools/CMakeLists.txt).
+#ifndef TERN_BENCH_CXX
+#define TERN_BENCH_CXX "c++"
+#endif
+#ifndef TERN_BENCH_SIZE
+#define TERN_BENCH_SIZE "size"
+#endif
+#ifndef TERN_BENCH_NM
+#define TERN_BENCH_NM "nm"
+#endif
+#ifndef TERN_BENCH_VALGRIND
+#define TERN_BENCH_VALGRIND "valgrind"
+#endif
+#ifndef TERN_BENCH_RUNTIME_INCLUDE
+#define TERN_BENCH_RUNTIME_INCLUDE ""
+#endif
+#ifndef TERN_BENCH_SOURCE_DIR
+#define TERN_BENCH_SOURCE_DIR ""
+#endif
+#ifndef TERN_BENCH_BINARY_DIR
+#define TERN_BENCH_BINARY_DIR ""
+#endif
+#ifndef TERN_BENCH_FLAGS
+#define TERN_BENCH_FLAGS ""
+#endif
+
+namespace tern::bench {
+namespace {
+
+// A C identifier from free text: other characters -> '_', runs collapsed.
+std::string ident(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
+    if (ok) out += c;
+    else if (!out.empty() && out.back() != '_') out += '_';
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out;
+}
+
+struct Work {  // the work folder, removed at the end unless kept
+  std::string dir;
+  bool remove = false;
+  ~Work() {
+    if (remove && !dir.empty()) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  }
+};
+
+struct TableJob {
+  size_t row;
+  std::string path, name;  // name: "<plant>/<format>", as in the table file
+};
+
+}  // namespace
+
+Options default_options(const std::string& self) {
+  Options o;
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::weakly_canonical(self, ec);
+  o.tern = exe.string();
+  const std::filesystem::path dir = exe.parent_path();
+  for (auto [name, field] : {std::pair<const char*, std::string*>{"lookup_bench", &o.lookup_bench},
+                             std::pair<const char*, std::string*>{"lookup_count", &o.lookup_count}}) {
+    const std::string p = (dir / name).string();
+    if (executable(p)) *field = p;
+  }
+  o.cxx = TERN_BENCH_CXX;
+  o.size = TERN_BENCH_SIZE;
+  o.nm = TERN_BENCH_NM;
+  o.valgrind = TERN_BENCH_VALGRIND;
+  o.runtime_include = TERN_BENCH_RUNTIME_INCLUDE;
+  // tools/embedded.sh writes its records to OUT/results.txt: OUT is embedded/ of the
+  // build tree under ctest, build/embedded of the source tree by default.
+  std::vector<std::string> places;
+  if (std::string(TERN_BENCH_BINARY_DIR).size()) places.push_back(std::string(TERN_BENCH_BINARY_DIR) + "/embedded");
+  if (std::string(TERN_BENCH_SOURCE_DIR).size()) places.push_back(std::string(TERN_BENCH_SOURCE_DIR) + "/build/embedded");
+  for (const std::string& p : places) {
+    std::string found;
+    if (o.embedded.empty()) o.embedded = p;
+    try {
+      read_embedded(p, &found);
+    } catch (const std::exception&) {
+      found = p;  // there, but unreadable: run() says why
+    }
+    if (!found.empty()) {
+      o.embedded = p;
+      break;
+    }
+  }
+  return o;
+}
+
+Report run(const Options& in) {
+  Options o = in;
+  if (o.presets.empty()) o.presets = gen::preset_names();
+  if (o.trials == 0) o.trials = o.quick ? 40 : 400;
+  if (!(o.min_time > 0)) o.min_time = o.quick ? 0.05 : 0.5;
+  if (o.repetitions <= 0) o.repetitions = o.quick ? 3 : 5;
+  if (o.count_lookups == 0) o.count_lookups = kStatesPool;
+  std::vector<gen::TableFormat> formats;
+  if (o.formats.empty()) {
+    formats = gen::concrete_table_formats();
+  } else {
+    for (const std::string& f : o.formats) {
+      const std::optional<gen::TableFormat> t = gen::parse_table_format(f);
+      if (!t || *t == gen::TableFormat::automatic) {
+        std::string names;
+        for (gen::TableFormat c : gen::concrete_table_formats()) names += std::string(names.empty() ? "" : ", ") + gen::table_format_name(c);
+        throw std::runtime_error("unknown table format '" + f + "' (formats: " + names + ")");
+      }
+      formats.push_back(*t);
+    }
+  }
+  auto say = [&](const std::string& s) {
+    if (o.progress) o.progress(s);
+  };
+  if (!executable(o.tern)) throw std::runtime_error("the tern binary is needed for the solves (got '" + o.tern + "')");
+
+  Work work;
+  if (o.work_dir.empty()) {
+    const char* tmp = std::getenv("TMPDIR");
+    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/tern-bench-XXXXXX";
+    if (!mkdtemp(pattern.data())) throw std::runtime_error(std::string("mkdtemp: ") + std::strerror(errno));
+    work.dir = pattern;
+    work.remove = !o.keep_work;
+  } else {
+    std::filesystem::create_directories(o.work_dir);
+    work.dir = o.work_dir;
+  }
+  const std::string& dir = work.dir;
+
+  Report r;
+  r.command = o.command.empty() ? "tern bench" + std::string(o.quick ? " --quick" : "") : o.command;
+  r.version = TERN_VERSION;
+  r.commit = git_commit(TERN_BENCH_SOURCE_DIR, dir);
+  r.date = utc_now();
+  r.machine = machine_info();
+  r.compiler = compiler_text();
+  r.flags = TERN_BENCH_FLAGS;
+  r.quick = o.quick;
+  r.trials = o.trials;
+
+  const Tools tools{find_program(o.cxx), find_program(o.size), find_program(o.nm), o.runtime_include};
+  const std::string valgrind = find_program(o.valgrind);
+  const bool sizes = !tools.cxx.empty() && !tools.size.empty() && !o.runtime_include.empty();
+  if (sizes) r.size_compiler = std::filesystem::path(tools.cxx).filename().string() + " -Os (host)";
+  else r.notes.push_back("sizes skipped: no compiler, `size` or runtime include folder found");
+  if (o.quick)
+    r.notes.push_back("quick mode: presets coarsened to at most " + with_commas(o.quick_max_nodes) + " nodes, " +
+                      std::to_string(o.trials) + " trials, lookup benchmarks " + fixed(o.min_time, 2) + " s x " +
+                      std::to_string(o.repetitions));
+
+  std::vector<TableJob> tables;
+  bool objects_done = false;
+  for (const std::string& preset : o.presets) {
+    gen::ProblemSpec spec = gen::preset(preset);
+    if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
+    const std::string id = ident(preset);
+    const std::string toml = dir + "/" + id + ".toml", artifact = dir + "/" + id + ".tern";
+    const std::string json = dir + "/" + id + ".solve.json";
+    write_file(toml, gen::to_toml(spec));
+
+    // 1. Solver, in its own process.
+    say("solve " + preset + " (" + with_commas(gen::node_count(spec)) + " nodes)");
+    std::vector<std::string> argv = {o.tern, "solve", "--spec", toml, "-o", artifact, "--log", dir + "/" + id + ".log.csv",
+                                     "--json", json, "--checkpoint-every", "0", "-q"};
+    if (o.threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(o.threads)});
+    const Process p = run_process(argv, dir);
+    if (!p.ok() && !(p.exit_code == 1 && access(json.c_str(), R_OK) == 0))  // 1: written, not converged
+      throw std::runtime_error("`" + joined(argv) + "` failed (exit " + std::to_string(p.exit_code) +
+                               "): " + tail(p.err));
+    SolveFigures f = parse_solve_json(read_file(json));
+    f.preset = preset;
+    f.peak_rss_bytes = p.max_rss_bytes;
+    f.wall_seconds = p.wall_seconds;
+    r.solves.push_back(f);
+    say("  " + seconds_text(f.total_seconds) + ", " + std::to_string(f.sweeps) + " sweeps, peak " +
+        bytes_text(f.peak_rss_bytes));
+
+    // 2. Per format: table, sizes, closed loop.
+    const gen::Artifact a = gen::read_artifact(artifact);
+    const GridSpec grid = gen::grid_of(a.spec);
+    const fw::Simulator sim(a.spec);
+    fw::SimSettings settings = fw::default_settings(a.spec);
+    settings.trials = o.trials;
+    for (const gen::TableFormat format : formats) {
+      const std::string fname = gen::table_format_name(format);
+      const std::string name = "bench_" + ident(preset + "_" + fname);
+      gen::CompileOptions copt;
+      copt.name = name;
+      copt.format = format;
+      copt.table_form = gen::TableForm::incbin;  // the table outside the object: the decoder alone
+      gen::CompiledPolicy c;
+      try {
+        say("  " + fname + ": encode");
+        c = gen::compile_policy(a, copt);
+      } catch (const std::exception& e) {
+        r.notes.push_back(preset + "/" + fname + ": not compiled (" + e.what() + ")");
+        continue;
+      }
+      if (c.encoding != gen::encoding_of(format))
+        r.notes.push_back(preset + "/" + fname + ": tern compile wrote encoding " + encoding_name(c.encoding) +
+                          " (the compiler does not offer this format yet)");
+      PolicyRow row;
+      row.plant = preset;
+      row.format = gen::table_format_name(c.format);
+      row.layout = c.layout;
+      row.nodes = c.nodes;
+      row.exact = c.exact;
+      row.data_bytes = c.table.size();
+
+      TableFile t;
+      t.name = preset + "/" + row.format;
+      t.grid = grid;
+      t.torque = static_cast<float>(a.spec.torque);
+      t.encoding = c.encoding;
+      t.bytes = c.table;
+      const std::string table_path = dir + "/" + ident(preset + "_" + row.format) + ".table";
+      write_file(table_path, serialize_table_file(t));
+      tables.push_back({r.rows.size(), table_path, t.name});
+
+      if (sizes) {
+        say("  " + row.format + ": decoder size");
+        const std::string header = "policy_" + c.name + ".hpp";
+        write_file(dir + "/" + header, c.header);
+        const std::string ns = "tern_policy_" + c.name;
+        std::vector<Symbol> syms;
+        auto near = compile_object(tools, dir, c.name + "_nearest", lookup_tu(header, ns, "nearest"), &syms, r.notes);
+        if (near && c.encoding == Encoding::packed2 && r.rows.empty()) {  // once: what a packed2 lookup drags in
+          std::string other;
+          uint64_t other_bytes = 0;
+          for (const Symbol& y : syms)
+            if (y.name.find("blocks_") != std::string::npos || y.name.find("base3") != std::string::npos ||
+                y.name.find("Base3") != std::string::npos) {
+              other += (other.empty() ? "" : ", ") + std::string("`") + y.name + "` " + std::to_string(y.size);
+              other_bytes += y.size;
+            }
+          if (!other.empty())
+            r.notes.push_back("decoder bytes include every encoding's decoder: the packed2 lookup object of " + preset +
+                              " also holds " + other + " (" + with_commas(other_bytes) +
+                              " bytes), since at -Os the compiler keeps the decoder switch out of line instead of "
+                              "specialising it for the header's constant encoding");
+        }
+        auto vote = compile_object(tools, dir, c.name + "_vote", lookup_tu(header, ns, "vote"), nullptr, r.notes);
+        if (near) row.decoder_bytes = loaded_bytes(*near);
+        if (vote) row.vote_code_bytes = loaded_bytes(*vote);
+      }
+
+      say("  " + row.format + ": closed loop, " + std::to_string(o.trials) + " trials");
+      const PolicyView view{&grid, static_cast<float>(a.spec.torque), c.encoding, c.table.data(),
+                            static_cast<uint32_t>(c.table.size())};
+      if (check_view(view) == Status::ok) {
+        const fw::RunResult res = sim.run(view, settings);
+        row.successes = res.summary.successes;
+        row.trials = res.summary.trials;
+        row.success_rate = res.summary.success_rate();
+      } else {
+        r.notes.push_back(preset + "/" + row.format + ": check_view refused the table; no closed loop");
+      }
+      r.rows.push_back(row);
+    }
+
+    // 3. The generated object of the first plant: the header with the table inside.
+    if (sizes && !objects_done) {
+      objects_done = true;
+      for (const gen::TableFormat format : formats) {
+        gen::CompileOptions copt;
+        copt.name = "bench_obj_" + ident(preset + "_" + gen::table_format_name(format));
+        copt.format = format;
+        try {
+          const gen::CompiledPolicy c = gen::compile_policy(a, copt);
+          const std::string header = "policy_" + c.name + ".hpp";
+          write_file(dir + "/" + header, c.header);
+          say("  " + std::string(gen::table_format_name(c.format)) + ": generated object");
+          auto secs = compile_object(tools, dir, c.name, lookup_tu(header, "tern_policy_" + c.name, "nearest"), nullptr,
+                                     r.notes);
+          if (secs) r.objects.push_back({preset, gen::table_format_name(c.format), gen::table_form_name(c.form), *secs});
+        } catch (const std::exception& e) {
+          r.notes.push_back(preset + "/" + gen::table_format_name(format) + ": no generated object (" + e.what() + ")");
+        }
+      }
+    }
+  }
+
+  // 4. The runtime alone, per encoding.
+  if (sizes) {
+    std::vector<Encoding> encodings;
+    for (const gen::TableFormat f : formats) {
+      const Encoding e = gen::encoding_of(f);
+      if (std::find(encodings.begin(), encodings.end(), e) == encodings.end()) encodings.push_back(e);
+    }
+    for (const Encoding e : encodings) {
+      say("runtime code, " + encoding_name(e));
+      RuntimeCode rc;
+      rc.encoding = encoding_name(e);
+      auto secs = compile_object(tools, dir, "runtime_" + rc.encoding, runtime_tu(e), &rc.symbols, r.notes);
+      if (!secs) continue;
+      rc.code_bytes = code_bytes(*secs);
+      r.runtime.push_back(rc);
+    }
+  }
+
+  // 5. ns per lookup: one Google Benchmark process for every table.
+  if (!executable(o.lookup_bench)) {
+    r.notes.push_back("ns/lookup skipped: lookup_bench not built (Google Benchmark: libbenchmark-dev)");
+  } else if (!tables.empty()) {
+    say("lookup latency (Google Benchmark, " + std::to_string(tables.size()) + " tables)");
+    std::vector<std::string> argv = {o.lookup_bench, "--min-time", fixed(o.min_time, 3), "--repetitions",
+                                     std::to_string(o.repetitions)};
+    for (const TableJob& t : tables) argv.push_back(t.path);
+    const Process p = run_process(argv, dir);
+    if (!p.ok()) {
+      r.notes.push_back("lookup_bench failed (exit " + std::to_string(p.exit_code) + "): " + tail(p.err, 300));
+    } else {
+      const std::map<std::string, double> ns = parse_benchmark_json(p.out);
+      for (const TableJob& t : tables) {
+        auto n = ns.find(t.name + "/nearest");
+        auto v = ns.find(t.name + "/vote");
+        if (n != ns.end()) r.rows[t.row].ns_per_lookup = n->second;
+        if (v != ns.end()) r.rows[t.row].ns_per_lookup_vote = v->second;
+      }
+      try {
+        const Json j = parse_json(p.out);
+        if (const Json* ctx = member(j, "context")) {
+          const Json* mhz = member(*ctx, "mhz_per_cpu");
+          const Json* scaling = member(*ctx, "cpu_scaling_enabled");
+          std::string note = "lookup_bench: Google Benchmark";
+          if (mhz && mhz->is_number()) note += ", " + std::to_string(static_cast<int>(mhz->get<double>())) + " MHz";
+          if (scaling && scaling->is_boolean() && scaling->get<bool>()) note += ", CPU scaling on";
+          r.notes.push_back(note + "; " + std::to_string(o.repetitions) + " repetitions of at least " +
+                            fixed(o.min_time, 2) + " s, median of the CPU time per lookup (not wall time, which "
+                            "counts the time a shared machine runs other work)");
+        }
+      } catch (const std::exception&) {
+      }
+    }
+  }
+
+  // 6. Instructions per lookup: callgrind, N and 2N lookups, the difference over N.
+  if (valgrind.empty()) {
+    r.notes.push_back("instr/lookup skipped: valgrind not found");
+  } else if (!executable(o.lookup_count)) {
+    r.notes.push_back("instr/lookup skipped: lookup_count not built");
+  } else {
+    for (const TableJob& t : tables) {
+      say("instructions per lookup, " + t.name);
+      for (const char* mode : {"nearest", "vote"}) {
+        std::optional<uint64_t> counted[2];
+        for (int k = 0; k < 2; ++k) {
+          const uint64_t n = o.count_lookups * static_cast<uint64_t>(k + 1);
+          const Process p = run_process({valgrind, "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                                         std::string("--toggle-collect=tern_bench_count_") + mode, o.lookup_count, t.path,
+                                         "--mode", mode, "--n", std::to_string(n)},
+                                        dir);
+          if (p.ok()) counted[k] = parse_callgrind_collected(p.err);
+          else r.notes.push_back("callgrind on " + t.name + " " + mode + " failed: " + tail(p.err, 300));
+        }
+        if (counted[0] && counted[1] && *counted[1] >= *counted[0]) {
+          const double per = static_cast<double>(*counted[1] - *counted[0]) / static_cast<double>(o.count_lookups);
+          (std::string(mode) == "nearest" ? r.rows[t.row].instructions_per_lookup
+                                          : r.rows[t.row].instructions_per_lookup_vote) = per;
+        }
+      }
+    }
+    r.notes.push_back("instr/lookup: valgrind --tool=callgrind over " + with_commas(o.count_lookups) + " and " +
+                      with_commas(2 * o.count_lookups) + " lookups of the same " + with_commas(kStatesPool) +
+                      " random states, the difference over " + with_commas(o.count_lookups) + " (the loop's own few included)");
+  }
+
+  // 7. Embedded targets, when their numbers exist.
+  if (!o.embedded.empty()) {
+    try {
+      r.embedded = read_embedded(o.embedded, &r.embedded_source);
+      if (r.embedded_source.empty())
+        r.notes.push_back("no embedded numbers: neither " + o.embedded + "/bench.json nor " + o.embedded +
+                          "/results.txt (nor the file " + o.embedded + ") exists");
+      else if (embedded_markdown(r.embedded).empty())
+        r.notes.push_back(r.embedded_source + ": no rows to show");
+    } catch (const std::exception& e) {
+      r.notes.push_back(o.embedded + ": embedded numbers not read (" + e.what() + ")");
+      r.embedded = Json();
+      r.embedded_source.clear();
+    }
+  }
+  if (!work.remove) r.notes.push_back("work files kept in " + dir);
+  return r;
+}
+
+}  // namespace tern::bench
