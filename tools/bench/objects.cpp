@@ -13,15 +13,6 @@ const std::vector<std::string> kSizeFlags = {"-std=c++17", "-Os", "-ffreestandin
 
 }  // namespace
 
-std::string encoding_name(Encoding e) {
-  switch (e) {
-    case Encoding::packed2: return "packed2";
-    case Encoding::base3: return "base3";
-    case Encoding::blocks: return "blocks";
-  }
-  return "encoding " + std::to_string(static_cast<unsigned>(e));
-}
-
 std::optional<std::vector<Section>> compile_object(const Tools& t, const std::string& dir, const std::string& stem,
                                                    const std::string& source, std::vector<Symbol>* symbols,
                                                    std::vector<std::string>& notes) {
@@ -56,7 +47,7 @@ std::string lookup_tu(const std::string& header, const std::string& ns, const ch
 
 std::string runtime_tu(Encoding e) {
   const std::string enc = std::to_string(static_cast<unsigned>(e));
-  return "// tern bench: the runtime alone, grid and table at run time, encoding " + encoding_name(e) +
+  return "// tern bench: the runtime alone, grid and table at run time, encoding " + std::string(encoding_name(e)) +
          "\n#include \"tern/policy.hpp\"\n"
          "extern \"C\" float tern_bench_runtime_nearest(const tern::GridSpec* g, const uint8_t* table, uint32_t bytes,\n"
          "                                              float torque, const float* state) {\n"

@@ -27,6 +27,4 @@ std::string lookup_tu(const std::string& header, const std::string& ns, const ch
 // The runtime alone, grid and table at run time, encoding e: nearest and vote.
 std::string runtime_tu(Encoding e);
 
-std::string encoding_name(Encoding e);
-
 }  // namespace tern::bench

@@ -21,6 +21,7 @@
 #include "tern/fw/sim.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
 #include "tern/gen/spec.hpp"
 
 // Where the build put things; CMake defines them (tools/CMakeLists.txt).
@@ -218,7 +219,7 @@ Report run(const Options& in) {
       gen::CompileOptions copt;
       copt.name = name;
       copt.format = format;
-      copt.table_form = gen::TableForm::incbin;  // the table outside the object: the decoder alone
+      copt.table_storage = gen::TableStorage::incbin;  // the table outside the object: the decoder alone
       gen::CompiledPolicy c;
       try {
         say("  " + fname + ": encode");
@@ -303,7 +304,7 @@ Report run(const Options& in) {
           say("  " + std::string(gen::table_format_name(c.format)) + ": generated object");
           auto secs = compile_object(tools, dir, c.name, lookup_tu(header, "tern_policy_" + c.name, "nearest"), nullptr,
                                      r.notes);
-          if (secs) r.objects.push_back({preset, gen::table_format_name(c.format), gen::table_form_name(c.form), *secs});
+          if (secs) r.objects.push_back({preset, gen::table_format_name(c.format), gen::table_storage_name(c.storage), *secs});
         } catch (const std::exception& e) {
           r.notes.push_back(preset + "/" + gen::table_format_name(format) + ": no generated object (" + e.what() + ")");
         }
@@ -319,7 +320,7 @@ Report run(const Options& in) {
       if (std::find(encodings.begin(), encodings.end(), e) == encodings.end()) encodings.push_back(e);
     }
     for (const Encoding e : encodings) {
-      say("runtime code, " + encoding_name(e));
+      say(std::string("runtime code, ") + encoding_name(e));
       RuntimeCode rc;
       rc.encoding = encoding_name(e);
       auto secs = compile_object(tools, dir, "runtime_" + rc.encoding, runtime_tu(e), &rc.symbols, r.notes);
