@@ -74,7 +74,7 @@ if(TARGET test_generated_header_guards AND TARGET tern_runtime_strict)
 endif()
 # ---- end of the compiled-policy block ----
 
-# ---- firmware_sim: closed-loop tests (owner: firmware_sim) ----
+# ---- firmware_sim: closed-loop tests ----
 # At build time: solve the pendulum preset and `tern compile` it into
 # ${TERN_FWSIM_TEST_DIR}; test_closed_loop_header includes that header and compares
 # it with the in-memory path; tern_fw_sim_test_pendulum is the firmware controller
@@ -113,7 +113,7 @@ add_test(NAME closed_loop_firmware_symbols
           -P ${PROJECT_SOURCE_DIR}/firmware_sim/header_build/check_symbols.cmake)
 # ---- end of the firmware_sim block ----
 
-# ---- solver robustness (lead) ----
+# ---- solver robustness ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
 add_test(NAME fuzz_spec_artifact_lookup_briefly
@@ -142,8 +142,9 @@ if(TARGET test_bench_report AND TARGET tern_bench)
   target_compile_definitions(test_bench_report PRIVATE ${TERN_BENCH_TEST_DEFS})
   set_tests_properties(test_bench_report PROPERTIES TIMEOUT 300)
 endif()
+# ---- end of the tern bench block ----
 
-# ---- compressed table formats (owner: compressed formats) ----
+# ---- compressed table formats ----
 # test_compressed_formats compiles the headers it generates in every format with the
 # compiler (firmware flags, -fsyntax-only): their static_asserts must hold.
 if(TARGET test_compressed_formats)
@@ -151,7 +152,7 @@ if(TARGET test_compressed_formats)
 endif()
 # ---- end of the compressed-formats block ----
 
-# ---- embedded: Cortex-M builds and firmware images under QEMU (owner: embedded) ----
+# ---- embedded: Cortex-M builds and firmware images under QEMU ----
 # tools/embedded.sh cross-compiles embedded/ with cmake/arm-none-eabi.cmake (its own
 # CMake project in ${PROJECT_BINARY_DIR}/embedded/cross), runs the firmware images
 # (pendulum, every table format, Cortex-M4F on mps2-an386 and Cortex-M0+ code on

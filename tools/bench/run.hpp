@@ -18,7 +18,7 @@
 //            plant gives the generated object's sections (size -A). The runtime alone
 //            (grid and table at run time) per encoding, with its symbols (nm -S).
 //   success  the closed loop of tern sim (fw::Simulator) on each encoded table, the
-//            report's protocol (400 trials; --quick: 40).
+//            seed report's protocol (400 trials; --quick: 40).
 #pragma once
 
 #include <cstdint>
