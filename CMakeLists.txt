@@ -33,6 +33,10 @@ endif()
 
 # The runtime: header-only, no dependencies, freestanding-clean.
 add_subdirectory(runtime)
+# TERN_FIRMWARE_CXX_FLAGS, TERN_FIRMWARE_WARNINGS: every firmware compile in the tree.
+include(cmake/TernFirmwareFlags.cmake)
+list(JOIN TERN_FIRMWARE_CXX_FLAGS " " TERN_FIRMWARE_CXX_FLAGS_TEXT)
+list(JOIN TERN_FIRMWARE_WARNINGS " " TERN_FIRMWARE_WARNINGS_TEXT)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(zstd REQUIRED)

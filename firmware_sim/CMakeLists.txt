@@ -23,7 +23,6 @@ target_compile_options(tern_sim PRIVATE -Wall -Wextra)
 
 # The firmware translation unit's flags: what a microcontroller build uses (see
 # cmake/arm-none-eabi.cmake and embedded/CMakeLists.txt), plus strict warnings. Host-compiled here.
-include(${PROJECT_SOURCE_DIR}/cmake/TernFirmwareFlags.cmake)
 set(TERN_FIRMWARE_FLAGS -ffreestanding ${TERN_FIRMWARE_CXX_FLAGS} ${TERN_FIRMWARE_WARNINGS})
 set(TERN_FWSIM_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "firmware_sim source folder")
 

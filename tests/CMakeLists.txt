@@ -72,7 +72,6 @@ endif()
 # test_generated_header_guards reads the object with nm (no heap, no throw, no guards,
 # no libm). Built with `all`, so a violation breaks every build of the tests.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  include(${PROJECT_SOURCE_DIR}/cmake/TernFirmwareFlags.cmake)
   add_library(tern_runtime_strict OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/strict/strict.cpp)
   target_link_libraries(tern_runtime_strict PRIVATE tern::runtime)
   target_include_directories(tern_runtime_strict PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
@@ -87,7 +86,7 @@ if(TARGET test_generated_header_guards AND TARGET tern_runtime_strict)
 endif()
 # ---- end of the compiled-policy block ----
 
-# ---- firmware_sim: closed-loop tests (owner: firmware_sim) ----
+# ---- firmware_sim: closed-loop tests ----
 # At build time: solve the pendulum preset and `tern compile` it into
 # ${TERN_FWSIM_TEST_DIR}; test_closed_loop_header includes that header and compares
 # it with the in-memory path; tern_fw_sim_test_pendulum is the firmware controller
@@ -126,7 +125,7 @@ add_test(NAME closed_loop_firmware_symbols
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 # ---- end of the firmware_sim block ----
 
-# ---- solver robustness (lead) ----
+# ---- solver robustness ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
 add_test(NAME fuzz_spec_artifact_lookup_briefly
@@ -139,12 +138,12 @@ add_test(NAME install_and_cross_build_example_for_cortex_m
           ${CMAKE_CURRENT_BINARY_DIR}/install_and_use_cortex_m cortex-m)
 set_tests_properties(install_and_cross_build_example_for_cortex_m PROPERTIES SKIP_RETURN_CODE 77)
 
-# ---- tern bench: the report's logic (owner: bench) ----
-# test_bench_report formats a fixed report, parses the tools' outputs, and runs a quick
-# bench of the pendulum through tern_bench_report with the real tern binary and lookup
+# ---- tern bench ----
+# test_bench_report formats a fixed bench report, parses the tools' outputs, and runs a
+# quick bench of the pendulum through tern_bench with the real tern binary and lookup
 # executables (no time is asserted).
-if(TARGET test_bench_report AND TARGET tern_bench_report)
-  target_link_libraries(test_bench_report PRIVATE tern_bench_report)
+if(TARGET test_bench_report AND TARGET tern_bench)
+  target_link_libraries(test_bench_report PRIVATE tern_bench)
   add_dependencies(test_bench_report tern lookup_count)
   set(TERN_BENCH_TEST_DEFS TERN_BENCH_TEST_TERN="$<TARGET_FILE:tern>"
                            TERN_BENCH_TEST_LOOKUP_COUNT="$<TARGET_FILE:lookup_count>")
@@ -157,15 +156,16 @@ if(TARGET test_bench_report AND TARGET tern_bench_report)
 endif()
 # ---- end of the tern bench block ----
 
-# ---- compressed table formats (owner: compressed formats) ----
+# ---- compressed table formats ----
 # test_compressed_formats compiles the headers it generates in every format with the
 # compiler (firmware flags, -fsyntax-only): their static_asserts must hold.
 if(TARGET test_compressed_formats)
-  target_compile_definitions(test_compressed_formats PRIVATE TERN_CXX="${CMAKE_CXX_COMPILER}")
+  target_compile_definitions(test_compressed_formats PRIVATE TERN_CXX="${CMAKE_CXX_COMPILER}"
+    TERN_FIRMWARE_FLAGS="${TERN_FIRMWARE_CXX_FLAGS_TEXT} ${TERN_FIRMWARE_WARNINGS_TEXT}")
 endif()
 # ---- end of the compressed-formats block ----
 
-# ---- embedded: Cortex-M builds and firmware images under QEMU (owner: embedded) ----
+# ---- embedded: Cortex-M builds and firmware images under QEMU ----
 # tools/embedded.sh cross-compiles embedded/ with cmake/arm-none-eabi.cmake (its own
 # CMake project in ${PROJECT_BINARY_DIR}/embedded/cross), runs the firmware images
 # (pendulum, every table format, Cortex-M4F on mps2-an386 and Cortex-M0+ code on

@@ -67,7 +67,7 @@ sim::Summary run(const std::vector<int8_t>& policy, const sim::SimSettings& s, c
 
 }  // namespace
 
-TEST_CASE("the report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] for 10 s") {
+TEST_CASE("the seed report's protocol draws theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] for 10 s") {
   const sim::SimSettings s = sim::default_settings(fixture().spec);
   CHECK(s.trials == 400u);
   CHECK(s.duration == 10.0);

@@ -394,8 +394,7 @@ TEST_CASE("generated headers of every format compile under firmware flags, stati
             "extern \"C\" int use_" + o.name + "(const float* x) { return tern::lookup(tern_policy_" + o.name + "::kView, x).sign; }\n";
       const std::string src = dir + "/" + o.name + ".cpp";
       write_file_atomic(src, tu.data(), tu.size());
-      const std::string cmd = std::string(TERN_CXX) + " -std=c++17 -fsyntax-only -ffreestanding -fno-exceptions -fno-rtti " +
-                              "-Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Werror -fconstexpr-ops-limit=1000000000 " +
+      const std::string cmd = std::string(TERN_CXX) + " -std=c++17 -fsyntax-only -ffreestanding " TERN_FIRMWARE_FLAGS " -fconstexpr-ops-limit=1000000000 " +
                               "-I" + quote(std::string(TERN_SOURCE_DIR) + "/runtime/include") + " -I" + quote(dir) + " " +
                               quote(src) + " > " + quote(src + ".log") + " 2>&1";
       INFO(o.name << ": " << cmd);

@@ -10,7 +10,7 @@ using namespace tern;
 
 namespace {
 constexpr float kDeg = kPi / 180.0f;
-// The report's acrobot grid (Table 2).
+// The seed report's acrobot grid (Table 2).
 GridSpec acrobot_grid() {
   GridSpec g{};
   g.dims = 4;

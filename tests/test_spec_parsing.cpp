@@ -99,7 +99,7 @@ const char* const kPendulum =
     "goal = 1000.0\n"                // 41
     "out = -1000.0\n";               // 42
 
-// The acrobot of report Table 2 with only the required keys.
+// The acrobot of the seed report's Table 2 with only the required keys.
 const char* const kAcrobot =
     "name = \"acrobot\"\n"           // 1
     "plant = \"acrobot\"\n"          // 2
@@ -224,7 +224,7 @@ const std::vector<BadCase>& bad_cases() {
 
 }  // namespace
 
-TEST_CASE("presets have the report's grids and validate") {
+TEST_CASE("presets have the seed report's grids and validate") {
   const std::vector<std::string> names = preset_names();
   REQUIRE(names == std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small"});
   const uint64_t expected[] = {1296, 3359232, 30233088, 1889568};  // acrobot-small: 16.0x fewer

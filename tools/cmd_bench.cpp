@@ -1,6 +1,6 @@
 // `tern bench`: solver speed, lookup latency and instruction counts, policy sizes and
-// closed-loop success per table format, in one report (JSON + Markdown). The work is
-// in bench_report.cpp; this file is the command line.
+// closed-loop success per table format, in one bench report (JSON + Markdown). The
+// work is in tools/bench/ (run.hpp); this file is the command line.
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -8,7 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "bench_report.hpp"
+#include "bench/report.hpp"
+#include "bench/run.hpp"
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/spec.hpp"
@@ -26,7 +27,7 @@ struct BenchArgs {
   int repetitions = 0;
 };
 
-// The command line as typed (argv[0] as given), for the report.
+// The command line as typed (argv[0] as given), for the bench report.
 std::string command_line() {
   std::ifstream f("/proc/self/cmdline", std::ios::binary);
   std::string all, arg, out;
@@ -84,14 +85,16 @@ void run(const BenchArgs& args) {
   if (!args.quiet) std::fprintf(stderr, "bench: wrote %s and %s\n", args.json.c_str(), args.markdown.c_str());
 }
 
-const Registrar reg(70, [](CLI::App& app) {
+}  // namespace
+
+void add_bench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* c = app.add_subcommand(
       "bench", "Measure solver speed, lookup latency, instructions, sizes and closed-loop success in one report");
   c->add_flag("--quick", args->quick,
               "Small grids (presets coarsened to <= 60,000 nodes), 40 trials, short benchmarks: a smoke run");
-  c->add_option("--json", args->json, "Write the report as JSON")->capture_default_str();
-  c->add_option("--markdown", args->markdown, "Write the report as Markdown (also printed)")->capture_default_str();
+  c->add_option("--json", args->json, "Write the bench report as JSON")->capture_default_str();
+  c->add_option("--markdown", args->markdown, "Write the bench report as Markdown (also printed)")->capture_default_str();
   c->add_option("--preset", args->presets, "Preset(s) to measure (repeatable; default: every preset)");
   c->add_option("--format", args->formats, "Table format(s) (repeatable; default: every format tern compile offers)");
   c->add_option("--threads", args->threads, "Solver threads (default: all cores)");
@@ -117,7 +120,6 @@ const Registrar reg(70, [](CLI::App& app) {
       "closed-loop success (tern sim's protocol). The full run solves the acrobot: minutes, both cores.\n"
       "Nothing is judged: exit 0 unless a stage could not run at all.");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "tern/sim/sim.hpp"
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/text.hpp"
 #include "tern/policy.hpp"
 
 namespace tern::cli {
@@ -31,21 +32,6 @@ std::string sidecar_path(const std::string& npy) {
   if (npy.size() > ext.size() && npy.compare(npy.size() - ext.size(), ext.size(), ext) == 0)
     return npy.substr(0, npy.size() - ext.size()) + ".json";
   return npy + ".json";
-}
-
-std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
 }
 
 void write(const std::string& path, const std::vector<uint8_t>& bytes) {
@@ -76,12 +62,7 @@ std::vector<uint8_t> npy_int8(const std::vector<int8_t>& data, const std::vector
 
 void run(const ExportArgs& args) {
   const gen::Artifact a = load_artifact(args.artifact);
-  sim::PolicyImage image;
-  try {
-    image = sim::make_policy_image(a.spec, a.policy);
-  } catch (const std::exception& e) {
-    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
-  }
+  const sim::PolicyImage image = load_policy_image(a, args.artifact);
   const PolicyView view = image.view();
   const GridSpec& g = image.grid;
   const LookupMode mode = args.lookup == "vote" ? LookupMode::vote : LookupMode::nearest;
@@ -129,28 +110,26 @@ void run(const ExportArgs& args) {
   const std::string sidecar = args.sidecar.empty() ? sidecar_path(args.npy) : args.sidecar;
   write(args.npy, npy_int8(out, shape));
 
-  std::string j = "{\n  \"artifact\": " + jstr(args.artifact) + ",\n";
-  j += "  \"npy\": " + jstr(args.npy) + ",\n";
-  j += "  \"name\": " + jstr(a.spec.name) + ",\n  \"plant\": " + jstr(a.spec.plant) + ",\n";
-  j += "  \"torque\": " + num(a.spec.torque) + ",\n  \"dt\": " + num(a.spec.dt) + ",\n";
-  j += "  \"lookup\": " + jstr(args.lookup) + ",\n";
+  std::string j = "{\n  \"artifact\": " + gen::json_quote(args.artifact) + ",\n";
+  j += "  \"npy\": " + gen::json_quote(args.npy) + ",\n";
+  j += "  \"name\": " + gen::json_quote(a.spec.name) + ",\n  \"plant\": " + gen::json_quote(a.spec.plant) + ",\n";
+  j += "  \"torque\": " + gen::general_float(a.spec.torque) + ",\n  \"dt\": " + gen::general_float(a.spec.dt) + ",\n";
+  j += "  \"lookup\": " + gen::json_quote(args.lookup) + ",\n";
   j += "  \"dtype\": \"int8\",\n  \"values\": \"-1: -torque, 0: no torque, +1: +torque\",\n";
   if (a.spec.has_goal_param("height")) {
-    char h[64];
-    std::snprintf(h, sizeof h, "%.9g", a.spec.goal_param("height"));
-    j += std::string("  \"height\": ") + h + ",\n";
+    j += "  \"height\": " + gen::general_float(a.spec.goal_param("height")) + ",\n";
   }
   j += "  \"axes\": [";
   for (uint32_t d = 0; d < g.dims; ++d) {
     const gen::AxisSpec& ax = a.spec.axes[d];
     const bool angle = ax.kind != AxisKind::bounded;
     j += d ? ",\n    " : "\n    ";
-    j += "{\"name\": " + jstr(ax.name) + ", \"kind\": \"" +
+    j += "{\"name\": " + gen::json_quote(ax.name) + ", \"kind\": \"" +
          (ax.kind == AxisKind::mirror ? "mirror (unfolded to [0, 360))"
                                       : (angle ? "periodic" : "bounded")) +
          "\", \"unit\": \"" + (angle ? "deg" : "deg/s") + "\", \"count\": " + std::to_string(values[d].size()) +
          ", \"values\": [";
-    for (size_t i = 0; i < values[d].size(); ++i) j += (i ? ", " : "") + num(values[d][i] * kDegPerRad);
+    for (size_t i = 0; i < values[d].size(); ++i) j += (i ? ", " : "") + gen::general_float(values[d][i] * kDegPerRad);
     j += "]}";
   }
   j += "\n  ]\n}\n";
@@ -163,7 +142,9 @@ void run(const ExportArgs& args) {
   (void)clamped;
 }
 
-const Registrar reg(60, [](CLI::App& app) {
+}  // namespace
+
+void add_export(CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
   CLI::App* c = app.add_subcommand("export", "Export an artifact's policy over the full circle for plotting (.npy)");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact")->required();
@@ -175,7 +156,6 @@ const Registrar reg(60, [](CLI::App& app) {
       ->check(CLI::IsMember({"nearest", "vote"}))
       ->capture_default_str();
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

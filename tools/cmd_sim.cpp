@@ -1,7 +1,7 @@
 // `tern sim ARTIFACT`: the software-in-the-loop simulation. The firmware's
 // Controller and FixedRateScheduler (firmware_sim/firmware/include/tern/fw/controller.hpp)
 // run over the same packed bytes a generated header carries, viewed in memory,
-// against the plant integrated by RK4 at 1 ms; Monte Carlo by the report's protocol.
+// against the plant integrated by RK4 at 1 ms; Monte Carlo by the seed report's protocol.
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -42,12 +42,7 @@ void run(const SimArgs& args) {
   if (args.trajectory.has_value() != !args.trajectory_csv.empty())
     throw CommandError{kUsage, "--trajectory TRIAL and --trajectory-csv FILE go together"};
   const gen::Artifact a = load_artifact(args.artifact);
-  sim::PolicyImage image;
-  try {
-    image = sim::make_policy_image(a.spec, a.policy);
-  } catch (const std::exception& e) {
-    throw CommandError{kBadInput, args.artifact + ": " + e.what()};
-  }
+  const sim::PolicyImage image = load_policy_image(a, args.artifact);
   PolicyView view = image.view();
   gen::EncodedTable encoded;  // --format: the bytes `tern compile --format F` would write, viewed in memory
   if (!args.format.empty()) {
@@ -124,11 +119,13 @@ void run(const SimArgs& args) {
   }
 }
 
-const Registrar reg(40, [](CLI::App& app) {
+}  // namespace
+
+void add_sim(CLI::App& app) {
   auto args = std::make_shared<SimArgs>();
   CLI::App* c = app.add_subcommand(
       "sim",
-      "Simulate the firmware controller in closed loop with the plant (the report's Monte Carlo protocol)");
+      "Simulate the firmware controller in closed loop with the plant (the seed report's Monte Carlo protocol)");
   c->add_option("ARTIFACT", args->artifact, "The .tern artifact (from `tern solve`)")->required();
   sim::add_sim_options(c, args->sim);
   c->add_option("--json", args->json, "Write the metrics as JSON (success_rate, successes, trials, times, settings)");
@@ -154,7 +151,6 @@ const Registrar reg(40, [](CLI::App& app) {
       "Trial i's start and noise come from (seed, i) alone: results do not depend on --threads.\n"
       "Exit codes: 0 ok, 1 success rate below --require-success, 2 usage, 3 bad artifact, 4 I/O error.");
   c->callback([args] { run(*args); });
-});
+}
 
-}  // namespace
 }  // namespace tern::cli

@@ -1,14 +1,13 @@
-// The tern command-line tool: each verb lives in its own cmd_<verb>.cpp and
-// registers itself here, so adding a verb touches no other file.
+// The tern command-line tool: each verb lives in its own cmd_<verb>.cpp, whose
+// add_<verb>() adds the subcommand; tools/tern.cpp lists them in `tern --help` order.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
-#include <functional>
 #include <string>
-#include <vector>
 
 #include "tern/gen/artifact.hpp"
+#include "tern/sim/sim.hpp"
 
 namespace tern::cli {
 
@@ -31,13 +30,18 @@ struct CommandError {
 // Reads an artifact for a verb: a bad artifact ends the command with kBadInput, an
 // unreadable file with kIoError, each with the reader's message.
 gen::Artifact load_artifact(const std::string& path);
+// The artifact's own policy as a packed2 table the runtime can read; an artifact whose
+// policy does not fit its grid ends the command with kBadInput.
+sim::PolicyImage load_policy_image(const gen::Artifact& a, const std::string& path);
 
-using Setup = std::function<void(CLI::App& app)>;
-
-struct Registrar {
-  Registrar(int order, Setup setup);
-};
-
-std::vector<std::pair<int, Setup>>& registry();
+// The verbs, one per cmd_<verb>.cpp.
+void add_spec(CLI::App& app);
+void add_solve(CLI::App& app);
+void add_compile(CLI::App& app);
+void add_sim(CLI::App& app);
+void add_inspect(CLI::App& app);
+void add_export(CLI::App& app);
+void add_bench(CLI::App& app);
+void add_embedded(CLI::App& app);
 
 }  // namespace tern::cli

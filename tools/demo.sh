@@ -2,7 +2,7 @@
 # The whole pipeline, start to finish:
 #   set up (packages, build) -> solve the pendulum and acrobot presets -> compile the
 #   policies into C++ headers -> build the firmware controller against those headers
-#   -> simulate it in closed loop by the report's protocol -> figures.
+#   -> simulate it in closed loop by the seed report's protocol -> figures.
 #
 # Usage: tools/demo.sh [--quick] [--reuse] [--out DIR] [--build DIR]
 #   --quick    skip the acrobot (its solve takes a minute or more); also TERN_DEMO_QUICK=1
@@ -72,7 +72,7 @@ done
 
 summary=()
 for p in "${plants[@]}"; do
-  step "simulate $p: the report's protocol (tern sim, table viewed in memory)"
+  step "simulate $p: the seed report's protocol (tern sim, table viewed in memory)"
   "$tern" sim "$out/$p.tern" --json "$out/${p}_sim.json" --csv "$out/${p}_trials.csv"
   step "simulate $p: the firmware built against $out/${p}_policy.hpp"
   "$build/firmware_sim/tern_fw_sim_$p" "$out/$p.tern" --csv "$out/${p}_trials_firmware.csv" \
@@ -87,7 +87,7 @@ for p in "${plants[@]}"; do
   "$tern" sim "$out/$p.tern" --compare --json "$out/${p}_compare.json" --csv "$out/${p}_compare_trials.csv" -q
   rate=$("$py" -c 'import json,sys; print("%.1f%%" % (100 * json.load(open(sys.argv[1]))["success_rate"]))' \
     "$out/${p}_sim.json")
-  summary+=("$p: success $rate (report protocol, 5 Hz, nearest); firmware build: $same")
+  summary+=("$p: success $rate (seed report's protocol, 5 Hz, nearest); firmware build: $same")
 
   step "figures for $p"
   # One successful and one failed trial (when there is one), for the trajectory figures.

@@ -22,7 +22,7 @@
 #                 one bench image per core also under -singlestep -d exec to cross-check
 #                 the instruction counts
 #   4. results    DIR/results.txt, one record per line ("KIND key=value ..."), printed as
-#                 tables at the end; `tern bench` folds them into its report
+#                 tables at the end; `tern bench` folds them into the bench report
 #
 # Exit status: 0 all checks passed; 1 a check failed; 2 bad usage or setup;
 # 77 skipped: the cross tools (gcc-arm-none-eabi, libnewlib-arm-none-eabi,

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Figures of the tern outputs (PNG), after the report's figures.
+"""Figures of the tern outputs (PNG), after the seed report's figures (docs/SEED_REPORT.md).
 
 Run with Debian's Python, which has matplotlib (python3-matplotlib):
 
@@ -9,7 +9,7 @@ Run with Debian's Python, which has matplotlib (python3-matplotlib):
   /usr/bin/python3 tools/plot.py trajectory out/pendulum_traj_3.csv -o out/pendulum_traj_3.png
 
   convergence   max|dV| per sweep, semilog, one line per solve log (`tern solve` writes
-                OUT.tern.log.csv: sweep,max_delta,changed,seconds). Report Fig. 3/4.
+                OUT.tern.log.csv: sweep,max_delta,changed,seconds). Seed report Fig. 3/4.
   policy        the policy from `tern export ARTIFACT --policy-npy FILE.npy` (and its
                 FILE.json sidecar): pendulum theta x theta_dot (Fig. 5); acrobot theta1 x
                 theta2 slices at a few (theta1_dot, theta2_dot) pairs (Fig. 6).
@@ -40,7 +40,7 @@ except ImportError as e:  # pragma: no cover
         "tools/setup.sh installs them)" % e
     )
 
-SUCCESS_COLOUR = "#00b7c7"  # cyan, as in the report
+SUCCESS_COLOUR = "#00b7c7"  # cyan, as in the seed report's Figs. 7, 8 and 13
 FAILURE_COLOUR = "#d62728"  # red
 ACTION_COLOURS = ["#3b6fb6", "#f2f2f2", "#d1495b"]  # -tau, 0, +tau
 
@@ -309,20 +309,20 @@ def cmd_trajectory(a):
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    c = sub.add_parser("convergence", help="max|dV| vs sweep (report Fig. 3/4)")
+    c = sub.add_parser("convergence", help="max|dV| vs sweep (seed report Fig. 3/4)")
     c.add_argument("logs", nargs="+", metavar="LOG.csv")
     c.add_argument("--epsilon", type=float, default=0.001, help="draw the stopping threshold (0: none)")
-    c = sub.add_parser("policy", help="policy map / slices (report Fig. 5/6)")
+    c = sub.add_parser("policy", help="policy map / slices (seed report Fig. 5/6)")
     c.add_argument("export", metavar="EXPORT.npy", help="from `tern export ARTIFACT --policy-npy EXPORT.npy`")
     c.add_argument("--slices", default="5:5,25:55,55:105,105:205,-55:105,205:405",
                    help="acrobot: theta1_dot:theta2_dot pairs in deg/s (nearest nodes are used)")
-    c = sub.add_parser("success-map", help="initial conditions by success (report Fig. 7/8/13)")
+    c = sub.add_parser("success-map", help="initial conditions by success (seed report Fig. 7/8/13)")
     c.add_argument("trials", metavar="TRIALS.csv")
     c.add_argument("--lookup", help="which run of a --compare CSV (default: the first)")
     c.add_argument("--rate", help="which rate of a --compare CSV, as written in rate_hz (default: the first)")
     c.add_argument("--x", help="axis name for x (default theta / theta1)")
     c.add_argument("--y", help="axis name for y (default theta_dot / theta2)")
-    c = sub.add_parser("trajectory", help="one trial's time series (report Fig. 9-17)")
+    c = sub.add_parser("trajectory", help="one trial's time series (seed report Fig. 9-17)")
     c.add_argument("trajectory", metavar="TRAJ.csv")
     c.add_argument("--height", type=float, default=None, help="acrobot: draw the goal height h [m]")
     for s in sub.choices.values():

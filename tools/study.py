@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Studies of the acrobot on the report's protocol: grid step x samples per cell,
+"""Studies of the acrobot on the seed report's protocol: grid step x samples per cell,
 control rate, lookup mode and robustness. One command:
 
     /usr/bin/python3 tools/study.py [--tern build/tools/tern] [--out out/study] [--quick]
@@ -32,7 +32,7 @@ def grid_spec(tern, step, k):
     half = step / 2
     bounds = [(half, 180 - half), (half, 360 - half), (-(720 - half), 720 - half), (-(1620 - half), 1620 - half)]
     if step == 10:
-        bounds = [(5, 175), (5, 355), (-715, 715), (-1615, 1615)]  # the report's Table 2
+        bounds = [(5, 175), (5, 355), (-715, 715), (-1615, 1615)]  # the seed report's Table 2
     blocks = text.split("[[axis]]")
     out = [blocks[0]]
     for block, (lo, hi) in zip(blocks[1:], bounds):

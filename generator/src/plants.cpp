@@ -60,7 +60,7 @@ std::vector<PlantInfo> build_registry() {
   std::vector<PlantInfo> r;
   r.push_back(PlantInfo{
       "pendulum",
-      "inverted pendulum swing-up (report Eq. 1); theta from hanging down, goal upright",
+      "inverted pendulum swing-up (seed report Eq. 1); theta from hanging down, goal upright",
       {{"m", 1.0, "mass [kg]"}, {"l", 1.0, "length [m]"}, {"g", 10.0, "gravity [m/s^2]"}},
       {{"angle_tolerance", 5.0, "goal: |theta - 180 deg| <= this [deg]"},
        {"velocity_tolerance", 5.0, "goal: |theta_dot| <= this [deg/s]"}},
@@ -86,7 +86,7 @@ std::vector<PlantInfo> build_registry() {
       }});
   r.push_back(PlantInfo{
       "acrobot",
-      "acrobot height task (report Eq. 3); torque at the elbow, goal tip height with near-zero velocity",
+      "acrobot height task (seed report Eq. 3); torque at the elbow, goal tip height with near-zero velocity",
       {{"m1", 1.0, "link 1 mass [kg]"}, {"l1", 1.0, "link 1 length [m]"}, {"lc1", 0.5, "link 1 centre of mass [m]"},
        {"m2", 1.0, "link 2 mass [kg]"}, {"l2", 2.0, "link 2 length [m]"}, {"lc2", 1.0, "link 2 centre of mass [m]"},
        {"g", 9.8, "gravity [m/s^2]"}},

@@ -544,8 +544,8 @@ AxisSpec deg_axis(const char* name, AxisKind kind, double min, double max, doubl
 ProblemSpec make_preset(std::string_view name) {
   ProblemSpec s;
   s.name = std::string(name);
-  // The struct's defaults already are the report's: torque 5, dt 0.2, gamma 0.9,
-  // epsilon 0.001, rewards +-1000, max_sweeps 1000.
+  // The struct's defaults already are the seed report's: torque 5, dt 0.2, gamma 0.9,
+  // epsilon 0.001, rewards +-1000; max_sweeps 1000 is tern's own cap (the seed report's code stopped after 100).
   if (name == "pendulum") {
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10),
@@ -556,13 +556,13 @@ ProblemSpec make_preset(std::string_view name) {
     // often (reach and hold at 5 Hz: 136/400 against 1/400). The solve is well under 0.1 s.
     s.samples_per_cell = 16;
     s.admissible_delta = 20.0;  // blocks: 156 bytes of table, still 400/400 (docs/COMPRESSION.md)
-  } else if (name == "pendulum-4d") {  // report Table 1; x2 and x4 are passive
+  } else if (name == "pendulum-4d") {  // seed report Table 1; x2 and x4 are passive
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
               deg_axis("theta_dot", AxisKind::bounded, -355, 355, 10),
               deg_axis("x4", AxisKind::bounded, -355, 355, 10)};
     s.goal_params = {{"angle_tolerance", 5.0}, {"velocity_tolerance", 5.0}};
-  } else if (name == "acrobot") {  // report Table 2
+  } else if (name == "acrobot") {  // seed report Table 2
     s.plant = "acrobot";
     s.axes = {deg_axis("theta1", AxisKind::mirror, 5, 175, 10), deg_axis("theta2", AxisKind::periodic, 5, 355, 10),
               deg_axis("theta1_dot", AxisKind::bounded, -715, 715, 10),

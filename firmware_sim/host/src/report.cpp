@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "tern/gen/text.hpp"
 #include "tern/sim/sim.hpp"
 
 namespace tern::sim {
@@ -22,29 +23,6 @@ std::string fmt(const char* f, double v) {
 std::string num9(double v) { return std::isfinite(v) ? fmt("%.9g", v) : "null"; }
 std::string time_or_empty(double t) { return t >= 0 ? fmt("%.9g", t) : ""; }
 std::string time_or_null(double t) { return t >= 0 ? fmt("%.9g", t) : "null"; }
-
-std::string jstr(const std::string& s) {
-  std::string out = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      out += b;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out + "\"";
-}
-
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
-  return buf;
-}
 
 std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, double plant_step) {
   std::string j = "{";
@@ -70,7 +48,7 @@ std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, do
   j += ", \"initial_state\": [";
   for (size_t d = 0; d < spec.axes.size() && d < static_cast<size_t>(kMaxAxes); ++d) {
     j += d ? ", " : "";
-    j += "{\"axis\": " + jstr(spec.axes[d].name) + ", \"min\": " + num9(s.init_lo[d]) +
+    j += "{\"axis\": " + gen::json_quote(spec.axes[d].name) + ", \"min\": " + num9(s.init_lo[d]) +
          ", \"max\": " + num9(s.init_hi[d]) + "}";
   }
   j += "]}";
@@ -166,9 +144,9 @@ std::string trajectory_csv(const gen::ProblemSpec& spec, const std::vector<Traje
 std::string summary_json(const gen::ProblemSpec& spec, const std::string& source,
                          const std::vector<const RunResult*>& runs) {
   std::string j = "{\n";
-  j += "  \"source\": " + jstr(source) + ",\n";
-  j += "  \"spec\": {\"name\": " + jstr(spec.name) + ", \"plant\": " + jstr(spec.plant) + ", \"hash\": \"" +
-       hex64(gen::spec_hash(spec)) + "\", \"torque\": " + num9(spec.torque) + ", \"dt\": " + num9(spec.dt) +
+  j += "  \"source\": " + gen::json_quote(source) + ",\n";
+  j += "  \"spec\": {\"name\": " + gen::json_quote(spec.name) + ", \"plant\": " + gen::json_quote(spec.plant) + ", \"hash\": \"" +
+       gen::hex64(gen::spec_hash(spec)) + "\", \"torque\": " + num9(spec.torque) + ", \"dt\": " + num9(spec.dt) +
        ", \"nodes\": " + std::to_string(gen::node_count(spec)) + "},\n";
   j += "  \"definitions\": {\"success\": \"Plant::in_goal on the true state at t = 0 or after any plant step\", "
        "\"height_only\": \"tip height >= h at any plant step, velocities ignored\", "

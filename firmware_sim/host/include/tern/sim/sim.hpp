@@ -1,5 +1,5 @@
 // tern firmware_sim, host side: the plant, its sensors and actuator, and the Monte
-// Carlo protocol of the report, around the firmware's fw::Controller and scheduler.
+// Carlo protocol of the seed report (docs/SEED_REPORT.md), around the firmware's fw::Controller and scheduler.
 //
 // One trial: the true state is integrated by RK4 in double through Plant::deriv with
 // a fixed step of at most `plant_step` (chosen to divide the control period), the
@@ -11,7 +11,7 @@
 //
 // Metrics, all on the TRUE state, tested at t = 0 and after every plant step up to
 // `duration`:
-//   success      Plant::in_goal (the goal set of the report's tables), at any step;
+//   success      Plant::in_goal (the goal set of the seed report's Tables 1 and 2), at any step;
 //                t_goal is the first such time.
 //   height_only  (plants with a "height" goal parameter: the acrobot) tip height >= h
 //                at any step, velocities ignored; t_height the first such time.
@@ -65,7 +65,7 @@ struct SimSettings {
 
 inline constexpr uint32_t kMaxDelayTicks = 64;
 
-// The report's protocol for the spec's plant, at the policy's own rate (1 / dt):
+// The seed report's protocol for the spec's plant, at the policy's own rate (1 / dt):
 //   pendulum: 400 trials, theta ~ U[0, 2pi), theta_dot ~ U[-pi, pi] rad/s, 10 s
 //             (pendulum-4d: x2 ~ U[0, 2pi), x4 = 0);
 //   acrobot:  400 trials, theta1, theta2 ~ U[0, 2pi), zero velocities, 20 s;

@@ -29,7 +29,7 @@ struct SimCliOptions {
 };
 
 inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
-  c->add_option("--trials", o.trials, "Trials (default 400, the report's protocol)")->check(CLI::PositiveNumber);
+  c->add_option("--trials", o.trials, "Trials (default 400, the seed report's protocol)")->check(CLI::PositiveNumber);
   c->add_option("--seed", o.seed, "Seed; trial i's start and noise derive from (seed, i)")->capture_default_str();
   c->add_option("--duration", o.duration, "Seconds per trial (default: pendulum 10, acrobot 20)");
   c->add_option("--rate", o.rate, "Control rate [Hz] (default: the policy's hold time, 1/dt = 5 Hz)");

@@ -49,8 +49,8 @@ double wrap_pi_sensor(double a) {
   return r > kPi ? r - kTwoPi : r;
 }
 
-// Pendulum, report Eq. 1: theta measured from hanging down, goal upright (theta = pi).
-// With Dims = 4 the state is (theta, x2, theta_dot, x4) as in the report's Table 1:
+// Pendulum, the seed report's Eq. 1 (docs/SEED_REPORT.md): theta measured from hanging down, goal upright (theta = pi).
+// With Dims = 4 the state is (theta, x2, theta_dot, x4) as in the seed report's Table 1:
 // x2 and x4 are passive coordinates that never change.
 template <int Dims, class Math>
 struct Pendulum {
@@ -77,7 +77,7 @@ struct Pendulum {
   double tip_height(const double* x) const { return -l * Math::cos(x[0]); }
 };
 
-// Acrobot, report Eq. 3 with its typo fixed (the Coriolis term uses theta1_dot^2).
+// Acrobot, the seed report's Eq. 3 with its typo fixed (the Coriolis term uses theta1_dot^2).
 // theta1 from hanging down, theta2 relative to link 1; torque at the elbow.
 template <class Math>
 struct Acrobot {
