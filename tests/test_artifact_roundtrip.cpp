@@ -76,7 +76,7 @@ bool contains(const std::string& s, const std::string& part) {
 }
 
 // An independent implementation of the container layout documented in
-// artifact.cpp: it unpacks a valid file into sections and packs them back with
+// container.cpp: it unpacks a valid file into sections and packs them back with
 // correct checksums, so tests can plant bad *content* behind valid checksums.
 uint64_t fnv(const std::vector<uint8_t>& v, size_t n) {
   uint64_t h = 0xcbf29ce484222325ull;

@@ -3,23 +3,16 @@
 #pragma once
 
 #include <cstdint>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "tern/gen/container.hpp"  // ArtifactError
 #include "tern/gen/solution.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace tern::gen {
 
 inline constexpr uint32_t kArtifactVersion = 1;
-
-// A file that is not a valid artifact: the message says which file, what is wrong
-// (truncated, checksum mismatch in section X, version N not supported, ...) and what to do.
-class ArtifactError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct Artifact {
   std::string generator_version;  // e.g. "0.1.0"

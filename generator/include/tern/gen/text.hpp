@@ -1,6 +1,7 @@
 // Text forms shared by everything that writes files or output for people and programs:
-// hashes in hex, JSON strings, and floats printed exactly. One home for each, so that a
-// spec hash or a float reads the same in a header, an artifact and `tern inspect`.
+// hashes in hex, JSON strings, floats printed exactly, and the strict parsing of what
+// files store as text. One home for each, so that a spec hash or a float reads the
+// same in a header, an artifact and `tern inspect`.
 #pragma once
 
 #include <cmath>
@@ -18,6 +19,40 @@ inline std::string hex64(uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
   return buf;
+}
+
+// The inverse of hex64: exactly 16 lower-case hex digits.
+inline bool parse_hex64(std::string_view s, uint64_t* out) {
+  if (s.size() != 16) return false;
+  uint64_t v = 0;
+  for (char c : s) {
+    int d;
+    if (c >= '0' && c <= '9') d = c - '0';
+    else if (c >= 'a' && c <= 'f') d = c - 'a' + 10;
+    else return false;
+    v = (v << 4) | static_cast<uint64_t>(d);
+  }
+  *out = v;
+  return true;
+}
+
+// Decimal digits only (no sign or spaces), at most 2^32 - 1.
+inline bool parse_u32(std::string_view s, uint32_t* out) {
+  if (s.empty() || s.size() > 10) return false;
+  uint64_t v = 0;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+    v = v * 10 + static_cast<uint64_t>(c - '0');
+  }
+  if (v > 0xffffffffu) return false;
+  *out = static_cast<uint32_t>(v);
+  return true;
+}
+
+inline bool printable_ascii(std::string_view s) {
+  for (char c : s)
+    if (c < 0x20 || c > 0x7e) return false;
+  return true;
 }
 
 // A JSON string literal, quotes included (control characters as \uXXXX or their short escapes).
