@@ -8,8 +8,11 @@
 
 namespace tern::gen {
 
-// Checkpoint files: versioned, checksummed, zstd-compressed; written atomically.
+// Checkpoint files, in the artifact's container (versioned, checksummed, zstd-compressed,
+// the same bytes on any host); written atomically.
 void write_checkpoint(const SolveState& s, const std::string& path);
-SolveState read_checkpoint(const std::string& path);  // throws ArtifactError when unusable
+// Throws ArtifactError ("<path>: not a usable checkpoint (...); delete it and solve from
+// the start") for a damaged or foreign file, std::runtime_error when it cannot be read.
+SolveState read_checkpoint(const std::string& path);
 
 }  // namespace tern::gen
