@@ -56,7 +56,8 @@ std::string explain(const std::string& origin, Flaw flaw, const std::string& det
   return origin + ": " + detail + "; " + kRegenerate;
 }
 
-// The \x1a and \n of the magic catch text-mode mangling.
+// The \x1a and \n of the magic catch text-mode mangling. zstd level 9: an artifact is
+// written once and shipped, so size beats speed.
 constexpr ContainerFormat kFormat = {
     {'T', 'E', 'R', 'N', 0x1a, '\n', 0, 0}, kArtifactVersion, "artifact",
     kSections, sizeof kSections / sizeof kSections[0], 9, explain};

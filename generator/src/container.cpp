@@ -235,9 +235,11 @@ std::vector<uint8_t> read_container_file(const ContainerFormat& format, const st
 // Section payloads
 
 std::vector<uint8_t> f32_bytes(const std::vector<float>& v) {
-  std::vector<uint8_t> raw;
-  raw.reserve(v.size() * 4);
-  for (float x : v) put_u32(raw, float_bits(x));
+  std::vector<uint8_t> raw(v.size() * 4);  // value arrays run to millions: no push_back
+  for (size_t i = 0; i < v.size(); ++i) {
+    const uint32_t u = float_bits(v[i]);
+    for (int b = 0; b < 4; ++b) raw[4 * i + b] = static_cast<uint8_t>(u >> (8 * b));
+  }
   return raw;
 }
 
