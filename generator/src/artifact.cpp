@@ -15,10 +15,7 @@
 #include "tern/gen/text.hpp"
 #include "tern/checksum.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -240,30 +237,6 @@ void write_artifact(const Artifact& a, const std::string& path) {
 
 Artifact read_artifact(const std::string& path) {
   return parse_artifact(read_container_file(kFormat, path), path);
-}
-
-void write_file_atomic(const std::string& path, const void* data, size_t size) {
-  const std::string tmp = path + ".tmp." + std::to_string(static_cast<long>(::getpid()));
-  auto failed = [&](int err, std::FILE* f) {
-    if (f) std::fclose(f);
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path + ": " + std::strerror(err));
-  };
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) failed(errno, nullptr);
-  if (size > 0 && std::fwrite(data, 1, size, f) != size) failed(errno, f);
-  if (std::fflush(f) != 0) failed(errno, f);
-  if (::fsync(::fileno(f)) != 0) failed(errno, f);
-  if (std::fclose(f) != 0) failed(errno, nullptr);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) failed(errno, nullptr);
-  // Make the rename itself durable; best effort, the data is already safe.
-  const size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
 }
 
 void write_npy(const std::string& path, const std::vector<float>& data,

@@ -8,7 +8,6 @@
 //   log     SweepRecord per sweep, as in the artifact; exactly `sweeps` of them
 #include "tern/gen/checkpoint.hpp"
 
-#include "tern/gen/artifact.hpp"  // write_file_atomic
 #include "tern/gen/container.hpp"
 #include "tern/gen/text.hpp"
 

@@ -47,7 +47,5 @@ std::vector<uint8_t> serialize_artifact(const Artifact& a);
 void write_npy(const std::string& path, const std::vector<float>& data,
                const std::vector<uint32_t>& shape);
 
-// Writes bytes to path atomically (path.tmp.<pid>, fsync, rename).
-void write_file_atomic(const std::string& path, const void* data, size_t size);
 
 }  // namespace tern::gen

@@ -134,6 +134,9 @@ class ContainerReader {
 // (Flaw::kTooLarge) when it is larger than any container this tern writes.
 std::vector<uint8_t> read_container_file(const ContainerFormat& format, const std::string& path);
 
+// Writes bytes to path atomically (path.tmp.<pid>, fsync, rename): every file tern writes.
+void write_file_atomic(const std::string& path, const void* data, size_t size);
+
 // Section payloads, shared so that a value, a policy or a log reads the same in every file.
 constexpr size_t kSweepRecordSize = 12;  // u32 sweep, f32 max_delta, u32 changed
 std::vector<uint8_t> f32_bytes(const std::vector<float>& v);
