@@ -10,7 +10,7 @@ add_library(tern::generator ALIAS tern_generator)
 target_include_directories(tern_generator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(tern_generator
   PUBLIC tern::runtime tern::plants
-  PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX Threads::Threads)
+  PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX Threads::Threads ${CMAKE_DL_LIBS})
 if(TARGET zstd::libzstd_shared)
   target_link_libraries(tern_generator PRIVATE zstd::libzstd_shared)
 else()

@@ -86,13 +86,20 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   const gen::ProblemSpec& spec = a.spec;
   const size_t dims = spec.axes.size();
   const gen::PlantInfo* info = gen::find_plant(spec.plant);
-  if (!info || !info->image_model)
-    throw CommandError{kBadInput, "the firmware image has no model of the plant '" + spec.plant + "'"};
-  const gen::ModelLiteral model = info->image_model(spec);
-  std::string plant = "using Plant = tern::emb::" + model.type + ";\n";
-  plant += "inline constexpr Plant kPlantModel{";
-  for (size_t i = 0; i < model.fields.size(); ++i) plant += (i ? ", " : "") + gen::hex_float(model.fields[i]);
-  plant += "};  // " + model.field_names + "\n";
+  const gen::PlantVariant* variant = info ? info->variant(dims) : nullptr;
+  if (!variant) throw CommandError{kBadInput, "the firmware image has no model of the plant '" + spec.plant + "'"};
+  // The image builds the plant from the model's own declaration (plants::configure()),
+  // with the spec's values: the registry's model, no copy of it.
+  std::string plant = "using Plant = " + variant->image_type + "<tern::emb::ImageMath>;\n";
+  const std::vector<double> values = gen::model_values(spec);
+  std::string names;
+  for (const auto& kv : spec.plant_params) names += (names.empty() ? "" : ", ") + kv.first;
+  for (const auto& kv : spec.goal_params) names += (names.empty() ? "" : ", ") + kv.first;
+  plant += "inline constexpr double kPlantValues[] = {";
+  for (size_t i = 0; i < values.size(); ++i) plant += (i ? ", " : "") + gen::hex_float(values[i]);
+  if (values.empty()) plant += "0.0";  // no zero-length arrays
+  plant += "};  // " + (names.empty() ? std::string("none") : names) + " (spec units)\n";
+  plant += "inline constexpr uint32_t kPlantValueCount = " + std::to_string(values.size()) + "u;\n";
   if (s.noise_angle > 0 || s.noise_velocity > 0)
     std::fprintf(stderr,
                  "tern embedded: note: the image draws sensor noise through newlib's log and cos, which may round "
@@ -121,7 +128,8 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
        " --lookup " + sim::lookup_name(s.lookup) + " ...\n";
   h += "// for embedded/src/firmware_main.cpp. Written by `tern embedded config`. DO NOT EDIT.\n";
   h += "// " + settings + "\n";
-  h += "#pragma once\n\n#include <stdint.h>\n\n#include \"tern/emb/plants.hpp\"\n#include \"tern/policy.hpp\"\n\n";
+  h += "#pragma once\n\n#include <stdint.h>\n\n#include \"tern/emb/plants.hpp\"\n#include \"tern/policy.hpp\"\n#include \"" +
+       info->header + "\"\n\n";
   h += "namespace tern_image {\n\n";
   h += "inline constexpr char kSpecName[] = \"" + spec.name + "\";\n";
   h += "inline constexpr uint64_t kSpecHash = " + std::string(hash) + ";\n";
@@ -145,7 +153,18 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   h += "inline constexpr uint32_t kMaxDelayTicks = " + std::to_string(sim::kMaxDelayTicks) + "u;\n";
   h += "inline constexpr double kBudgetS = " + gen::hex_float(s.budget) + ";\n";
   h += "inline constexpr double kHoldAngle = " + gen::hex_float(s.hold_angle) + ";\n";
-  h += std::string("inline constexpr bool kHasHold = ") + (info->reach_and_hold ? "true" : "false") + ";\n";
+  h += std::string("inline constexpr bool kHasHold = ") + (info->hold_axis >= 0 ? "true" : "false") + ";\n";
+  h += "inline constexpr uint32_t kHoldAxis = " + std::to_string(std::max(0, info->hold_axis)) + "u;\n";
+  double clip_lo[4] = {0, 0, 0, 0}, clip_hi[4] = {0, 0, 0, 0};
+  std::string sat = "{";
+  for (size_t d = 0; d < 4; ++d) {
+    const bool on = d < dims && spec.axes[d].kind == AxisKind::bounded && spec.axes[d].saturate;
+    sat += std::string(d ? ", " : "") + (on ? "true" : "false");
+    if (on) clip_lo[d] = spec.axes[d].min_rad(), clip_hi[d] = spec.axes[d].max_rad();
+  }
+  h += "inline constexpr bool kSaturate[4] = " + sat + "};  // axes clipped to their range\n";
+  h += "inline constexpr double kClipLo[4] = " + arr4(clip_lo) + ";\n";
+  h += "inline constexpr double kClipHi[4] = " + arr4(clip_hi) + ";\n";
   h += std::string("inline constexpr bool kHasHeight = ") + (has_height ? "true" : "false") + ";\n";
   h += "inline constexpr double kHeight = " + gen::hex_float(has_height ? spec.goal_param("height") : 0.0) + ";\n";
   h += "\n}  // namespace tern_image\n";

@@ -166,8 +166,21 @@ void hand_over_and_wait() {
   barrier();
 }
 
+// The plant model, configured from the spec's values by its own declaration.
+cfg::Plant make_plant() {
+  cfg::Plant p{};
+  tern::plants::configure(p, cfg::kPlantValues, cfg::kPlantValueCount);
+  return p;
+}
+
+template <class P>
+double tip_height_of(const P& p, const double* x) {
+  if constexpr (tern::plants::has_tip_height<P>) return p.tip_height(x);
+  else return (void)p, (void)x, 0.0;
+}
+
 TrialResult run_trial(uint32_t index) {
-  constexpr cfg::Plant plant = cfg::kPlantModel;
+  static const cfg::Plant plant = make_plant();
   TrialResult r;
   tern::fw::Rng init(cfg::kSeed, index, 0), noise(cfg::kSeed, index, 1);
   for (uint32_t d = 0; d < 4; ++d) g_x[d] = 0.0;
@@ -189,8 +202,9 @@ TrialResult run_trial(uint32_t index) {
   auto note = [&](double t, const double* xs) {
     const bool in = plant.in_goal(xs);
     if (in && !r.success) r.success = true, r.t_goal = t, r.hold = cfg::kHasHold;
-    if (cfg::kHasHeight && !r.height_only && plant.tip_height(xs) >= cfg::kHeight) r.height_only = true, r.t_height = t;
-    if (cfg::kHasHold && r.success && fabs(tern::emb::wrap_pi(xs[0] - tern::emb::kPi)) > cfg::kHoldAngle) r.hold = false;
+    if (cfg::kHasHeight && !r.height_only && tip_height_of(plant, xs) >= cfg::kHeight) r.height_only = true, r.t_height = t;
+    if (cfg::kHasHold && r.success && fabs(tern::emb::wrap_pi(xs[cfg::kHoldAxis] - tern::emb::kPi)) > cfg::kHoldAngle)
+      r.hold = false;
     return in;
   };
   r.start_in_goal = note(0.0, g_x);
@@ -207,7 +221,10 @@ TrialResult run_trial(uint32_t index) {
   for (uint64_t step = 0; step < cfg::kSteps; ++step) {
     if (step % cfg::kPerTick == 0) hand_over_and_wait();  // release: the control task reads x, sets u
     for (uint32_t d = 0; d < 4; ++d) x[d] = g_x[d];
-    tern::emb::rk4(plant, x, static_cast<double>(g_u), cfg::kH);
+    if constexpr (tern::plants::is_discrete<cfg::Plant>) plant.step(x, static_cast<double>(g_u), cfg::kH);
+    else tern::emb::rk4(plant, x, static_cast<double>(g_u), cfg::kH);
+    for (uint32_t d = 0; d < kDims; ++d)
+      if (cfg::kSaturate[d]) x[d] = x[d] < cfg::kClipLo[d] ? cfg::kClipLo[d] : (x[d] > cfg::kClipHi[d] ? cfg::kClipHi[d] : x[d]);
     for (uint32_t d = 0; d < 4; ++d) g_x[d] = x[d];
     note(static_cast<double>(step + 1) * cfg::kH, x);
   }

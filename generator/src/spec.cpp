@@ -185,7 +185,16 @@ std::string unknown_param(const std::string& plant, const std::string& table, co
          (known.empty() ? "it takes none, remove the key" : suggest(key, known, (what + "s").c_str()));
 }
 
-// Every parameter the plant declares, present once, finite; nothing else.
+// "> 0", "in [0, 1]", ...: a parameter's valid range as an error message says it.
+std::string range_text(const plants::Range& r) {
+  const bool lo = std::isfinite(r.lo), hi = std::isfinite(r.hi);
+  if (lo && !hi) return std::string(r.lo_open ? "> " : ">= ") + shortest(r.lo);
+  if (!lo && hi) return std::string(r.hi_open ? "< " : "<= ") + shortest(r.hi);
+  if (!lo && !hi) return "finite";
+  return std::string("in ") + (r.lo_open ? "(" : "[") + shortest(r.lo) + ", " + shortest(r.hi) + (r.hi_open ? ")" : "]");
+}
+
+// Every parameter the plant declares, present once, finite, in its range; nothing else.
 void check_named(const Reporter& r, const NamedValues& values, const std::vector<ParamInfo>& declared,
                  const std::string& table, const std::string& plant) {
   const std::vector<std::string> known = names_of(declared);
@@ -197,6 +206,9 @@ void check_named(const Reporter& r, const NamedValues& values, const std::vector
     for (size_t j = 0; j < i; ++j)
       if (values[j].first == key) r.fail(path, "given twice; keep one");
     require_finite(r, path, values[i].second);
+    for (const ParamInfo& p : declared)
+      if (p.name == key && !p.range.contains(values[i].second))
+        r.fail(path, "must be " + range_text(p.range) + " (got " + shortest(values[i].second) + "); " + p.doc);
   }
   for (const std::string& k : known) {
     bool found = false;
@@ -213,17 +225,13 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   check_named(r, s.goal_params, plant->goal_params, "goal", plant->name);
 
   // The number of axes fixes the plant's state layout.
-  std::vector<std::string> dims;
-  size_t layout = plant->allowed_dims.size();
-  for (size_t k = 0; k < plant->allowed_dims.size(); ++k) {
-    dims.push_back(std::to_string(plant->allowed_dims[k]));
-    if (plant->allowed_dims[k] == s.axes.size()) layout = k;
-  }
-  if (layout == plant->allowed_dims.size() || s.axes.size() > static_cast<size_t>(kMaxAxes))
-    r.fail("axis", "plant '" + plant->name + "' takes " + join(dims, " or ") +
+  const PlantVariant* variant = plant->variant(s.axes.size());
+  if (!variant || s.axes.size() > static_cast<size_t>(kMaxAxes))
+    r.fail("axis", "plant '" + plant->name + "' takes " + plant->dims_text() +
                        " axes, one [[axis]] per state dimension in its state order (got " +
                        std::to_string(s.axes.size()) + ")");
-  const std::vector<bool>& angle = plant->angle_axes[layout];
+  std::vector<bool> angle;
+  for (const AxisInfo& a : variant->axes) angle.push_back(a.type == plants::AxisType::angle);
 
   int mirror = -1;
   for (size_t i = 0; i < s.axes.size(); ++i) {
@@ -240,6 +248,16 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
     if (!angle[i] && a.kind != AxisKind::bounded)
       r.fail(p + ".kind", "axis " + std::to_string(i) + " of plant '" + plant->name +
                               "' is not an angle, so its kind must be bounded (got \"" + axis_kind_name(a.kind) + "\")");
+    if (a.saturate && a.kind != AxisKind::bounded)
+      r.fail(p + ".bounds", "only a bounded axis can saturate; an angle wraps (got bounds = \"saturate\" on a " +
+                                std::string(axis_kind_name(a.kind)) + " axis)");
+    if (a.degrees && !variant->axes[i].angular())
+      r.fail(p + ".unit", "axis " + std::to_string(i) + " of plant '" + plant->name + "' is in " +
+                              variant->axes[i].unit + ", not an angle: write unit = " + quote(variant->axes[i].unit) +
+                              " or leave unit out");
+    if (a.kind == AxisKind::mirror && !variant->symmetric)
+      r.fail(p + ".kind", "plant '" + plant->name + "' declares no symmetry (x -> -x, u -> -u), so no axis can be "
+                          "mirror (the runtime would reflect the state onto half the grid); make it periodic");
     if (a.kind == AxisKind::mirror) {
       if (mirror >= 0)
         r.fail(p + ".kind", "at most one axis can be mirror, and " + axis_path(mirror) +
@@ -445,8 +463,10 @@ class Parser {
     return out;
   }
 
-  AxisSpec axis(const toml::table& t, const std::string& path) {
-    check_keys(t, path, {"name", "kind", "unit", "min", "max", "step"}, "axis keys");
+  // decl: the plant's declaration of this axis (null when the axis count fits no
+  // layout of the plant; check_spec reports that).
+  AxisSpec axis(const toml::table& t, const std::string& path, const AxisInfo* decl) {
+    check_keys(t, path, {"name", "kind", "unit", "bounds", "min", "max", "step"}, "axis keys");
     AxisSpec a;
     a.name = string(t, "name", path + ".name", true, "give each axis a name, e.g. name = \"theta1\"");
     const std::string kind = string(t, "kind", path + ".kind", true, "kind = \"mirror\", \"periodic\" or \"bounded\"");
@@ -455,12 +475,27 @@ class Parser {
     else if (kind == "bounded") a.kind = AxisKind::bounded;
     else r_.fail(path + ".kind", "unknown kind (got " + quote(kind) + "); " +
                                      suggest(kind, {"mirror", "periodic", "bounded"}, "kinds"));
-    if (t.get("unit")) {  // optional: degrees by default
+    if (decl && !decl->angular()) {  // a linear axis: in the plant's own unit
+      a.degrees = false;
+      if (t.get("unit")) {
+        const std::string unit = string(t, "unit", path + ".unit", false, "");
+        if (unit != decl->unit)
+          r_.fail(path + ".unit", "axis '" + decl->name + "' of this plant is in " + quote(decl->unit) + " (got " +
+                                      quote(unit) + "); write unit = " + quote(decl->unit) + " or leave unit out");
+      }
+    } else if (t.get("unit")) {  // optional: degrees by default
       const std::string unit = string(t, "unit", path + ".unit", false, "");
       if (unit == "deg") a.degrees = true;
       else if (unit == "rad") a.degrees = false;
       else r_.fail(path + ".unit", "unknown unit (got " + quote(unit) +
                                        "); use \"deg\" (degrees, deg/s for velocities) or \"rad\" (rad, rad/s)");
+    }
+    if (t.get("bounds")) {  // optional: exit by default
+      const std::string b = string(t, "bounds", path + ".bounds", false, "");
+      if (b == "saturate") a.saturate = true;
+      else if (b != "exit")
+        r_.fail(path + ".bounds", "unknown bounds (got " + quote(b) + "); " + suggest(b, {"exit", "saturate"}, "bounds") +
+                                      " (exit: leaving the range ends the hold; saturate: the state is clipped to it)");
     }
     for (const char* k : {"min", "max", "step"})
       if (!t.get(k)) r_.fail(path + "." + k, "missing; every axis needs min, max and step");
@@ -487,12 +522,13 @@ class Parser {
     if (!axes) r_.fail("axis", "missing; add one [[axis]] table per state dimension");
     const toml::array* arr = axes->as_array();
     if (!arr) r_.fail("axis", "expected an array of tables (got " + describe(*axes) + "); write each axis as [[axis]]");
+    const PlantVariant* variant = plant->variant(arr->size());
     for (size_t i = 0; i < arr->size(); ++i) {
       const toml::node& n = *arr->get(i);
       const std::string p = axis_path(i);
       pos_[p] = n.source().begin;
       if (!n.is_table()) r_.fail(p, "expected a table (got " + describe(n) + "); write each axis as [[axis]]");
-      s.axes.push_back(axis(*n.as_table(), p));
+      s.axes.push_back(axis(*n.as_table(), p, variant ? &variant->axes[i] : nullptr));
     }
 
     if (const toml::table* t = table(root, "actions", "actions")) {
@@ -628,9 +664,6 @@ uint32_t AxisSpec::count() const {
   return static_cast<uint32_t>(std::llround(span) + 1);
 }
 
-double AxisSpec::min_rad() const { return degrees ? min * kRadPerDeg : min; }
-double AxisSpec::max_rad() const { return degrees ? max * kRadPerDeg : max; }
-double AxisSpec::step_rad() const { return degrees ? step * kRadPerDeg : step; }
 
 double ProblemSpec::param(std::string_view key) const {
   for (const auto& [k, v] : plant_params)
@@ -701,6 +734,35 @@ ProblemSpec load_spec_file(const std::string& path) {
   return parse_spec(text, path);
 }
 
+ProblemSpec default_spec(const std::string& plant_name, size_t dims) {
+  const PlantInfo* plant = find_plant(plant_name);
+  if (!plant) throw SpecError("unknown plant '" + plant_name + "'; " + suggest(plant_name, plant_names(), "plants"));
+  const PlantVariant* v = plant->variant(dims);
+  if (!v) throw SpecError("plant '" + plant_name + "' takes " + plant->dims_text() + " axes (got " + std::to_string(dims) + ")");
+  ProblemSpec s;
+  s.name = plant_name;
+  s.plant = plant_name;
+  for (const AxisInfo& d : v->axes) {
+    AxisSpec a;
+    a.name = d.name;
+    a.degrees = d.angular();
+    a.min = d.min, a.max = d.max, a.step = d.step;
+    if (d.type == plants::AxisType::bounded) {
+      a.kind = AxisKind::bounded;
+    } else {
+      // A full turn is periodic; half a turn (the plant symmetric) is the mirror fold.
+      const double turn = a.degrees ? 360.0 : 2 * M_PI;
+      a.kind = approx_eq(d.max - d.min + d.step, turn, turn) ? AxisKind::periodic : AxisKind::mirror;
+    }
+    s.axes.push_back(a);
+  }
+  s.torque = plant->action_default;
+  s.dt = plant->hold_default;
+  fill_defaults(s);
+  validate(s);
+  return s;
+}
+
 std::vector<std::string> preset_names() { return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small"}; }
 
 ProblemSpec preset(std::string_view name) {
@@ -726,14 +788,25 @@ std::string to_toml(const ProblemSpec& s) {
     line(out, "[[axis]]", "one per state dimension, in the plant's state order, 1 to 4 of them");
     line(out, "name = " + quote(a.name));
     line(out, std::string("kind = \"") + axis_kind_name(a.kind) + "\"", "mirror | periodic | bounded");
-    line(out, std::string("unit = \"") + (a.degrees ? "deg" : "rad") + "\"", "deg (deg or deg/s) | rad ; default deg");
+    const PlantVariant* variant = plant ? plant->variant(s.axes.size()) : nullptr;
+    const AxisInfo* decl = variant ? &variant->axes[static_cast<size_t>(&a - s.axes.data())] : nullptr;
+    if (decl && !decl->angular())
+      line(out, "unit = " + quote(decl->unit), "the plant's unit for this axis");
+    else
+      line(out, std::string("unit = \"") + (a.degrees ? "deg" : "rad") + "\"", "deg (deg or deg/s) | rad ; default deg");
+    if (a.saturate) line(out, "bounds = \"saturate\"", "exit | saturate ; default exit");
     line(out, "min = " + toml_float(a.min));
     line(out, "max = " + toml_float(a.max));
     line(out, "step = " + toml_float(a.step));
   }
   out += '\n';
   line(out, "[actions]");
-  line(out, "torque = " + toml_float(s.torque), "actions are -torque, 0, +torque [N m]");
+  const std::string action_comment =
+      plant ? "actions are -torque, 0, +torque: the " + plant->action_name + " [" + plant->action_unit + "]"
+            : std::string("actions are -torque, 0, +torque");
+  line(out, "torque = " + toml_float(s.torque),
+       plant && plant->action_name == "torque" && plant->action_unit == "N m" ? "actions are -torque, 0, +torque [N m]"
+                                                                             : action_comment.c_str());
   out += '\n';
   line(out, "[dynamics]");
   line(out, "dt = " + toml_float(s.dt), "hold time [s]");

@@ -77,14 +77,19 @@ SimSettings default_settings(const gen::ProblemSpec& spec) {
       s.init_lo[d] = a.min_rad(), s.init_hi[d] = a.max_rad();
     }
   }
-  if (const gen::PlantInfo* p = gen::find_plant(spec.plant)) {
-    s.duration = p->trial_seconds;
-    if (p->start_box) {
-      double lo[kMaxAxes] = {0, 0, 0, 0}, hi[kMaxAxes] = {0, 0, 0, 0};
-      p->start_box(spec, lo, hi);
-      for (size_t d = 0; d < n; ++d)
-        if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = lo[d], s.init_hi[d] = hi[d];
+  const gen::PlantInfo* p = gen::find_plant(spec.plant);
+  const gen::PlantVariant* v = p ? p->variant(spec.axes.size()) : nullptr;
+  if (p) s.duration = p->trial_seconds;
+  if (v) {
+    // The plant's start box: axes it names start there; the others at 0 (bounded) or
+    // anywhere on the circle (angles). A plant that names none starts anywhere.
+    const bool any = std::find(v->has_start.begin(), v->has_start.end(), true) != v->has_start.end();
+    for (size_t d = 0; d < n && any; ++d) {
+      if (v->has_start[d]) s.init_lo[d] = v->start_lo[d], s.init_hi[d] = v->start_hi[d];
+      else if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
     }
+    // A discrete plant is stepped as the solver stepped it: at most one hold per step.
+    if (v->discrete) s.plant_step = spec.dt;
   }
   return s;
 }
@@ -95,8 +100,14 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
   if (s.trials == 0) bad("--trials must be at least 1");
   if (!(s.duration > 0) || !std::isfinite(s.duration) || s.duration > 1e5) bad("--duration must be in (0, 1e5] s");
   if (!(s.rate_hz > 0) || !std::isfinite(s.rate_hz) || s.rate_hz > 1e6) bad("--rate must be in (0, 1e6] Hz");
-  if (!(s.plant_step > 0) || s.plant_step > 1e-3 + 1e-15)
+  const gen::PlantInfo* p = gen::find_plant(spec.plant);
+  const gen::PlantVariant* v = p ? p->variant(spec.axes.size()) : nullptr;
+  if (v && v->discrete) {
+    if (!(s.plant_step > 0) || s.plant_step > spec.dt * (1 + 1e-12))
+      bad("the plant step must be in (0, dt]: a discrete plant steps at most one hold at a time");
+  } else if (!(s.plant_step > 0) || s.plant_step > 1e-3 + 1e-15) {
     bad("the plant step must be in (0, 1 ms]: the plant is integrated at 1 ms or finer");
+  }
   if (s.duration / std::min(s.plant_step, 1.0 / s.rate_hz) > 1e9) bad("--duration is too long for the plant step");
   if (!(s.noise_angle >= 0) || !(s.noise_velocity >= 0) || !std::isfinite(s.noise_angle) ||
       !std::isfinite(s.noise_velocity))
@@ -123,7 +134,16 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
   has_height_ = spec.has_goal_param("height");
   if (has_height_) height_ = spec.goal_param("height");
   const gen::PlantInfo* info = gen::find_plant(spec.plant);
-  has_hold_ = info && info->reach_and_hold;
+  has_hold_ = info && info->hold_axis >= 0;
+  hold_axis_ = has_hold_ ? static_cast<uint32_t>(info->hold_axis) : 0;
+  for (size_t d = 0; d < spec.axes.size() && d < static_cast<size_t>(kMaxAxes); ++d) {
+    const gen::AxisSpec& a = spec.axes[d];
+    saturate_[d] = a.kind == AxisKind::bounded && a.saturate;
+    clip_lo_[d] = a.min_rad(), clip_hi_[d] = a.max_rad();
+  }
+  // --param-error scales the masses and lengths: the parameters in kg and m.
+  if (info)
+    for (const gen::ParamInfo& p : info->params) scaled_.push_back(p.unit == "kg" || p.unit == "m");
 }
 
 Simulator::~Simulator() = default;
@@ -147,8 +167,9 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   std::unique_ptr<gen::Plant> perturbed;
   if (s.param_error > 0) {
     gen::ProblemSpec truth = spec_;
-    for (auto& [name, value] : truth.plant_params)
-      if (name != "g") value *= 1.0 + s.param_error * (2.0 * model.uniform() - 1.0);
+    for (size_t i = 0; i < truth.plant_params.size(); ++i)
+      if (i < scaled_.size() && scaled_[i])
+        truth.plant_params[i].second *= 1.0 + s.param_error * (2.0 * model.uniform() - 1.0);
     perturbed = gen::make_plant(truth);
   }
   const gen::Plant& plant = perturbed ? *perturbed : *plant_;
@@ -192,7 +213,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     const bool in = plant.in_goal(xs);
     if (in && !r.success) r.success = true, r.t_goal = t, r.hold = has_hold_;
     if (has_height_ && !r.height_only && plant.tip_height(xs) >= height_) r.height_only = true, r.t_height = t;
-    if (has_hold_ && r.success && std::fabs(wrap_pi(xs[0] - kPiD)) > s.hold_angle) r.hold = false;
+    if (has_hold_ && r.success && std::fabs(wrap_pi(xs[hold_axis_] - kPiD)) > s.hold_angle) r.hold = false;
     return in;
   };
   r.start_in_goal = note(0.0, x);  // hold: set when the goal is reached, cleared on leaving the band
@@ -232,7 +253,11 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     while (next_pulse < schedule.size() && schedule[next_pulse].t1 <= t_now) ++next_pulse;
     for (size_t p = next_pulse; p < schedule.size() && schedule[p].t0 <= t_now; ++p)
       if (t_now < schedule[p].t1) (schedule[p].shoulder ? e1 : e2) += schedule[p].torque;
-    rk4(plant, dims, x, static_cast<double>(u) + e2, h, e1);
+    if (!plant.has_joint1_input()) e2 += e1, e1 = 0.0;  // the pulse acts on the input
+    if (plant.discrete()) plant.step(x, static_cast<double>(u) + e2, h);
+    else rk4(plant, dims, x, static_cast<double>(u) + e2, h, e1);
+    for (uint32_t d = 0; d < dims; ++d)
+      if (saturate_[d]) x[d] = std::min(clip_hi_[d], std::max(clip_lo_[d], x[d]));
     note(static_cast<double>(step + 1) * h, x);
   }
   if (traj) {

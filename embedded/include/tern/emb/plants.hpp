@@ -1,9 +1,9 @@
 // tern embedded: the firmware image's plant model, in double, as the host simulator
 // integrates it.
 //
-// The equations of motion, the RK4 step and the sensor wraps are the generator's and
-// the simulator's own (tern/plants/dynamics.hpp), instantiated here with newlib's
-// libm. Bit-identical results are not promised: the host's libm (glibc) and newlib
+// The equations of motion are the plant's own header (the registry's, named by the
+// image configuration), instantiated with ImageMath: newlib's libm. The RK4 step and
+// the sensor wraps are the simulator's (tern/plants/dynamics.hpp). Bit-identical results are not promised: the host's libm (glibc) and newlib
 // may round sin/cos differently in the last bit, and the host build may contract
 // a*b+c into fused multiply-adds (-march=native); see docs/embedded.md.
 //
@@ -50,10 +50,6 @@ struct ImageMath {
 #endif
   }
 };
-
-template <int Dims>
-using Pendulum = plants::Pendulum<Dims, ImageMath>;
-using Acrobot = plants::Acrobot<ImageMath>;
 
 // One RK4 step of h with the torque held, as firmware_sim/host/src/sim.cpp's rk4().
 template <class P>

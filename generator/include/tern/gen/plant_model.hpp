@@ -1,26 +1,50 @@
-// The vectorised hold integrator shared by every plant (see plant.hpp).
+// From a model (tern/plants/declare.hpp) to a tern plant: the vectorised hold
+// integrator shared by every plant, and describe<P>(), which reads a model's
+// declaration into the registry's PlantInfo. Header-only, so that a plant library
+// compiles the same lanes for its own models as tern does for the built-ins.
 //
-// A model type M provides:
-//   static constexpr int kDims;                  // state dimension
-//   template <class T> void deriv(const T* x, T u, T* dx, T e1 = 0) const;  // e1: torque on joint 1
-//   template <class T> bool in_goal(const T* x) const;
-//   double energy(const double* x) const, tip_height(const double* x) const;
-// PlantModel<M> turns that into a Plant: RK4 sub-steps over a batch of states,
-// the sub-step count chosen from the fastest joint speed, the goal and the
-// velocity range tested after every sub-step.
+// PlantModel<M> holds a configured model M (already instantiated with GenMath):
+// continuous models get RK4 sub-steps over a batch of states, the sub-step count
+// chosen from the fastest bounded coordinate; discrete models get their own step().
+// After every sub-step (or the step) the goal and the exit axes are tested, the
+// saturating axes clipped, and a non-finite state ends the lane as bad.
 #pragma once
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "tern/gen/fastmath.hpp"
 #include "tern/gen/plant.hpp"
 
 namespace tern::gen {
+
+// The generator's elementary functions for plant models: the fast float sincos for
+// the solver's float lanes (tern/gen/fastmath.hpp), libm for double.
+struct GenMath {
+  template <class T>
+  static T sin(T x) { return sin_t(x); }
+  template <class T>
+  static T cos(T x) { return cos_t(x); }
+  template <class T>
+  static void sincos(T x, T& s, T& c) { sincos_t(x, s, c); }
+  template <class T>
+  static T fabs(T x) { return std::fabs(x); }
+  template <class T>
+  static T floor(T x) { return std::floor(x); }
+  template <class T>
+  static T fnma(T a, T b, T c) { return c - a * b; }
+};
 
 template <class M>
 class PlantModel final : public Plant {
  public:
   static constexpr int D = M::kDims;
+  static constexpr bool kDiscrete = plants::is_discrete<M>;
 
   PlantModel(const M& model, const ProblemSpec& spec) : m_(model) {
     dt_ = static_cast<float>(spec.dt);
@@ -30,39 +54,66 @@ class PlantModel final : public Plant {
     for (int d = 0; d < D; ++d) {
       const AxisSpec& a = spec.axes[static_cast<size_t>(d)];
       bounded_[d] = a.kind == AxisKind::bounded;
+      saturate_[d] = bounded_[d] && a.saturate;
+      exit_[d] = bounded_[d] && !a.saturate;
       // Velocities on the grid's last node are still inside: compare against the
       // node range widened by a hair so that float rounding cannot push a node out.
       const double slack = 1e-6 * a.step_rad();
       lo_[d] = static_cast<float>(a.min_rad() - slack);
       hi_[d] = static_cast<float>(a.max_rad() + slack);
+      clip_lo_[d] = static_cast<float>(a.min_rad());
+      clip_hi_[d] = static_cast<float>(a.max_rad());
     }
   }
 
   uint32_t dims() const override { return D; }
 
   uint32_t hold(Batch& b, int n, float u, HoldEnd* end) const override {
-    float speed0 = 0.0f;
-    for (int d = 0; d < D; ++d)
-      if (bounded_[d])
-        for (int l = 0; l < n; ++l) speed0 = std::max(speed0, std::fabs(b.x[d][l]));
-    Batch start = b;
-    uint32_t ns = substeps_for(speed0);
-    for (;;) {
-      const float seen = integrate(b, n, u, end, ns);
-      // The speed grew during the hold beyond what the sub-step was sized for:
-      // integrate again with the sub-step the observed speed needs.
-      const uint32_t need = substeps_for(seen);
-      if (need <= ns + ns / 2 || ns >= ns_max_) return ns;
-      ns = std::min(ns_max_, need);
-      b = start;
+    if constexpr (kDiscrete) {
+      step_lanes(b, n, u, end);
+      return 1;
+    } else {
+      float speed0 = 0.0f;
+      for (int d = 0; d < D; ++d)
+        if (bounded_[d])
+          for (int l = 0; l < n; ++l) speed0 = std::max(speed0, std::fabs(b.x[d][l]));
+      Batch start = b;
+      uint32_t ns = substeps_for(speed0);
+      for (;;) {
+        const float seen = integrate(b, n, u, end, ns);
+        // The speed grew during the hold beyond what the sub-step was sized for:
+        // integrate again with the sub-step the observed speed needs.
+        const uint32_t need = substeps_for(seen);
+        if (need <= ns + ns / 2 || ns >= ns_max_) return ns;
+        ns = std::min(ns_max_, need);
+        b = start;
+      }
     }
   }
 
-  void deriv(const double* x, double u, double* dx) const override { m_.deriv(x, u, dx); }
-  void deriv_disturbed(const double* x, double u, double e1, double* dx) const override { m_.deriv(x, u, dx, e1); }
+  bool discrete() const override { return kDiscrete; }
+  void deriv(const double* x, double u, double* dx) const override {
+    if constexpr (!kDiscrete) m_.deriv(x, u, dx);
+    else (void)x, (void)u, (void)dx;
+  }
+  void deriv_disturbed(const double* x, double u, double e1, double* dx) const override {
+    if constexpr (plants::has_joint1_input<M>) m_.deriv(x, u, dx, e1);
+    else (void)e1, deriv(x, u, dx);
+  }
+  bool has_joint1_input() const override { return plants::has_joint1_input<M>; }
+  void step(double* x, double u, double h) const override {
+    if constexpr (kDiscrete) m_.step(x, u, h);
+    else (void)x, (void)u, (void)h;
+  }
   bool in_goal(const double* x) const override { return m_.in_goal(x); }
-  double energy(const double* x) const override { return m_.energy(x); }
-  double tip_height(const double* x) const override { return m_.tip_height(x); }
+  double energy(const double* x) const override {
+    if constexpr (plants::has_energy<M>) return m_.energy(x);
+    else return (void)x, std::nan("");
+  }
+  double tip_height(const double* x) const override {
+    if constexpr (plants::has_tip_height<M>) return m_.tip_height(x);
+    else return (void)x, std::nan("");
+  }
 
   const M& model() const { return m_; }
 
@@ -73,13 +124,42 @@ class PlantModel final : public Plant {
     return static_cast<uint32_t>(clamped);
   }
 
+  // After a sub-step: clip the saturating axes, then the lane's end (0 running, 1 goal,
+  // 2 out, 3 bad). Branch-free so that the lane loop vectorises.
+  int32_t settle(float (&y)[D], float& speed) const {
+    bool out = false, bad = false;
+    speed = 0.0f;
+    for (int d = 0; d < D; ++d) {
+      bad = bad | !(std::fabs(y[d]) <= FLT_MAX);
+      const float clipped = std::min(clip_hi_[d], std::max(clip_lo_[d], y[d]));
+      y[d] = saturate_[d] ? clipped : y[d];
+      if (bounded_[d]) {
+        out = out | (exit_[d] & !(y[d] >= lo_[d] && y[d] <= hi_[d]));
+        speed = std::max(speed, std::fabs(y[d]));
+      }
+    }
+    const bool goal = m_.in_goal(y);
+    return bad ? 3 : (goal ? 1 : (out ? 2 : 0));
+  }
+
+  void step_lanes(Batch& b, int n, float u, HoldEnd* end) const {
+    for (int l = 0; l < n; ++l) {
+      float y[D];
+      for (int d = 0; d < D; ++d) y[d] = b.x[d][l];
+      if constexpr (kDiscrete) m_.step(y, u, dt_);
+      float speed;
+      end[l] = static_cast<HoldEnd>(settle(y, speed));
+      for (int d = 0; d < D; ++d) b.x[d][l] = y[d];
+    }
+  }
+
   // RK4 over ns sub-steps for all lanes; finished lanes are frozen. Returns the
   // fastest speed seen on a lane that was still running. Every per-lane test is
   // written branch-free so that the whole sub-step vectorises.
   float integrate(Batch& b, int n, float u, HoldEnd* end, uint32_t ns) const {
     const float h = dt_ / static_cast<float>(ns);
     alignas(64) float x[D][kLanes], k[D][kLanes], acc[D][kLanes], tmp[D][kLanes];
-    alignas(64) int32_t state[kLanes];  // 0 running, 1 goal, 2 out (HoldEnd values)
+    alignas(64) int32_t state[kLanes];  // HoldEnd values
     for (int l = 0; l < kLanes; ++l) {
       state[l] = l < n ? 0 : 2;
       for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
@@ -99,20 +179,13 @@ class PlantModel final : public Plant {
       for (int l = 0; l < kLanes; ++l) {
         const bool live = state[l] == 0;
         float y[D];
-        bool out = false;
-        float speed = 0.0f;
-        for (int d = 0; d < D; ++d) {
-          y[d] = x[d][l] + acc[d][l];
-          if (bounded_[d]) {
-            out = out | !(y[d] >= lo_[d] && y[d] <= hi_[d]);
-            speed = std::max(speed, std::fabs(y[d]));
-          }
-        }
-        const bool goal = m_.in_goal(y);
+        for (int d = 0; d < D; ++d) y[d] = x[d][l] + acc[d][l];
+        float speed;
+        const int32_t now = settle(y, speed);
         for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
         seen = std::max(seen, live ? speed : 0.0f);
-        state[l] = live ? (goal ? 1 : (out ? 2 : 0)) : state[l];
-        running += (live && !goal && !out) ? 1 : 0;
+        state[l] = live ? now : state[l];
+        running += (live && now == 0) ? 1 : 0;
       }
       if (running == 0) break;
     }
@@ -129,7 +202,7 @@ class PlantModel final : public Plant {
     for (int l = 0; l < lanes_; ++l) {
       float y[D], dy[D];
       for (int d = 0; d < D; ++d) y[d] = x[d][l] + a * kin[d][l];
-      m_.deriv(y, u, dy);
+      if constexpr (!kDiscrete) m_.deriv(y, u, dy);
       for (int d = 0; d < D; ++d) out[d][l] = dy[d];
     }
   }
@@ -148,8 +221,105 @@ class PlantModel final : public Plant {
   int lanes_ = kLanes;
   float dt_ = 0.2f, alpha_ = 0.05f;
   uint32_t ns_min_ = 4, ns_max_ = 64;
-  bool bounded_[D] = {};
-  float lo_[D] = {}, hi_[D] = {};
+  bool bounded_[D] = {}, saturate_[D] = {}, exit_[D] = {};
+  float lo_[D] = {}, hi_[D] = {}, clip_lo_[D] = {}, clip_hi_[D] = {};
 };
+
+namespace detail {
+
+// Reads a model's declare() into a PlantInfo with one variant.
+template <class P>
+struct Declaration {
+  PlantInfo info;
+  PlantVariant variant;
+  std::vector<std::string> problems;
+
+  void plant(const char* name, const char* doc) {
+    info.name = name ? name : "";
+    info.doc = doc ? doc : "";
+  }
+  void add(std::vector<ParamInfo>& to, const char* what, const char* name, double P::*member, double value,
+           const char* unit, plants::Range range, const char* doc) {
+    const std::string n = name ? name : "";
+    if (n.empty() || !member) problems.push_back(std::string(what) + " with no name or member");
+    if (!range.contains(value))
+      problems.push_back(std::string(what) + " '" + n + "': its default " + std::to_string(value) +
+                         " is outside its own valid range");
+    to.push_back(ParamInfo{n, value, doc ? doc : "", unit ? unit : "", range});
+  }
+  void param(const char* name, double P::*member, double value, const char* unit, plants::Range range,
+             const char* doc) {
+    add(info.params, "parameter", name, member, value, unit, range, doc);
+  }
+  void goal(const char* name, double P::*member, double value, const char* unit, plants::Range range,
+            const char* doc) {
+    add(info.goal_params, "goal parameter", name, member, value, unit, range, doc);
+  }
+  void axis(const char* name, const char* unit, plants::AxisType type, double min, double max, double step) {
+    variant.axes.push_back(AxisInfo{name ? name : "", unit ? unit : "", type, min, max, step});
+  }
+  void action(const char* name, const char* unit, double value) {
+    info.action_name = name ? name : "";
+    info.action_unit = unit ? unit : "";
+    info.action_default = value;
+  }
+  void hold(double dt) { info.hold_default = dt; }
+  void start(int axis, double lo, double hi) {
+    if (axis < 0 || axis >= P::kDims) {
+      problems.push_back("start(" + std::to_string(axis) + ", ...) names no axis of its " +
+                         std::to_string(P::kDims) + "-D state");
+      return;
+    }
+    const size_t a = static_cast<size_t>(axis);
+    variant.has_start[a] = true, variant.start_lo[a] = lo, variant.start_hi[a] = hi;
+  }
+  void trial_seconds(double s) { info.trial_seconds = s; }
+  void symmetric() { variant.symmetric = true; }
+  void hold_upright(int axis) { info.hold_axis = axis; }
+};
+
+}  // namespace detail
+
+// The registry entry of a model template P<Math> (tern/plants/declare.hpp).
+// type_name: its qualified C++ name for the firmware image, header: the header that
+// declares it as firmware includes it.
+template <template <class> class P>
+PlantInfo describe(const std::string& type_name, const std::string& header) {
+  using M = P<GenMath>;
+  static_assert(plants::check_model<M>(), "");
+  detail::Declaration<M> decl;
+  decl.variant.has_start.assign(M::kDims, false);
+  decl.variant.start_lo.assign(M::kDims, 0.0);
+  decl.variant.start_hi.assign(M::kDims, 0.0);
+  M::declare(decl);
+  PlantInfo info = std::move(decl.info);
+  const std::string who = "plant '" + (info.name.empty() ? type_name : info.name) + "' (" + type_name + ")";
+  if (info.name.empty()) decl.problems.push_back("no name: call d.plant(\"name\", \"what it is\") in declare()");
+  if (decl.variant.axes.size() != static_cast<size_t>(M::kDims))
+    decl.problems.push_back("declares " + std::to_string(decl.variant.axes.size()) + " axes but kDims = " +
+                            std::to_string(M::kDims) + ": one d.axis() per state dimension, in state order");
+  if (!decl.problems.empty()) {
+    std::string m = who + ":";
+    for (const std::string& p : decl.problems) m += "\n  " + p;
+    throw PlantError(m);
+  }
+  PlantVariant v = std::move(decl.variant);
+  v.dims = static_cast<uint32_t>(M::kDims);
+  v.discrete = plants::is_discrete<M>;
+  v.image_type = type_name;
+  std::vector<std::string> names;
+  for (const ParamInfo& p : info.params) names.push_back(p.name);
+  const size_t plant_count = names.size();
+  for (const ParamInfo& p : info.goal_params) names.push_back(p.name);
+  v.make = [names, plant_count](const ProblemSpec& spec) -> std::unique_ptr<Plant> {
+    M m{};
+    const std::vector<double> values = model_values(spec, names, plant_count);
+    plants::configure(m, values.data(), values.size());
+    return std::make_unique<PlantModel<M>>(m, spec);
+  };
+  info.header = header;
+  info.variants.push_back(std::move(v));
+  return info;
+}
 
 }  // namespace tern::gen

@@ -24,12 +24,18 @@ struct AxisSpec {
   AxisKind kind = AxisKind::bounded;
   // In the axis's own unit as written in the spec: degrees (deg, deg/s) when
   // degrees is true, else radians (rad, rad/s). Use the *_rad() accessors for math.
+  // The plant's linear axes (m, m/s) are never in degrees.
   bool degrees = true;
   double min = 0, max = 0, step = 0;
+  // Bounded axes: leaving [min, max] ends the hold (exit, the default) or the state is
+  // clipped to it (saturate).
+  bool saturate = false;
   uint32_t count() const;  // nodes from min to max inclusive (0 if the range is unusable)
-  double min_rad() const;
-  double max_rad() const;
-  double step_rad() const;
+  // In radians (the model's units): degrees converted, everything else as written.
+  double min_rad() const { return degrees ? min * kRadPerDeg : min; }
+  double max_rad() const { return degrees ? max * kRadPerDeg : max; }
+  double step_rad() const { return degrees ? step * kRadPerDeg : step; }
+  static constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
 };
 
 using NamedValues = std::vector<std::pair<std::string, double>>;  // ordered as declared
@@ -69,7 +75,12 @@ struct ProblemSpec {
 ProblemSpec parse_spec(std::string_view toml_text, std::string_view origin);
 ProblemSpec load_spec_file(const std::string& path);
 
-// Built-in presets: "pendulum", "pendulum-4d", "acrobot".
+// The plant's own default problem for a state layout of `dims` axes (its declared
+// axes, action and hold time; every other setting tern's default): `tern spec new`.
+// Throws SpecError for an unknown plant or layout.
+ProblemSpec default_spec(const std::string& plant, size_t dims);
+
+// Built-in presets: "pendulum", "pendulum-4d", "acrobot", ...
 std::vector<std::string> preset_names();
 ProblemSpec preset(std::string_view name);  // throws SpecError for an unknown name
 

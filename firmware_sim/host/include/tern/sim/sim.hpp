@@ -55,7 +55,8 @@ struct SimSettings {
   double disturbance_torque = 0.0;
   double disturbance_duration = 0.05;
   // Model error: every mass and length of the true plant is scaled by a factor drawn
-  // per trial from U[1 - param_error, 1 + param_error] (gravity is not). 0: exact model.
+  // per trial from U[1 - param_error, 1 + param_error]: the plant parameters whose unit is
+  // kg or m (gravity is not). 0: exact model.
   double param_error = 0.0;
   int threads = 0;                // 0: OpenMP's default
   // Initial state: axis d uniform in [init_lo[d], init_hi[d]) (constant when equal).
@@ -149,7 +150,11 @@ class Simulator {
   gen::ProblemSpec spec_;
   std::unique_ptr<gen::Plant> plant_;
   bool has_height_ = false, has_hold_ = false;
+  uint32_t hold_axis_ = 0;
   double height_ = 0;
+  bool saturate_[kMaxAxes] = {false, false, false, false};
+  double clip_lo_[kMaxAxes] = {0, 0, 0, 0}, clip_hi_[kMaxAxes] = {0, 0, 0, 0};
+  std::vector<bool> scaled_;  // per plant parameter: drawn off by --param-error
 };
 
 Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold);

@@ -132,4 +132,71 @@ bool configure(P& model, const double* values, size_t count) {
   return c.ok && c.next == count;
 }
 
+// What a model provides, detected at compile time (no <type_traits>: freestanding).
+namespace detail {
+template <class...>
+using void_t = void;
+template <class T>
+T&& val();
+template <class P, class = void>
+struct has_deriv { static constexpr bool value = false; };
+template <class P>
+struct has_deriv<P, void_t<decltype(val<const P&>().deriv(val<const double*>(), 0.0, val<double*>()))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
+struct has_deriv_e1 { static constexpr bool value = false; };
+template <class P>
+struct has_deriv_e1<P, void_t<decltype(val<const P&>().deriv(val<const double*>(), 0.0, val<double*>(), 0.0))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
+struct has_step { static constexpr bool value = false; };
+template <class P>
+struct has_step<P, void_t<decltype(val<const P&>().step(val<double*>(), 0.0, 0.0))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
+struct has_in_goal { static constexpr bool value = false; };
+template <class P>
+struct has_in_goal<P, void_t<decltype(bool(val<const P&>().in_goal(val<const double*>())))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
+struct has_energy { static constexpr bool value = false; };
+template <class P>
+struct has_energy<P, void_t<decltype(double(val<const P&>().energy(val<const double*>())))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
+struct has_tip_height { static constexpr bool value = false; };
+template <class P>
+struct has_tip_height<P, void_t<decltype(double(val<const P&>().tip_height(val<const double*>())))>> {
+  static constexpr bool value = true;
+};
+}  // namespace detail
+
+template <class P>
+inline constexpr bool is_discrete = detail::has_step<P>::value;
+template <class P>
+inline constexpr bool has_joint1_input = detail::has_deriv_e1<P>::value;
+template <class P>
+inline constexpr bool has_energy = detail::has_energy<P>::value;
+template <class P>
+inline constexpr bool has_tip_height = detail::has_tip_height<P>::value;
+
+// The contract, checked where a model is used, with the missing piece named.
+template <class P>
+constexpr bool check_model() {
+  static_assert(P::kDims >= 1 && P::kDims <= 4, "a tern plant has 1 to 4 state dimensions (static constexpr int kDims)");
+  static_assert(detail::has_in_goal<P>::value,
+                "a tern plant needs its goal set: template <class T> bool in_goal(const T* x) const");
+  static_assert(detail::has_deriv<P>::value || detail::has_step<P>::value,
+                "a tern plant needs its dynamics: template <class T> void deriv(const T* x, T u, T* dx) const "
+                "(continuous) or template <class T> void step(T* x, T u, T h) const (discrete)");
+  static_assert(!(detail::has_deriv<P>::value && detail::has_step<P>::value),
+                "a tern plant gives deriv() or step(), not both: tern could not know which to use");
+  return true;
+}
+
 }  // namespace tern::plants

@@ -21,6 +21,8 @@
 
 #include <stdint.h>
 
+#include "tern/plants/declare.hpp"
+
 namespace tern::plants {
 
 inline constexpr double kPi = 3.14159265358979323846;
@@ -58,6 +60,28 @@ struct Pendulum {
   static constexpr int kVel = Dims / 2;  // index of theta_dot
   double m, l, g, angle_tol, vel_tol;
 
+  template <class D>
+  static void declare(D& d) {
+    d.plant("pendulum", "inverted pendulum swing-up (seed report Eq. 1); theta from hanging down, goal upright");
+    d.param("m", &Pendulum::m, 1.0, "kg", positive(), "mass [kg]");
+    d.param("l", &Pendulum::l, 1.0, "m", positive(), "length [m]");
+    d.param("g", &Pendulum::g, 10.0, "m/s^2", non_negative(), "gravity [m/s^2]");
+    d.goal("angle_tolerance", &Pendulum::angle_tol, 5.0, "deg", positive(), "goal: |theta - 180 deg| <= this [deg]");
+    d.goal("velocity_tolerance", &Pendulum::vel_tol, 5.0, "deg/s", positive(), "goal: |theta_dot| <= this [deg/s]");
+    d.axis("theta", "rad", AxisType::angle, 5, 175, 10);
+    if constexpr (Dims == 4) d.axis("x2", "rad", AxisType::angle, 5, 355, 10);
+    d.axis("theta_dot", "rad/s", AxisType::bounded, -355, 355, 10);
+    if constexpr (Dims == 4) d.axis("x4", "rad/s", AxisType::bounded, -355, 355, 10);
+    d.action("torque", "N m", 5.0);
+    d.hold(0.2);
+    d.trial_seconds(10.0);
+    // At rest but for theta_dot ~ U[-pi, pi) rad/s (the seed report's protocol); the
+    // angles anywhere on the circle.
+    d.start(kVel, -kPi, kPi);
+    d.symmetric();
+    d.hold_upright(0);
+  }
+
   // e1: an external torque on the (only) joint, added to the motor's.
   template <class T>
   void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
@@ -83,6 +107,32 @@ template <class Math>
 struct Acrobot {
   static constexpr int kDims = 4;
   double m1, l1, lc1, m2, l2, lc2, g, height, vel_tol;
+
+  template <class D>
+  static void declare(D& d) {
+    d.plant("acrobot",
+            "acrobot height task (seed report Eq. 3); torque at the elbow, goal tip height with near-zero velocity");
+    d.param("m1", &Acrobot::m1, 1.0, "kg", positive(), "link 1 mass [kg]");
+    d.param("l1", &Acrobot::l1, 1.0, "m", positive(), "link 1 length [m]");
+    d.param("lc1", &Acrobot::lc1, 0.5, "m", non_negative(), "link 1 centre of mass [m]");
+    d.param("m2", &Acrobot::m2, 1.0, "kg", positive(), "link 2 mass [kg]");
+    d.param("l2", &Acrobot::l2, 2.0, "m", positive(), "link 2 length [m]");
+    d.param("lc2", &Acrobot::lc2, 1.0, "m", non_negative(), "link 2 centre of mass [m]");
+    d.param("g", &Acrobot::g, 9.8, "m/s^2", non_negative(), "gravity [m/s^2]");
+    d.goal("height", &Acrobot::height, 2.0, "m", any(), "goal: tip height above the base >= this [m]");
+    d.goal("velocity_tolerance", &Acrobot::vel_tol, 10.0, "deg/s", positive(),
+           "goal: |theta1_dot|, |theta2_dot| <= this [deg/s]");
+    d.axis("theta1", "rad", AxisType::angle, 5, 175, 10);
+    d.axis("theta2", "rad", AxisType::angle, 5, 355, 10);
+    d.axis("theta1_dot", "rad/s", AxisType::bounded, -715, 715, 10);
+    d.axis("theta2_dot", "rad/s", AxisType::bounded, -1615, 1615, 10);
+    d.action("torque", "N m", 5.0);
+    d.hold(0.2);
+    d.trial_seconds(20.0);
+    d.start(2, 0.0, 0.0);  // at rest, the angles anywhere (the seed report's protocol)
+    d.start(3, 0.0, 0.0);
+    d.symmetric();
+  }
 
   // e1: an external torque on the shoulder (unactuated) joint; the elbow's external
   // torque just adds to u. Eq. 3 is the e1 = 0 case of solving
@@ -133,6 +183,18 @@ template <int Dims, class Math>
 struct Integrator {
   static constexpr int kDims = Dims;
   double tol;
+
+  template <class D>
+  static void declare(D& d) {
+    d.plant("integrator", "test plant: x_dot = u (1-D) or x_ddot = u (2-D, state x, v); goal |x| (and |v|) <= tolerance");
+    d.goal("tolerance", &Integrator::tol, 0.05, "", positive(), "goal: |x| (and |v|) <= this");
+    d.axis("x", "rad", AxisType::bounded, -1, 1, 0.1);
+    if constexpr (Dims == 2) d.axis("v", "rad/s", AxisType::bounded, -1, 1, 0.1);
+    d.action("torque", "N m", 1.0);
+    d.hold(0.2);
+    d.trial_seconds(10.0);  // starts anywhere on the grid
+    d.symmetric();
+  }
   template <class T>
   void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
     if constexpr (Dims == 1) {
@@ -152,6 +214,16 @@ struct Integrator {
   double energy(const double* x) const { return Dims == 2 ? 0.5 * x[1] * x[1] : 0.0; }
   double tip_height(const double* x) const { return x[0]; }
 };
+
+// The registered models: one template over the Math policy each (tern/plants/declare.hpp).
+template <class Math>
+using Pendulum2 = Pendulum<2, Math>;
+template <class Math>
+using Pendulum4 = Pendulum<4, Math>;
+template <class Math>
+using Integrator1 = Integrator<1, Math>;
+template <class Math>
+using Integrator2 = Integrator<2, Math>;
 
 // One classical RK4 step of h for the n-dimensional state x, the input held:
 // f(s, k) writes the derivative at s into k. The simulator's plant step and the
