@@ -69,7 +69,8 @@ void add_plant(std::vector<PlantInfo>& registry, PlantInfo p) {
       throw PlantError(who + ": the name is taken" + where);
     for (PlantVariant& v : p.variants) {
       if (q.variant(v.dims))
-        throw PlantError(who + ": two models with " + std::to_string(v.dims) + " axes" + where);
+        throw PlantError(who + ": the name is taken: a model with " + std::to_string(v.dims) +
+                         " axes is already registered" + (where.empty() ? " (" + q.origin + ")" : where));
       q.variants.push_back(std::move(v));
     }
     std::sort(q.variants.begin(), q.variants.end(),
@@ -193,7 +194,9 @@ void check_symmetry(const ProblemSpec& spec, const Plant& p) {
       p.deriv(x, u, a);
       p.deriv(mx, -u, b);
     }
-    for (uint32_t d = 0; d < n; ++d)
+    bool finite = true;  // a non-finite model is the solver's error to report, at the node
+    for (uint32_t d = 0; d < n; ++d) finite = finite && std::isfinite(a[d]) && std::isfinite(b[d]);
+    for (uint32_t d = 0; d < n && finite; ++d)
       if (!close(b[d], -a[d])) {
         char buf[256];
         std::snprintf(buf, sizeof buf, "component %u at x = (%g, %g, %g, %g), u = %g: %.17g against %.17g", d, x[0],

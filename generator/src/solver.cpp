@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace tern::gen {
@@ -260,6 +261,36 @@ Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const flo
   return s;
 }
 
+// The first (lowest) node whose hold went non-finite, kept across threads so that
+// the error names the same node whatever the thread count.
+struct BadHold {
+  uint64_t item = UINT64_MAX;  // node * kActions + action (sparse: sample item)
+  float x[kMaxAxes] = {0, 0, 0, 0};
+  float u = 0;
+  void note(uint64_t it, const float* start, uint32_t dims, float torque) {
+#pragma omp critical(tern_bad_hold)
+    if (it < item) {
+      item = it;
+      for (uint32_t d = 0; d < dims; ++d) x[d] = start[d];
+      u = torque;
+    }
+  }
+  void raise(const ProblemSpec& spec, const Plant& plant) const {
+    if (item == UINT64_MAX) return;
+    std::string state;
+    for (size_t d = 0; d < spec.axes.size(); ++d) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%s%s = %.9g", d ? ", " : "", spec.axes[d].name.c_str(), static_cast<double>(x[d]));
+      state += buf;
+    }
+    char u_text[32];
+    std::snprintf(u_text, sizeof u_text, "%.9g", static_cast<double>(u));
+    throw PlantError("plant '" + spec.plant + "': the state became NaN or infinite over one hold from (" + state +
+                     ") [model units] with u = " + u_text + ": its " + (plant.discrete() ? "step()" : "deriv()") +
+                     " is not finite there; fix the model or keep the grid where it is defined");
+  }
+};
+
 uint64_t solve_memory_bytes(const ProblemSpec& spec) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
@@ -288,6 +319,7 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   uint64_t goal = 0, out = 0, sub_total = 0;
   uint32_t sub_max = 0;
   int64_t done_batches = 0;
+  BadHold bad;
 #pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, out, sub_total) reduction(max : sub_max)
   for (int64_t b = 0; b < batches; ++b) {
@@ -307,7 +339,13 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
       sub_max = std::max(sub_max, used);
       for (int l = 0; l < lanes; ++l) {
         Successor& s = t.succ[(static_cast<size_t>(first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
-        if (end[l] == HoldEnd::goal) {
+        if (end[l] == HoldEnd::bad) {
+          float x0[kMaxAxes] = {0, 0, 0, 0};
+          for (uint32_t d = 0; d < g.dims; ++d) x0[d] = start.x[d][l];
+          bad.note((static_cast<uint64_t>(first) + static_cast<uint64_t>(l)) * kActions + static_cast<uint64_t>(a), x0,
+                   g.dims, torque * action_sign(a));
+          s = Successor{kSuccOut, {0, 0, 0, 0}};
+        } else if (end[l] == HoldEnd::goal) {
           s = Successor{kSuccGoal, {0, 0, 0, 0}};
           ++goal;
         } else if (end[l] == HoldEnd::out) {
@@ -330,6 +368,7 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
 #pragma omp atomic
     ++done_batches;
   }
+  bad.raise(spec, plant);
   t.stats.transitions = static_cast<uint64_t>(n) * kActions;
   t.stats.goal = goal;
   t.stats.out = out;
@@ -377,6 +416,7 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
   t.blocks.resize(blocks);
   uint64_t goal = 0, outside = 0, sub_total = 0;
   uint32_t sub_max = 0;
+  BadHold bad;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
   for (int64_t b = 0; b < static_cast<int64_t>(blocks); ++b) {
@@ -422,6 +462,11 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
         float terminal = 0.0f;
         for (uint32_t k = 0; k < K; ++k) {
           const size_t it = (i - first) * static_cast<size_t>(K) + k;
+          if (ends[it] == HoldEnd::bad) {
+            bad.note((static_cast<uint64_t>(i) * K + k) * kActions + static_cast<uint64_t>(a), &start[it * kMaxAxes], dims,
+                     torque * action_sign(a));
+            continue;
+          }
           if (ends[it] == HoldEnd::goal) {
             terminal += inv_k * r_goal;
             ++goal;
@@ -472,6 +517,7 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
     br.corner.shrink_to_fit();
     br.weight.shrink_to_fit();
   }
+  bad.raise(spec, plant);
   t.stats.transitions = static_cast<uint64_t>(n) * kActions * K;
   t.stats.goal = goal;
   t.stats.out = outside;
