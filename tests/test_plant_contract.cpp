@@ -333,3 +333,30 @@ TEST_CASE("a linear axis is in the plant's unit, and only bounded axes saturate"
   pend.insert(pend.find("min = 5.0"), "bounds = \"saturate\"\n");
   CHECK_THROWS_WITH_AS(parse_spec(pend, "p.toml"), doctest::Contains("only a bounded axis can saturate"), SpecError);
 }
+
+TEST_CASE("an angle gridded over (-180, 180] solves as the same angle over [0, 360)") {
+  ProblemSpec a = preset("pendulum");
+  a.samples_per_cell = 1;
+  a.axes[0].kind = AxisKind::periodic;
+  ProblemSpec b = a;
+  a.axes[0].min = 0.0, a.axes[0].max = 350.0;
+  b.axes[0].min = -170.0, b.axes[0].max = 180.0;
+  validate(a);
+  validate(b);
+  const SolveResult ra = solve(a), rb = solve(b);
+  const GridSpec ga = grid_of(a), gb = grid_of(b);
+  REQUIRE(grid_size(ga) == grid_size(gb));
+  double worst = 0;
+  int disagree = 0;
+  for (uint32_t i = 0; i < grid_size(ga); ++i) {
+    float x[4] = {0, 0, 0, 0};
+    node_state(ga, i, x);
+    const NodeRef j = nearest_node(gb, x);
+    REQUIRE(j.status == Status::ok);
+    worst = std::max(worst, static_cast<double>(std::fabs(ra.values[i] - rb.values[j.index])));
+    disagree += ra.policy[i] != rb.policy[j.index];
+  }
+  MESSAGE("[0, 360) vs (-180, 180]: max |dV| " << worst << ", disagreements " << disagree);
+  CHECK(worst < 0.5);
+  CHECK(disagree <= static_cast<int>(grid_size(ga)) / 200);
+}
