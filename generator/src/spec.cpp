@@ -125,6 +125,11 @@ std::vector<std::string> plant_names() {
   return v;
 }
 
+std::string unknown_plant(const std::string& name) {
+  return "unknown plant (got " + quote(name) + "); " + suggest(name, plant_names(), "plants") +
+         " (a plant of your own: load its library with tern --plants FILE, docs/PLANTS.md)";
+}
+
 std::string axis_path(size_t i) { return "axis[" + std::to_string(i) + "]"; }
 
 // ---------------------------------------------------------------------------
@@ -220,7 +225,7 @@ void check_named(const Reporter& r, const NamedValues& values, const std::vector
 
 void check_spec(const ProblemSpec& s, const Reporter& r) {
   const PlantInfo* plant = find_plant(s.plant);
-  if (!plant) r.fail("plant", "unknown plant (got " + quote(s.plant) + "); " + suggest(s.plant, plant_names(), "plants"));
+  if (!plant) r.fail("plant", unknown_plant(s.plant));
   check_named(r, s.plant_params, plant->params, "plant_params", plant->name);
   check_named(r, s.goal_params, plant->goal_params, "goal", plant->name);
 
@@ -514,7 +519,7 @@ class Parser {
                      ("add plant = \"...\" at the top of the file; known plants: " + join(plant_names())).c_str());
     // The plant decides which parameter keys exist: check it before reading them.
     const PlantInfo* plant = find_plant(s.plant);
-    if (!plant) r_.fail("plant", "unknown plant (got " + quote(s.plant) + "); " + suggest(s.plant, plant_names(), "plants"));
+    if (!plant) r_.fail("plant", unknown_plant(s.plant));
     s.plant_params = named(table(root, "plant_params", "plant_params"), "plant_params", plant->params, plant->name);
     s.goal_params = named(table(root, "goal", "goal"), "goal", plant->goal_params, plant->name);
 
