@@ -42,6 +42,8 @@ void check_equal(const ProblemSpec& a, const ProblemSpec& b) {
   CHECK(a.reward_goal == b.reward_goal);
   CHECK(a.reward_out == b.reward_out);
   CHECK(a.samples_per_cell == b.samples_per_cell);
+  CHECK(a.value == b.value);
+  CHECK(a.horizon == b.horizon);
 }
 
 std::string parse_error(const std::string& text) {
@@ -457,4 +459,123 @@ TEST_CASE("load_spec_file reads files and names the path on I/O errors") {
     CHECK(std::string(e.what()).rfind("cannot read " + missing + ": ", 0) == 0);
   }
   CHECK_THROWS_WITH_AS(load_spec_file(TERN_BINARY_DIR), doctest::Contains("cannot read"), std::runtime_error);
+}
+
+// A steps-mode spec ([solver] value = "steps"); line numbers matter.
+const char* const kSteps =
+    "name = \"steps\"\n"            // 1
+    "plant = \"integrator\"\n"      // 2
+    "\n"                             // 3
+    "[[axis]]\n"                     // 4
+    "name = \"x\"\n"                // 5
+    "kind = \"bounded\"\n"          // 6
+    "unit = \"rad\"\n"              // 7
+    "min = -1.0\n"                   // 8
+    "max = 1.0\n"                    // 9
+    "step = 0.1\n"                   // 10
+    "\n"                             // 11
+    "[solver]\n"                     // 12
+    "value = \"steps\"\n"           // 13
+    "horizon = 500\n";               // 14
+
+TEST_CASE("steps mode: value and horizon parse, gamma defaults to 1, and the canonical text round-trips") {
+  const ProblemSpec s = parse_spec(kSteps, "steps.toml");
+  CHECK(s.value == ValueKind::steps);
+  CHECK(s.horizon == 500);
+  CHECK(s.gamma == 1.0);
+  const std::string text = to_toml(s);
+  CHECK(text.find("[solver]\nvalue = \"steps\"") != std::string::npos);
+  CHECK(text.find("horizon = 500") != std::string::npos);
+  CHECK(text.find("gamma = 1.0\n") != std::string::npos);
+  CHECK(text.find("[rewards]") == std::string::npos);  // unused in steps mode
+  const ProblemSpec back = parse_spec(text, "back.toml");
+  check_equal(s, back);
+  CHECK(to_toml(back) == text);
+  CHECK(spec_hash(back) == spec_hash(s));
+  // The same spec in discounted mode is another spec.
+  ProblemSpec d = s;
+  d.value = ValueKind::discounted;
+  d.gamma = 0.9;
+  d.horizon = 1000;
+  CHECK(spec_hash(d) != spec_hash(s));
+  // Explicit value = "discounted" is the default, and writes neither key.
+  const ProblemSpec explicit_discounted =
+      parse_spec("name = \"p\"\nplant = \"pendulum\"\n[[axis]]\nname = \"t\"\nkind = \"mirror\"\nmin = 5\nmax = 175\n"
+                 "step = 10\n[[axis]]\nname = \"v\"\nkind = \"bounded\"\nmin = -355\nmax = 355\nstep = 10\n"
+                 "[solver]\nvalue = \"discounted\"\n",
+                 "d.toml");
+  CHECK(explicit_discounted.value == ValueKind::discounted);
+  for (const std::string& n : preset_names()) {
+    CAPTURE(n);
+    const std::string t = to_toml(preset(n));
+    CHECK(t.find("value =") == std::string::npos);  // existing specs keep their text and hash
+    CHECK(t.find("horizon") == std::string::npos);
+  }
+}
+
+TEST_CASE("steps mode: bad value, gamma, horizon and rewards name the key and the line") {
+  const std::string base = kSteps;
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const size_t at = t.find(from);
+    REQUIRE(at != std::string::npos);
+    return t.replace(at, from.size(), to);
+  };
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* where;  // "test.toml:<line>:" and the key
+    const char* what;
+  };
+  const std::vector<Case> cases = {
+      {"unknown value", with("value = \"steps\"", "value = \"step\""), "test.toml:13:9: solver.value:",
+       "did you mean 'steps'?"},
+      {"value not a string", with("value = \"steps\"", "value = 1"), "test.toml:13:9: solver.value:", "expected a string"},
+      {"gamma below 1", base + "gamma = 0.9\n", "test.toml:15:9: solver.gamma:", "must be 1 when solver.value = \"steps\""},
+      {"horizon zero", with("horizon = 500", "horizon = 0"), "test.toml:14:11: solver.horizon:",
+       "between 1 and 1000000 (got 0)"},
+      {"horizon too large", with("horizon = 500", "horizon = 2000000"), "test.toml:14:11: solver.horizon:",
+       "between 1 and 1000000 (got 2000000)"},
+      {"horizon not whole", with("horizon = 500", "horizon = 1.5"), "test.toml:14:11: solver.horizon:",
+       "expected a whole number"},
+      {"horizon negative", with("horizon = 500", "horizon = -3"), "test.toml:14:11: solver.horizon:", "non-negative"},
+      {"horizon in discounted mode", with("value = \"steps\"", "epsilon = 0.001"), "test.toml:14:11: solver.horizon:",
+       "used only when solver.value = \"steps\""},
+      {"reward goal in steps mode", base + "\n[rewards]\ngoal = 1000.0\n", "test.toml:17:8: rewards.goal:",
+       "not used when solver.value = \"steps\""},
+      {"reward out in steps mode", base + "\n[rewards]\nout = -5.0\n", "test.toml:17:7: rewards.out:",
+       "not used when solver.value = \"steps\""},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.name);
+    const std::string e = parse_error(c.text);
+    CAPTURE(e);
+    CHECK(e.find(c.where) == 0);
+    CHECK(e.find(c.what) != std::string::npos);
+  }
+  CHECK(parse_error(base + "\n[rewards]\n") == "");  // an empty table gives nothing: accepted
+  CHECK(parse_error(base + "gamma = 1.0\n") == "");
+
+  // Specs built in code: the same rules, without a position.
+  ProblemSpec s = parse_spec(kSteps, "steps.toml");
+  ProblemSpec bad = s;
+  bad.gamma = 0.9;
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: solver.gamma: must be 1"), SpecError);
+  bad = s;
+  bad.horizon = 0;
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: solver.horizon:"), SpecError);
+  bad = s;
+  bad.reward_goal = 1.0;
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: rewards.goal: is not used"), SpecError);
+  bad = s;
+  bad.reward_out = -1.0;
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: rewards.out: is not used"), SpecError);
+  bad = preset("pendulum");
+  bad.horizon = 50;
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: solver.horizon: is used only when"), SpecError);
+  bad = preset("pendulum");
+  bad.value = ValueKind::steps;  // gamma still 0.9
+  CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: solver.gamma: must be 1"), SpecError);
+  bad.gamma = 1.0;
+  CHECK_NOTHROW(validate(bad));
 }

@@ -26,6 +26,12 @@ constexpr double kRadPerDeg = M_PI / 180.0;
 constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
 constexpr uint32_t kMaxSubsteps = 100000;
 constexpr uint32_t kMaxSamplesPerCell = 4096;
+constexpr uint32_t kMaxHorizon = 1000000;
+// The defaults that steps mode leaves unused (and discounted mode the horizon): a spec
+// that changes them in the wrong mode is refused, so that to_toml, which does not
+// write them there, still round-trips.
+constexpr uint32_t kDefaultHorizon = 1000;
+constexpr double kDefaultRewardGoal = 1000.0, kDefaultRewardOut = -1000.0;
 // Grid arithmetic is written by hand in decimal degrees (or radians); accept what is
 // exact up to this relative rounding.
 constexpr double kRelTol = 1e-9;
@@ -334,10 +340,26 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
                                         std::to_string(s.substeps_min) + ")");
   require_positive(r, "dynamics.max_substep_angle", s.max_substep_angle,
                    "it is the angle [rad] the fastest joint may travel in one sub-step");
+  const bool steps = s.value == ValueKind::steps;
+  if (s.value != ValueKind::discounted && !steps)
+    r.fail("solver.value", "unknown value representation; use \"discounted\" or \"steps\"");
   require_finite(r, "solver.gamma", s.gamma);
-  if (!(s.gamma > 0 && s.gamma < 1))
-    r.fail("solver.gamma", "must lie strictly between 0 and 1 (got " + shortest(s.gamma) +
-                               "); value iteration converges only for a discount below 1");
+  if (steps) {
+    if (s.gamma != 1)
+      r.fail("solver.gamma", "must be 1 when solver.value = \"steps\" (got " + shortest(s.gamma) +
+                                 "); steps mode counts holds undiscounted: remove gamma, or set gamma = 1.0");
+    if (s.horizon < 1 || s.horizon > kMaxHorizon)
+      r.fail("solver.horizon", "must be between 1 and " + std::to_string(kMaxHorizon) + " (got " +
+                                   std::to_string(s.horizon) +
+                                   "); a node that needs more holds than this counts as lost, like leaving the grid");
+  } else {
+    if (!(s.gamma > 0 && s.gamma < 1))
+      r.fail("solver.gamma", "must lie strictly between 0 and 1 (got " + shortest(s.gamma) +
+                                 "); value iteration converges only for a discount below 1");
+    if (s.horizon != kDefaultHorizon)
+      r.fail("solver.horizon", "is used only when solver.value = \"steps\" (got " + std::to_string(s.horizon) +
+                                   "); remove it, or set value = \"steps\"");
+  }
   require_positive(r, "solver.epsilon", s.epsilon, "value iteration stops when max |V_{k+1} - V_k| < epsilon");
   if (s.max_sweeps < 1) r.fail("solver.max_sweeps", "must be at least 1 (got " + std::to_string(s.max_sweeps) + ")");
   if (s.samples_per_cell < 1 || s.samples_per_cell > kMaxSamplesPerCell)
@@ -347,6 +369,18 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   if (!(s.admissible_delta >= 0))
     r.fail("solver.admissible_delta", "must be >= 0 (got " + shortest(s.admissible_delta) +
                                           "); actions whose Q is within this of the best are admissible");
+  if (steps) {
+    // Unused: the goal is worth 0 holds and leaving the grid -horizon.
+    if (s.reward_goal != kDefaultRewardGoal)
+      r.fail("rewards.goal", "is not used when solver.value = \"steps\" (got " + shortest(s.reward_goal) +
+                                 "); the goal ends the count of holds and leaving the grid is worth -horizon: "
+                                 "leave it at its default " + shortest(kDefaultRewardGoal));
+    if (s.reward_out != kDefaultRewardOut)
+      r.fail("rewards.out", "is not used when solver.value = \"steps\" (got " + shortest(s.reward_out) +
+                                "); leaving the grid is worth -horizon (solver.horizon): leave it at its default " +
+                                shortest(kDefaultRewardOut));
+    return;
+  }
   require_finite(r, "rewards.goal", s.reward_goal);
   require_finite(r, "rewards.out", s.reward_out);
   if (!(s.reward_goal > s.reward_out))
@@ -507,7 +541,23 @@ class Parser {
       number(*t, "max_substep_angle", "dynamics.max_substep_angle", s.max_substep_angle);
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
-      check_keys(*t, "solver", {"gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta"}, "keys");
+      check_keys(*t, "solver",
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta"},
+                 "keys");
+      if (t->get("value")) {
+        const std::string v = string(*t, "value", "solver.value", false, "");
+        if (v == "discounted") s.value = ValueKind::discounted;
+        else if (v == "steps") s.value = ValueKind::steps;
+        else r_.fail("solver.value", "unknown value representation (got " + quote(v) + "); " +
+                                         suggest(v, {"discounted", "steps"}, "representations") +
+                                         " (\"discounted\": reward * gamma^holds, \"steps\": -holds to the goal)");
+      }
+      if (s.value == ValueKind::steps) {
+        s.gamma = 1.0;  // undiscounted unless the file says otherwise (validation refuses anything but 1)
+      } else if (t->get("horizon")) {
+        r_.fail("solver.horizon", "is used only when solver.value = \"steps\"; remove it, or add value = \"steps\"");
+      }
+      count(*t, "horizon", "solver.horizon", s.horizon);
       number(*t, "gamma", "solver.gamma", s.gamma);
       number(*t, "epsilon", "solver.epsilon", s.epsilon);
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
@@ -516,6 +566,12 @@ class Parser {
     }
     if (const toml::table* t = table(root, "rewards", "rewards")) {
       check_keys(*t, "rewards", {"goal", "out"}, "keys");
+      if (s.value == ValueKind::steps)
+        for (const char* k : {"goal", "out"})
+          if (t->get(k))
+            r_.fail(std::string("rewards.") + k,
+                    "is not used when solver.value = \"steps\" (values are -holds to the goal; leaving the grid "
+                    "is worth -horizon); remove it, or set the cost of failure with solver.horizon");
       number(*t, "goal", "rewards.goal", s.reward_goal);
       number(*t, "out", "rewards.out", s.reward_out);
     }
@@ -620,6 +676,8 @@ void named_lines(std::string& out, const NamedValues& values, const std::vector<
 
 // ---------------------------------------------------------------------------
 // Public API
+
+const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
 
 uint32_t AxisSpec::count() const {
   const double span = (max - min) / step;
@@ -742,11 +800,18 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "max_substep_angle = " + toml_float(s.max_substep_angle), "[rad]");
   out += '\n';
   line(out, "[solver]");
+  const bool steps = s.value == ValueKind::steps;
+  if (steps) {  // only then: every discounted spec keeps its text and hash
+    line(out, std::string("value = ") + quote(value_kind_name(s.value)), "discounted | steps (V = -holds to the goal)");
+    line(out, "horizon = " + std::to_string(s.horizon), "[holds] more than this counts as leaving the grid");
+  }
   line(out, "gamma = " + toml_float(s.gamma));
   line(out, "epsilon = " + toml_float(s.epsilon));
   line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
-  line(out, "admissible_delta = " + toml_float(s.admissible_delta), "Q within this of the best: admissible");
+  line(out, "admissible_delta = " + toml_float(s.admissible_delta),
+       steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
+  if (steps) return out;  // no rewards: the goal is worth 0 holds, leaving the grid -horizon
   out += '\n';
   line(out, "[rewards]");
   line(out, "goal = " + toml_float(s.reward_goal));

@@ -34,6 +34,18 @@ struct AxisSpec {
 
 using NamedValues = std::vector<std::pair<std::string, double>>;  // ordered as declared
 
+// What the solver's values stand for (`[solver] value`).
+enum class ValueKind : uint8_t {
+  // V = reward_goal * gamma^(holds - 1) to the goal, reward_out on leaving: the seed
+  // report's reading. In float32 it underflows towards 0 for long times (gamma = 0.9:
+  // 1.4e-4 at 150 holds), below epsilon, and ties then break arbitrarily.
+  discounted,
+  // V = -(holds to the goal), clamped to >= -horizon; leaving the grid is -horizon.
+  // Minimum time exactly, whatever its length (float32 holds integers to 2^24).
+  steps,
+};
+const char* value_kind_name(ValueKind k);  // "discounted", "steps"
+
 struct ProblemSpec {
   std::string name;          // free text, e.g. "acrobot"
   std::string plant;         // a registered plant: "pendulum", "acrobot", ...
@@ -50,14 +62,21 @@ struct ProblemSpec {
   uint32_t substeps_max = 64;
   double max_substep_angle = 0.1;  // [rad] travelled by the fastest joint in one sub-step
 
-  double gamma = 0.9;
+  ValueKind value = ValueKind::discounted;
+  // Steps mode only: a node that needs more than this many holds is as bad as leaving
+  // the grid (value -horizon). Must stay at its default in discounted mode.
+  uint32_t horizon = 1000;
+
+  double gamma = 0.9;  // steps mode: must be 1 (a TOML spec with value = "steps" defaults it to 1)
   double epsilon = 0.001;     // stop when max |V_{k+1} - V_k| < epsilon
   uint32_t max_sweeps = 1000;
+  // Discounted mode only (steps mode refuses them in a file, and requires the defaults in code).
   double reward_goal = 1000.0;
   double reward_out = -1000.0;  // leaving the velocity range: terminal
   uint32_t samples_per_cell = 1;
   // Actions whose Q-value is within this of the best are admissible: the policy
-  // compiler may pick any of them (e.g. the one that compresses best).
+  // compiler may pick any of them (e.g. the one that compresses best). In steps mode
+  // it is in holds; below 1, every admissible action makes progress towards the goal.
   double admissible_delta = 1.0;
 
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
