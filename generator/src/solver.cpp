@@ -103,24 +103,57 @@ struct SweepOut {
   uint32_t changed;
 };
 
+// How a backup turns successor values into Q-values (ProblemSpec::value).
+// Discounted: Q = gamma * V(next), reward_goal / reward_out on the terminal holds.
+// Steps: Q = max(-horizon, -1 + V(next)), -1 for a hold that reaches the goal (the
+// hold costs 1, the goal is worth 0) and -horizon for one that leaves the grid.
+struct Backup {
+  bool steps = false;
+  float gamma = 0, r_goal = 0, r_out = 0;
+  float floor = 0;  // steps: -horizon
+};
+Backup backup_of(const ProblemSpec& spec) {
+  Backup b;
+  b.steps = spec.value == ValueKind::steps;
+  b.gamma = static_cast<float>(spec.gamma);
+  b.floor = -static_cast<float>(spec.horizon);
+  b.r_goal = b.steps ? -1.0f : static_cast<float>(spec.reward_goal);
+  b.r_out = b.steps ? b.floor : static_cast<float>(spec.reward_out);
+  return b;
+}
+
 // Q-values of one node from the deterministic table.
-template <int D>
-inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, float gamma, float r_goal, float r_out,
-                    float* q) {
+template <int D, bool Steps>
+inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, const Backup& b, float* q) {
   for (int a = 0; a < kActions; ++a) {
     const uint32_t base = s[a].base;
-    q[a] = base == kSuccOut ? r_out : base == kSuccGoal ? r_goal : gamma * interpolate<D>(v, e, s[a]);
+    if constexpr (Steps)
+      q[a] = base == kSuccOut ? b.r_out : base == kSuccGoal ? b.r_goal : std::max(b.floor, -1.0f + interpolate<D>(v, e, s[a]));
+    else
+      q[a] = base == kSuccOut ? b.r_out : base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D>(v, e, s[a]);
   }
 }
 
-// Q-values of one node from the sparse (stochastic) table.
-inline void q_sparse(const SparseTransitions& t, size_t node, const float* v, float gamma, float* q) {
+// Q-values of one node from the sparse (stochastic) table. A row's terminal part is
+// the samples' mean terminal reward: in steps mode 0 for the goal and -horizon for
+// leaving, so a row that only leaves is floored to -horizon like a dense one.
+template <bool Steps>
+inline void q_sparse(const SparseTransitions& t, size_t node, const float* v, const Backup& b, float* q) {
   for (int a = 0; a < kActions; ++a) {
     const SparseTransitions::Row r = t.row(node, a);
     float acc = 0.0f;
     for (uint32_t j = 0; j < r.size; ++j) acc += r.weight[j] * v[r.corner[j]];
-    q[a] = r.terminal + gamma * acc;
+    if constexpr (Steps)
+      q[a] = std::max(b.floor, -1.0f + r.terminal + acc);
+    else
+      q[a] = r.terminal + b.gamma * acc;
   }
+}
+
+template <bool Steps>
+inline int8_t greedy(const float* q) {
+  if constexpr (Steps) return greedy_action_steps(q);
+  else return greedy_action(q);
 }
 
 inline uint8_t admissible_bits(const float* q, float delta) {
@@ -131,12 +164,11 @@ inline uint8_t admissible_bits(const float* q, float delta) {
 
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
 // (the others keep the value their terminal rewards give them).
-template <int D>
+template <int D, bool Steps>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
                int8_t* policy) {
-  const float gamma = static_cast<float>(spec.gamma);
-  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
   const int64_t count = static_cast<int64_t>(nodes.size());
@@ -146,12 +178,12 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
     // The gathers are latency-bound: fetch the corners of a node a few ahead.
     if (kPrefetch && k + kPrefetchAhead < count) prefetch_corners<D>(v_old, e, s + kPrefetchAhead * kActions);
     float q[kActions];
-    q_dense<D>(s, e, v_old, gamma, r_goal, r_out, q);
+    q_dense<D, Steps>(s, e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
-    const int8_t act = greedy_action(q);
+    const int8_t act = greedy<Steps>(q);
     int8_t& p = policy[nodes[static_cast<size_t>(k)]];
     if (act != p) {
       ++changed;
@@ -164,18 +196,27 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                    const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
                    int8_t* policy) {
+  if (spec.value == ValueKind::steps) {
+    switch (dims) {
+      case 1: return sweep<1, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+      case 2: return sweep<2, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+      case 3: return sweep<3, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+      default: return sweep<4, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    }
+  }
   switch (dims) {
-    case 1: return sweep<1>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    case 2: return sweep<2>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    case 3: return sweep<3>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    default: return sweep<4>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    case 1: return sweep<1, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    case 2: return sweep<2, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    case 3: return sweep<3, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
+    default: return sweep<4, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
   }
 }
 
 // One Jacobi sweep with sparse rows (stochastic backups).
+template <bool Steps>
 SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
                       const SparseTransitions& t, const float* v_old, float* v_new, int8_t* policy) {
-  const float gamma = static_cast<float>(spec.gamma);
+  const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
   const int64_t count = static_cast<int64_t>(nodes.size());
@@ -183,12 +224,12 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
   for (int64_t k = 0; k < count; ++k) {
     const size_t node = nodes[static_cast<size_t>(k)];
     float q[kActions];
-    q_sparse(t, node, v_old, gamma, q);
+    q_sparse<Steps>(t, node, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
-    const int8_t act = greedy_action(q);
+    const int8_t act = greedy<Steps>(q);
     if (act != policy[node]) {
       ++changed;
       policy[node] = act;
@@ -198,16 +239,40 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
 }
 
 // Admissible actions of the swept nodes under the final values.
-template <int D>
+template <int D, bool Steps>
 void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                       const Successor* succ, const float* v, uint8_t* adm) {
-  const float gamma = static_cast<float>(spec.gamma), delta = static_cast<float>(spec.admissible_delta);
-  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  const Backup bk = backup_of(spec);
+  const float delta = static_cast<float>(spec.admissible_delta);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
-    q_dense<D>(succ + k * kActions, e, v, gamma, r_goal, r_out, q);
+    q_dense<D, Steps>(succ + k * kActions, e, v, bk, q);
     adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+  }
+}
+
+template <bool Steps>
+void sparse_admissible(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
+                       const float* v, uint8_t* adm) {
+  const Backup bk = backup_of(spec);
+  const float delta = static_cast<float>(spec.admissible_delta);
+#pragma omp parallel for schedule(static)
+  for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
+    float q[kActions];
+    q_sparse<Steps>(t, nodes[static_cast<size_t>(k)], v, bk, q);
+    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+  }
+}
+
+template <bool Steps>
+void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
+                          const std::vector<uint32_t>& nodes, const Successor* succ, const float* v, uint8_t* adm) {
+  switch (dims) {
+    case 1: dense_admissible<1, Steps>(spec, e, nodes, succ, v, adm); break;
+    case 2: dense_admissible<2, Steps>(spec, e, nodes, succ, v, adm); break;
+    case 3: dense_admissible<3, Steps>(spec, e, nodes, succ, v, adm); break;
+    default: dense_admissible<4, Steps>(spec, e, nodes, succ, v, adm); break;
   }
 }
 
@@ -369,7 +434,11 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
   const uint32_t n = grid_size(g), dims = g.dims, K = spec.samples_per_cell;
   const std::vector<float> offsets = sample_offsets(dims, K);
   const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K);
-  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  // A row's terminal part: the samples' mean terminal reward (steps mode: the goal is
+  // worth 0 holds, leaving -horizon; the hold's cost of 1 is added in the backup).
+  const bool steps = spec.value == ValueKind::steps;
+  const float r_goal = steps ? 0.0f : static_cast<float>(spec.reward_goal);
+  const float r_out = steps ? -static_cast<float>(spec.horizon) : static_cast<float>(spec.reward_out);
   constexpr uint32_t kBlock = 64;  // nodes per work item; rows are stitched in block order
   const uint32_t blocks = (n + kBlock - 1) / kBlock;
   SparseTransitions t;
@@ -506,9 +575,13 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
 
   // Nodes whose every successor is terminal have a fixed value: set it once and
   // sweep only the others (deterministic table: their successors packed to the front).
-  const float r_goal = static_cast<float>(spec.reward_goal), r_out = static_cast<float>(spec.reward_out);
+  // The others start at 0 (discounted) or at -horizon (steps): from below, a steps
+  // solve settles a node for good once its distance is found (sweep k settles the
+  // nodes k holds away), and nodes that cannot reach the goal never move.
+  const bool steps = spec.value == ValueKind::steps;
+  const Backup bk = backup_of(spec);
   HugeBuffer<float> v_old(e.size), v_new(e.size);
-  v_old.fill(0.0f);
+  v_old.fill(steps ? bk.floor : 0.0f);
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);
   std::vector<uint32_t> nodes, ext_of;
@@ -520,10 +593,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       if (stochastic) {
         const SparseTransitions::Row sr = st.row(i, a);
         dynamic |= sr.size > 0;
-        q[a] = sr.terminal;
+        q[a] = steps ? std::max(bk.floor, -1.0f + sr.terminal) : sr.terminal;
       } else {
         dynamic |= t.succ[row].base < kSuccGoal;
-        q[a] = t.succ[row].base == kSuccGoal ? r_goal : r_out;
+        q[a] = t.succ[row].base == kSuccGoal ? bk.r_goal : bk.r_out;
       }
     }
     if (dynamic) {
@@ -534,7 +607,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       ext_of.push_back(extended_index(g, e, i));
     } else {
       v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
-      r.policy[i] = greedy_action(q);
+      r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
       r.admissible[i] = admissible_bits(q, static_cast<float>(spec.admissible_delta));
     }
   }
@@ -567,8 +640,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   };
   auto last_checkpoint = Clock::now();
   auto backup = [&](const float* from, float* to) {
-    return stochastic ? sparse_sweep(spec, nodes, ext_of, st, from, to, r.policy.data())
-                      : run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), from, to, r.policy.data());
+    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), from, to, r.policy.data());
+    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, from, to, r.policy.data())
+                 : sparse_sweep<false>(spec, nodes, ext_of, st, from, to, r.policy.data());
   };
 
   const int saved_threads = omp_get_max_threads();
@@ -604,20 +678,11 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   if (!r.interrupted) backup(v_old.data(), v_new.data());
   if (r.interrupted) {
   } else if (stochastic) {
-    const float gamma = static_cast<float>(spec.gamma), delta = static_cast<float>(spec.admissible_delta);
-#pragma omp parallel for schedule(static)
-    for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
-      float q[kActions];
-      q_sparse(st, nodes[static_cast<size_t>(k)], v_old.data(), gamma, q);
-      r.admissible[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
-    }
+    if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), r.admissible.data());
+    else sparse_admissible<false>(spec, nodes, st, v_old.data(), r.admissible.data());
   } else {
-    switch (g.dims) {
-      case 1: dense_admissible<1>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
-      case 2: dense_admissible<2>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
-      case 3: dense_admissible<3>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
-      default: dense_admissible<4>(spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data()); break;
-    }
+    if (steps) run_dense_admissible<true>(g.dims, spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data());
+    else run_dense_admissible<false>(g.dims, spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data());
   }
   omp_set_num_threads(saved_threads);
   if (!r.interrupted) {

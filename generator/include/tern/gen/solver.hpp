@@ -1,4 +1,6 @@
 // Value iteration: precomputed transitions, Jacobi sweeps over float32 values.
+// What a value means is the spec's `value`: a discounted reward (gamma, rewards) or
+// minus the holds to the goal (steps mode, clamped at -horizon; see spec.hpp).
 //
 // Deterministic by construction: every node's backup reads only the previous
 // sweep's values and is computed by the same code whatever the thread count; the
@@ -139,6 +141,16 @@ inline int8_t greedy_action(const float* q) {
   if (q[1] == best) return 0;
   if (q[0] == best && q[2] == best) return 0;
   return q[0] == best ? -1 : 1;
+}
+
+// Steps mode (ProblemSpec::value): Q-values are whole holds, so exact ties are the
+// rule, and a tie between -torque and +torque with 0 worse is a real one, where
+// greedy_action's 0 would not be optimal. Ties prefer 0 when 0 is among the best,
+// else +torque. (A node on a mirror seam that is its own reflection still gets 0.)
+inline int8_t greedy_action_steps(const float* q) {
+  const float best = q[0] > q[1] ? (q[0] > q[2] ? q[0] : q[2]) : (q[1] > q[2] ? q[1] : q[2]);
+  if (q[1] == best) return 0;
+  return q[2] == best ? 1 : -1;
 }
 
 }  // namespace tern::gen
