@@ -28,6 +28,11 @@ struct Summary {
   uint64_t nodes = 0;
   uint64_t neg = 0, zero = 0, pos = 0;
   double vmin = 0, vmax = 0, vmean = 0;
+  // Steps mode (spec.value): V = -(holds to the goal), -horizon for nodes that do not
+  // reach it within the horizon. Over the nodes that do:
+  bool steps = false;
+  uint64_t reach = 0;
+  double hmin = 0, hmax = 0, hmean = 0;  // holds
 };
 
 Summary summarize(const gen::Artifact& a) {
@@ -43,6 +48,20 @@ Summary summarize(const gen::Artifact& a) {
       sum += v;
     }
     s.vmean = sum / static_cast<double>(a.values.size());
+  }
+  s.steps = a.spec.value == gen::ValueKind::steps;
+  if (s.steps) {
+    const float lost = -static_cast<float>(a.spec.horizon);
+    double sum = 0;
+    for (float v : a.values) {
+      if (!(v > lost)) continue;
+      const double h = -static_cast<double>(v);
+      s.hmin = s.reach ? std::min(s.hmin, h) : h;
+      s.hmax = s.reach ? std::max(s.hmax, h) : h;
+      sum += h;
+      ++s.reach;
+    }
+    if (s.reach) s.hmean = sum / static_cast<double>(s.reach);
   }
   return s;
 }
@@ -80,6 +99,15 @@ void print_text(const gen::Artifact& a, const InspectOptions& o, const Summary& 
               static_cast<unsigned long long>(s.zero), percent(s.zero, s.nodes),
               static_cast<unsigned long long>(s.pos), percent(s.pos, s.nodes), sp.torque);
   std::printf("values             min %g  max %g  mean %g\n", s.vmin, s.vmax, s.vmean);
+  if (s.steps) {
+    std::printf("value              steps: V = -(holds to the goal), -%u beyond the horizon\n", sp.horizon);
+    if (s.reach)
+      std::printf("time to goal       min %g  max %g  mean %.4g holds (%g to %g s); %llu of %llu nodes within %u holds\n",
+                  s.hmin, s.hmax, s.hmean, s.hmin * sp.dt, s.hmax * sp.dt, static_cast<unsigned long long>(s.reach),
+                  static_cast<unsigned long long>(s.nodes), sp.horizon);
+    else
+      std::printf("time to goal       no node reaches the goal within %u holds\n", sp.horizon);
+  }
   if (a.log.empty())
     std::printf("log                0 records\n");
   else
@@ -123,6 +151,13 @@ void print_json(const gen::Artifact& a, const InspectOptions& o, const Summary& 
   j += "},\n";
   j += "  \"values\": {\"min\": " + json_number(s.vmin) + ", \"max\": " + json_number(s.vmax) +
        ", \"mean\": " + json_number(s.vmean) + "},\n";
+  if (s.steps) {  // only in steps mode: discounted artifacts keep their JSON
+    auto holds = [&](double h) { return s.reach ? json_number(h) : std::string("null"); };
+    j += "  \"value\": \"steps\",\n  \"horizon\": " + std::to_string(sp.horizon) + ",\n";
+    j += "  \"time_to_goal\": {\"nodes\": " + std::to_string(s.reach) + ", \"min_holds\": " + holds(s.hmin) +
+         ", \"max_holds\": " + holds(s.hmax) + ", \"mean_holds\": " + holds(s.hmean) +
+         ", \"min_seconds\": " + holds(s.hmin * sp.dt) + ", \"max_seconds\": " + holds(s.hmax * sp.dt) + "},\n";
+  }
   j += "  \"log\": {\"records\": " + std::to_string(a.log.size()) + ", \"last_max_delta\": " +
        (a.log.empty() ? std::string("null") : json_number(a.log.back().max_delta)) + "},\n";
   j += std::string("  \"admissible\": ") + (a.admissible.empty() ? "false" : "true");
