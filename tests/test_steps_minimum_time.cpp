@@ -376,3 +376,26 @@ TEST_CASE("steps mode's greedy action breaks a -torque/+torque tie towards +torq
   const float lost[3] = {-1000.0f, -1000.0f, -1000.0f};  // nothing reaches the goal: hold still
   CHECK(greedy_action_steps(lost) == 0);
 }
+
+TEST_CASE("steps mode: a solve interrupted and resumed ends bit-identical to an uninterrupted one") {
+  const ProblemSpec s = double_integrator_2d();
+  const SolveResult whole = solve(s);
+  SolveState saved;
+  int sweeps_seen = 0;
+  SolveOptions o;
+  o.on_sweep = [&](const SweepProgress&) { ++sweeps_seen; };
+  o.stop_requested = [&] { return sweeps_seen >= 10; };
+  o.on_checkpoint = [&](const SolveState& st) { saved = st; };
+  const SolveResult cut = solve(s, o);
+  REQUIRE(cut.interrupted);
+  REQUIRE(saved.sweeps == 10);
+  SolveOptions again;
+  again.resume = &saved;
+  const SolveResult resumed = solve(s, again);
+  REQUIRE(resumed.converged);
+  CHECK(resumed.sweeps == whole.sweeps);
+  REQUIRE(resumed.values.size() == whole.values.size());
+  CHECK(std::memcmp(resumed.values.data(), whole.values.data(), whole.values.size() * sizeof(float)) == 0);
+  CHECK(resumed.policy == whole.policy);
+  CHECK(resumed.admissible == whole.admissible);
+}
