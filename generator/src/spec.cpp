@@ -677,8 +677,6 @@ void named_lines(std::string& out, const NamedValues& values, const std::vector<
 // ---------------------------------------------------------------------------
 // Public API
 
-const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
-
 uint32_t AxisSpec::count() const {
   const double span = (max - min) / step;
   if (!(span > -0.5)) return 0;  // NaN, or max below min
@@ -727,6 +725,8 @@ void fill_defaults(ProblemSpec& spec) {
   fill(spec.plant_params, plant->params);
   fill(spec.goal_params, plant->goal_params);
 }
+
+const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
 
 void validate(const ProblemSpec& spec) { check_spec(spec, Reporter{"<spec>", nullptr}); }
 
