@@ -179,8 +179,15 @@ double tip_height_of(const P& p, const double* x) {
   else return (void)p, (void)x, 0.0;
 }
 
+// One plant step of h: the model's own step (a discrete plant) or RK4 (continuous).
+template <class P>
+void advance(const P& p, double* x, double u, double h) {
+  if constexpr (tern::plants::is_discrete<P>) p.step(x, u, h);
+  else tern::emb::rk4(p, x, u, h);
+}
+
 TrialResult run_trial(uint32_t index) {
-  static const cfg::Plant plant = make_plant();
+  const cfg::Plant plant = make_plant();  // per trial: no guarded static
   TrialResult r;
   tern::fw::Rng init(cfg::kSeed, index, 0), noise(cfg::kSeed, index, 1);
   for (uint32_t d = 0; d < 4; ++d) g_x[d] = 0.0;
@@ -221,8 +228,7 @@ TrialResult run_trial(uint32_t index) {
   for (uint64_t step = 0; step < cfg::kSteps; ++step) {
     if (step % cfg::kPerTick == 0) hand_over_and_wait();  // release: the control task reads x, sets u
     for (uint32_t d = 0; d < 4; ++d) x[d] = g_x[d];
-    if constexpr (tern::plants::is_discrete<cfg::Plant>) plant.step(x, static_cast<double>(g_u), cfg::kH);
-    else tern::emb::rk4(plant, x, static_cast<double>(g_u), cfg::kH);
+    advance(plant, x, static_cast<double>(g_u), cfg::kH);
     for (uint32_t d = 0; d < kDims; ++d)
       if (cfg::kSaturate[d]) x[d] = x[d] < cfg::kClipLo[d] ? cfg::kClipLo[d] : (x[d] > cfg::kClipHi[d] ? cfg::kClipHi[d] : x[d]);
     for (uint32_t d = 0; d < 4; ++d) g_x[d] = x[d];
