@@ -46,6 +46,13 @@ find_package(Threads REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 add_subdirectory(generator)
+# tern_add_plant() in this build tree (plant libraries: the bench's, the tests'), and
+# what the installed package records of this build for users' plant libraries.
+set(TERN_PLANT_CXX_COMPILER "${CMAKE_CXX_COMPILER}")
+set(TERN_PLANT_CXX_COMPILER_ID "${CMAKE_CXX_COMPILER_ID}")
+set(TERN_PLANT_CXX_COMPILER_VERSION "${CMAKE_CXX_COMPILER_VERSION}")
+set(TERN_PLANT_NATIVE ${TERN_NATIVE})
+include(cmake/TernPlant.cmake)
 if(TERN_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
@@ -61,9 +68,16 @@ include(cmake/TernPolicy.cmake)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 set_target_properties(tern_runtime PROPERTIES EXPORT_NAME runtime)
+set_target_properties(tern_plants PROPERTIES EXPORT_NAME plants)
+set_target_properties(tern_plant_sdk PROPERTIES EXPORT_NAME plant_sdk)
 install(TARGETS tern RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS tern_runtime EXPORT ternTargets)
+install(TARGETS tern_runtime tern_plants tern_plant_sdk EXPORT ternTargets)
 install(DIRECTORY runtime/include/tern DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# Plant libraries (tern_add_plant()): the plant headers (tern::plants, freestanding: also
+# what firmware includes to run a plant model) and the header-only part of the generator
+# a library compiles its models' holds from (tern::plant_sdk).
+install(DIRECTORY generator/plants/include/tern DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${TERN_PLANT_SDK_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tern/gen)
 install(EXPORT ternTargets NAMESPACE tern:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
 configure_package_config_file(cmake/ternConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern PATH_VARS CMAKE_INSTALL_BINDIR CMAKE_INSTALL_DATADIR)
@@ -72,7 +86,8 @@ configure_package_config_file(cmake/ternConfig.cmake.in ${CMAKE_CURRENT_BINARY_D
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake COMPATIBILITY SameMinorVersion
   ARCH_INDEPENDENT)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ternConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ternConfigVersion.cmake
-              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake cmake/TernBoards.cmake cmake/TernFirmwareFlags.cmake
+              cmake/TernPolicy.cmake cmake/tern_policy_build.cmake cmake/TernPlant.cmake cmake/TernBoards.cmake
+              cmake/TernFirmwareFlags.cmake
               cmake/arm-none-eabi.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tern)
 # Firmware side beyond the lookup: the fixed-rate controller and scheduler (freestanding,

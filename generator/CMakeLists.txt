@@ -2,7 +2,22 @@
 # the host simulator and the firmware images.
 add_library(tern_plants INTERFACE)
 add_library(tern::plants ALIAS tern_plants)
-target_include_directories(tern_plants INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/plants/include>)
+target_include_directories(tern_plants INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/plants/include>
+                                                $<INSTALL_INTERFACE:include>)
+target_compile_features(tern_plants INTERFACE cxx_std_17)
+
+# What a plant library (tern_add_plant(), cmake/TernPlant.cmake) compiles against: the
+# plant headers, the runtime, and the header-only part of the generator that turns a
+# model into a registry entry with its vectorised hold (tern/gen/plant_model.hpp,
+# plant_library.hpp and what they include). A plant library links nothing of tern's.
+add_library(tern_plant_sdk INTERFACE)
+add_library(tern::plant_sdk ALIAS tern_plant_sdk)
+target_include_directories(tern_plant_sdk INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                    $<INSTALL_INTERFACE:include>)
+target_link_libraries(tern_plant_sdk INTERFACE tern_plants tern_runtime)
+set(TERN_PLANT_SDK_HEADERS plant.hpp plant_model.hpp plant_library.hpp spec.hpp fastmath.hpp)
+list(TRANSFORM TERN_PLANT_SDK_HEADERS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/include/tern/gen/)
+set(TERN_PLANT_SDK_HEADERS ${TERN_PLANT_SDK_HEADERS} PARENT_SCOPE)
 
 file(GLOB TERN_GENERATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(tern_generator STATIC ${TERN_GENERATOR_SOURCES})
