@@ -24,7 +24,7 @@ string(STRIP "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${TERN_B
 string(REGEX REPLACE "  +" " " TERN_BENCH_FLAGS_TEXT "${TERN_BENCH_FLAGS_TEXT}")
 add_library(tern_bench STATIC
   bench/embedded.cpp bench/format.cpp bench/json.cpp bench/machine.cpp bench/objects.cpp bench/process.cpp
-  bench/report.cpp bench/run.cpp bench/tool_output.cpp)
+  bench/plant_library.cpp bench/report.cpp bench/run.cpp bench/tool_output.cpp)
 target_include_directories(tern_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tern_bench PUBLIC tern::generator tern::sim nlohmann_json::nlohmann_json)
 target_compile_options(tern_bench PRIVATE -Wall -Wextra)
@@ -36,6 +36,14 @@ target_compile_definitions(tern_bench PRIVATE
   "TERN_BENCH_FLAGS=\"${TERN_BENCH_FLAGS_TEXT}\"" TERN_BENCH_FIRMWARE_FLAGS="${TERN_FIRMWARE_CXX_FLAGS_TEXT}")
 # tern solve --json reports the thread count (omp_get_max_threads).
 target_link_libraries(tern PRIVATE tern_bench OpenMP::OpenMP_CXX)
+
+# The plant library of the bench's "plant library vs built in" row: the built-in
+# pendulum-4d model compiled by tern_add_plant() as a user's plant is, registered as
+# "pendulum-library"; beside tern, where `tern bench` looks for it.
+tern_add_plant(tern_bench_pendulum_library HEADER ${PROJECT_SOURCE_DIR}/generator/plants/include/tern/plants/dynamics.hpp
+               MODEL tern::plants::Pendulum4 NAME pendulum-library)
+set_target_properties(tern_bench_pendulum_library PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_dependencies(tern tern_bench_pendulum_library)
 
 add_executable(lookup_count ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_count.cpp)
 target_link_libraries(lookup_count PRIVATE tern::runtime)

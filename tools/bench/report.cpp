@@ -3,6 +3,7 @@
 #include "bench/embedded.hpp"
 #include "bench/format.hpp"
 #include "bench/lines.hpp"
+#include "tern/gen/plant.hpp"
 
 namespace tern::bench {
 
@@ -108,6 +109,19 @@ std::string to_json(const Report& r) {
         Json::object({{"encoding", rc.encoding}, {"code_bytes", rc.code_bytes}, {"symbols", std::move(syms)}}));
   }
   j["runtime"] = std::move(runtime);
+  Json libraries = Json::array();
+  for (const PlantLibraryFigures& f : r.plant_libraries)
+    libraries.push_back(Json::object({{"what", f.what},
+                                      {"library", f.library},
+                                      {"builtin_plant", f.builtin},
+                                      {"library_plant", f.loaded},
+                                      {"grid_nodes", f.grid_nodes},
+                                      {"state_actions", f.state_actions},
+                                      {"repetitions", f.repetitions},
+                                      {"ns_per_state_action_builtin", f.ns_builtin},
+                                      {"ns_per_state_action_library", f.ns_library},
+                                      {"ratio", f.ratio()}}));
+  j["plant_libraries"] = std::move(libraries);
   j["embedded_source"] = r.embedded_source.empty() ? Json() : Json(r.embedded_source);
   j["embedded"] = r.embedded;
   j["notes"] = r.notes;
@@ -224,6 +238,21 @@ std::string to_markdown(const Report& r) {
       md += "| " + rc.encoding + " | " + with_commas(rc.code_bytes) + " | " + markdown_cell(syms) + " |\n";
     }
     md += "\n";
+  }
+
+  // Plant library against built in
+  if (!r.plant_libraries.empty()) {
+    md += "### Plant library vs built in (transitions, one thread)\n\n";
+    md += "| row | grid nodes | state-actions timed | built in, ns/state-action | library, ns/state-action | "
+          "library / built in |\n|---|---:|---:|---:|---:|---:|\n";
+    for (const PlantLibraryFigures& f : r.plant_libraries)
+      md += "| " + markdown_cell(f.what) + " | " + with_commas(f.grid_nodes) + " | " + with_commas(f.state_actions) +
+            " | " + fixed(f.ns_builtin, 1) + " | " + fixed(f.ns_library, 1) + " | " + fixed(f.ratio(), 2) + "x |\n";
+    md += "\nThe same model (`tern::plants::Pendulum4`), built into tern and compiled by `tern_add_plant()` into a "
+          "plant library loaded with `--plants` (registered as `" +
+          r.plant_libraries.front().loaded + "`): `Plant::hold()` over the sampled nodes x 3 actions in batches of " +
+          std::to_string(gen::kLanes) + " lanes, the two alternating, median of " +
+          std::to_string(r.plant_libraries.front().repetitions) + ".\n\n";
   }
 
   // Embedded

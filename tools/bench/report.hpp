@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bench/json.hpp"
+#include "bench/plant_library.hpp"
 #include "bench/tool_output.hpp"
 
 namespace tern::bench {
@@ -59,6 +60,7 @@ struct Report {
   std::vector<RuntimeCode> runtime;
   std::string embedded_source;     // the file the embedded numbers came from ("" when none)
   Json embedded;                   // that file's content, as read
+  std::vector<PlantLibraryFigures> plant_libraries;  // a plant library's transitions against the built-in model's
   std::vector<std::string> notes;  // what was skipped and why, protocol remarks
 };
 

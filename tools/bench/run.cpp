@@ -16,6 +16,7 @@
 #include "bench/format.hpp"
 #include "bench/machine.hpp"
 #include "bench/objects.hpp"
+#include "bench/plant_library.hpp"
 #include "bench/process.hpp"
 #include "bench/tool_output.hpp"
 #include "tern/sim/sim.hpp"
@@ -94,6 +95,7 @@ Options default_options(const std::string& self) {
     const std::string p = (dir / name).string();
     if (executable(p)) *field = p;
   }
+  o.plant_library = (dir / "libtern_bench_pendulum_library.so").string();  // checked when used
   o.cxx = TERN_BENCH_CXX;
   o.size = TERN_BENCH_SIZE;
   o.nm = TERN_BENCH_NM;
@@ -327,6 +329,21 @@ Report run(const Options& in) {
       if (!secs) continue;
       rc.code_bytes = code_bytes(*secs);
       r.runtime.push_back(rc);
+    }
+  }
+
+  // 4b. A plant library's transitions against the same model built in.
+  if (std::find(o.presets.begin(), o.presets.end(), "pendulum-4d") != o.presets.end()) {
+    gen::ProblemSpec spec = gen::preset("pendulum-4d");
+    if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
+    say("plant library vs built in: pendulum-4d transitions");
+    try {
+      r.plant_libraries.push_back(
+          bench_plant_library(o.plant_library, "pendulum-library", spec, o.quick ? 20000 : 200000, o.quick ? 3 : 5));
+      const PlantLibraryFigures& f = r.plant_libraries.back();
+      say("  built in " + fixed(f.ns_builtin, 1) + " ns, library " + fixed(f.ns_library, 1) + " ns per state-action");
+    } catch (const std::exception& e) {
+      r.notes.push_back(std::string("plant library vs built in: not measured: ") + e.what());
     }
   }
 

@@ -17,6 +17,8 @@
 //            header with the table inside (array/string form) compiled for the first
 //            plant gives the generated object's sections (size -A). The runtime alone
 //            (grid and table at run time) per encoding, with its symbols (nm -S).
+//   plant library  ns per state-action of a plant library's model against the same
+//            model built in, same grid, in this process (bench/plant_library.hpp).
 //   success  the closed loop of tern sim (sim::Simulator) on each encoded table, the
 //            seed report's protocol (400 trials; --quick: 40).
 #pragma once
@@ -46,6 +48,11 @@ struct Options {
   double min_time = 0;                     // lookup_bench --min-time (0: 0.5 s, --quick 0.05 s)
   int repetitions = 0;                     // lookup_bench --repetitions (0: 5, --quick 3)
   uint64_t count_lookups = 0;              // lookup_count N (0: kStatesPool, 4096)
+  // A plant library of tern::plants::Pendulum4 registered as "pendulum-library"
+  // (tern_bench_pendulum_library, beside tern): its transitions against the built-in
+  // pendulum-4d's (bench/plant_library.hpp). Measured when the presets include
+  // pendulum-4d; missing or refused: a note says so.
+  std::string plant_library;
   std::string embedded;                    // embedded numbers: a file or folder (read_embedded), when it exists
   std::string command;                     // for the bench report
   std::function<void(const std::string&)> progress;  // one line per step (may be empty)
