@@ -178,3 +178,34 @@ add_test(NAME embedded_qemu
           --out ${PROJECT_BINARY_DIR}/embedded)
 set_tests_properties(embedded_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800 LABELS "embedded;slow")
 # ---- end of the embedded block ----
+
+# ---- plant libraries: a user's plant from the installed package; bad libraries refused ----
+# custom_plant_from_install.sh installs tern, builds examples/custom_plant against the
+# staged install (tern_add_plant, tern_add_policy PLANTS), runs its closed loop, and
+# drives `tern --plants` by hand (solve, sim, inspect, compile); cortex-m also runs the
+# controller on the Cortex-M4F under QEMU against the host's output (77: no cross tools).
+add_test(NAME custom_plant_from_install
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/custom_plant_from_install.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/custom_plant host)
+add_test(NAME custom_plant_from_install_cortex_m
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/custom_plant_from_install.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/custom_plant_cortex_m cortex-m)
+set_tests_properties(custom_plant_from_install custom_plant_from_install_cortex_m PROPERTIES TIMEOUT 300)
+set_tests_properties(custom_plant_from_install_cortex_m PROPERTIES SKIP_RETURN_CODE 77)
+# plant_library_refused.sh: each bad library (tests/plant_libraries/) is refused with
+# a message naming the file and the piece; the incomplete declarations are built the
+# way a user's are (tern_add_plant).
+add_library(tern_test_plant_no_entry MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/no_entry.cpp)
+add_library(tern_test_plant_wrong_abi MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/wrong_abi.cpp)
+target_link_libraries(tern_test_plant_wrong_abi PRIVATE tern::plant_sdk)
+tern_add_plant(tern_test_plant_no_name HEADER ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/no_name.hpp MODEL NoName)
+tern_add_plant(tern_test_plant_axis_mismatch HEADER ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/axis_mismatch.hpp
+               MODEL AxisMismatch)
+add_custom_target(tern_test_plant_libraries ALL DEPENDS tern_test_plant_no_entry tern_test_plant_wrong_abi
+                  tern_test_plant_no_name tern_test_plant_axis_mismatch)
+add_test(NAME plant_library_refused
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plant_library_refused.sh $<TARGET_FILE:tern>
+          ${CMAKE_CURRENT_BINARY_DIR}/plant_library_refused $<TARGET_FILE:tern_test_plant_no_entry>
+          $<TARGET_FILE:tern_test_plant_wrong_abi> $<TARGET_FILE:tern_test_plant_no_name>
+          $<TARGET_FILE:tern_test_plant_axis_mismatch>)
+# ---- end of the plant-library block ----
