@@ -19,7 +19,7 @@ namespace {
 
 struct BenchArgs {
   bool quick = false, quiet = false, keep_work = false, no_valgrind = false;
-  std::string json = "bench.json", markdown = "bench.md", work, embedded, lookup_bench, lookup_count;
+  std::string json = "bench.json", markdown = "bench.md", work, embedded, lookup_bench, lookup_count, plant_library;
   std::vector<std::string> presets, formats;
   int threads = 0;
   uint32_t trials = 0;
@@ -62,6 +62,7 @@ void run(const BenchArgs& args) {
   if (!args.embedded.empty()) o.embedded = args.embedded;
   if (!args.lookup_bench.empty()) o.lookup_bench = args.lookup_bench;
   if (!args.lookup_count.empty()) o.lookup_count = args.lookup_count;
+  if (!args.plant_library.empty()) o.plant_library = args.plant_library;
   if (args.no_valgrind) o.valgrind.clear();
   o.command = command_line();
   if (!args.quiet)
@@ -111,6 +112,9 @@ void add_bench(CLI::App& app) {
                 "writes)");
   c->add_option("--lookup-bench", args->lookup_bench, "The lookup_bench executable (default: beside tern)");
   c->add_option("--lookup-count", args->lookup_count, "The lookup_count executable (default: beside tern)");
+  c->add_option("--plant-library", args->plant_library,
+                "The plant library of the 'plant library vs built in' row: tern::plants::Pendulum4 registered as "
+                "pendulum-library (default: libtern_bench_pendulum_library.so beside tern)");
   c->add_flag("--no-valgrind", args->no_valgrind, "Skip the instruction counts");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
   c->footer(

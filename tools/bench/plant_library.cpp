@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -13,8 +14,10 @@
 namespace tern::bench {
 namespace {
 
-// Seconds for one pass: every sampled node x {-u, 0, +u}, kLanes at a time.
-double pass(const gen::Plant& p, const std::vector<float>& states, uint32_t dims, float torque) {
+// Seconds for one pass: every sampled node x {-u, 0, +u}, kLanes at a time; with
+// `out`, every end state and how the hold ended, for comparing two plants.
+double pass(const gen::Plant& p, const std::vector<float>& states, uint32_t dims, float torque,
+            std::vector<float>* out = nullptr) {
   const size_t n = states.size() / dims;
   gen::Batch b;
   gen::HoldEnd end[gen::kLanes];
@@ -27,14 +30,17 @@ double pass(const gen::Plant& p, const std::vector<float>& states, uint32_t dims
         for (uint32_t d = 0; d < dims; ++d) b.x[d][l] = states[(i + l) * dims + d];
       p.hold(b, lanes, u, end);
       sink = sink + b.x[0][0];
+      if (out)
+        for (int l = 0; l < lanes; ++l) {
+          for (uint32_t d = 0; d < dims; ++d) out->push_back(b.x[d][l]);
+          out->push_back(static_cast<float>(end[l]));
+        }
     }
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
+// The fastest pass: on a shared machine the other work only ever adds time.
+double best(const std::vector<double>& v) { return v.empty() ? 0 : *std::min_element(v.begin(), v.end()); }
 
 }  // namespace
 
@@ -69,15 +75,18 @@ PlantLibraryFigures bench_plant_library(const std::string& library, const std::s
   f.state_actions = states.size() / dims * 3;
   f.repetitions = std::max(1, repetitions);
   const float torque = static_cast<float>(spec.torque);
-  pass(*builtin, states, dims, torque);  // warm-up: pages, caches, frequency
-  pass(*lib, states, dims, torque);
+  std::vector<float> ends_builtin, ends_library;  // warm-up (pages, caches, frequency) and the comparison
+  pass(*builtin, states, dims, torque, &ends_builtin);
+  pass(*lib, states, dims, torque, &ends_library);
+  f.identical = ends_builtin.size() == ends_library.size() &&
+                std::memcmp(ends_builtin.data(), ends_library.data(), ends_builtin.size() * sizeof(float)) == 0;
   std::vector<double> a, b;
   for (int r = 0; r < f.repetitions; ++r) {
     a.push_back(pass(*builtin, states, dims, torque));
     b.push_back(pass(*lib, states, dims, torque));
   }
-  f.ns_builtin = median(a) * 1e9 / static_cast<double>(f.state_actions);
-  f.ns_library = median(b) * 1e9 / static_cast<double>(f.state_actions);
+  f.ns_builtin = best(a) * 1e9 / static_cast<double>(f.state_actions);
+  f.ns_library = best(b) * 1e9 / static_cast<double>(f.state_actions);
   return f;
 }
 

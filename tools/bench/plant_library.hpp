@@ -6,7 +6,8 @@
 // Measured: Plant::hold() for every sampled node of the grid (at most max_nodes, evenly
 // strided) and each of the three actions, in batches of gen::kLanes as the solver
 // integrates them, one thread; the two plants alternate, repetitions times, and each
-// gives its median. ns per state-action = time / (nodes x 3).
+// gives its fastest pass (other work on a shared machine only adds time). ns per state-action = time / (nodes x 3). The first pass of each
+// (a warm-up) also records every end state: the two must agree bit for bit.
 #pragma once
 
 #include <cstdint>
@@ -22,7 +23,8 @@ struct PlantLibraryFigures {
   std::string builtin, loaded;  // the two plant names
   uint64_t grid_nodes = 0, state_actions = 0;  // the grid's, and per timed pass
   int repetitions = 0;
-  double ns_builtin = 0, ns_library = 0;  // median ns per state-action
+  double ns_builtin = 0, ns_library = 0;  // ns per state-action, fastest pass
+  bool identical = false;  // the same end states and hold ends, bit for bit
   double ratio() const { return ns_builtin > 0 ? ns_library / ns_builtin : 0; }
 };
 

@@ -120,7 +120,8 @@ std::string to_json(const Report& r) {
                                       {"repetitions", f.repetitions},
                                       {"ns_per_state_action_builtin", f.ns_builtin},
                                       {"ns_per_state_action_library", f.ns_library},
-                                      {"ratio", f.ratio()}}));
+                                      {"ratio", f.ratio()},
+                                      {"identical_end_states", f.identical}}));
   j["plant_libraries"] = std::move(libraries);
   j["embedded_source"] = r.embedded_source.empty() ? Json() : Json(r.embedded_source);
   j["embedded"] = r.embedded;
@@ -244,15 +245,15 @@ std::string to_markdown(const Report& r) {
   if (!r.plant_libraries.empty()) {
     md += "### Plant library vs built in (transitions, one thread)\n\n";
     md += "| row | grid nodes | state-actions timed | built in, ns/state-action | library, ns/state-action | "
-          "library / built in |\n|---|---:|---:|---:|---:|---:|\n";
+          "library / built in | same end states |\n|---|---:|---:|---:|---:|---:|---|\n";
     for (const PlantLibraryFigures& f : r.plant_libraries)
       md += "| " + markdown_cell(f.what) + " | " + with_commas(f.grid_nodes) + " | " + with_commas(f.state_actions) +
-            " | " + fixed(f.ns_builtin, 1) + " | " + fixed(f.ns_library, 1) + " | " + fixed(f.ratio(), 2) + "x |\n";
+            " | " + fixed(f.ns_builtin, 1) + " | " + fixed(f.ns_library, 1) + " | " + fixed(f.ratio(), 2) + "x | " + (f.identical ? "bit for bit" : "**no**") + " |\n";
     md += "\nThe same model (`tern::plants::Pendulum4`), built into tern and compiled by `tern_add_plant()` into a "
           "plant library loaded with `--plants` (registered as `" +
           r.plant_libraries.front().loaded + "`): `Plant::hold()` over the sampled nodes x 3 actions in batches of " +
-          std::to_string(gen::kLanes) + " lanes, the two alternating, median of " +
-          std::to_string(r.plant_libraries.front().repetitions) + ".\n\n";
+          std::to_string(gen::kLanes) + " lanes, the two alternating, the fastest of " +
+          std::to_string(r.plant_libraries.front().repetitions) + " passes each; the end states compared bit for bit.\n\n";
   }
 
   // Embedded

@@ -339,7 +339,7 @@ Report run(const Options& in) {
     say("plant library vs built in: pendulum-4d transitions");
     try {
       r.plant_libraries.push_back(
-          bench_plant_library(o.plant_library, "pendulum-library", spec, o.quick ? 20000 : 200000, o.quick ? 3 : 5));
+          bench_plant_library(o.plant_library, "pendulum-library", spec, o.quick ? 20000 : 200000, o.quick ? 3 : 9));
       const PlantLibraryFigures& f = r.plant_libraries.back();
       say("  built in " + fixed(f.ns_builtin, 1) + " ns, library " + fixed(f.ns_library, 1) + " ns per state-action");
     } catch (const std::exception& e) {
