@@ -33,9 +33,11 @@ cmake -S "$work/example" -B "$work/example-build" -DCMAKE_PREFIX_PATH="$work/sta
 cmake --build "$work/example-build" >/dev/null
 lib="$work/example-build/libdc_servo.so"
 [ -f "$lib" ] || { echo "FAIL: tern_add_plant() did not build $lib"; exit 1; }
-# The library was compiled against the staged install only.
-grep -q -- "$src/generator\|$src/runtime" "$work/example-build/CMakeFiles/dc_servo.dir/flags.make" &&
-  { echo "FAIL: the plant library was compiled against the source tree"; exit 1; }
+# The library was compiled against the staged install only, with tern's flags.
+flags="$work/example-build/CMakeFiles/dc_servo.dir/flags.make"
+[ -f "$flags" ] || { echo "FAIL: no $flags"; exit 1; }
+grep -q -- "$src/generator\|$src/runtime" "$flags" && { echo "FAIL: the plant library was compiled against the source tree"; exit 1; }
+grep -q -- "-O3.*-fopenmp-simd" "$flags" || { echo "FAIL: the plant library is not compiled -O3 -fopenmp-simd"; cat "$flags"; exit 1; }
 "$work/example-build/servo_loop" > "$work/host.txt"
 cat "$work/host.txt"
 grep -q "36/36 reached the target" "$work/host.txt" || { echo "FAIL: the host controller did not reach every target"; exit 1; }
@@ -65,6 +67,16 @@ ok, n = s.get("successes"), s.get("trials")
 print(f"tern sim, 100 trials: {ok}/{n}")
 sys.exit(0 if ok == n == 100 else 1)
 PY
+
+if [ "$target" = host ]; then
+  # An edited model is solved again: the artifact cache is keyed by the library too.
+  cache="$work/example-build/tern_cache"
+  [ "$(ls "$cache"/*.tern | wc -l)" = 1 ] || { echo "FAIL: expected one cached artifact"; ls "$cache"; exit 1; }
+  sed -i 's/d.hold(0.02);  /d.hold(0.025); /' "$work/example/dc_servo.hpp"  # a default the spec overrides
+  cmake --build "$work/example-build" >/dev/null
+  [ "$(ls "$cache"/*.tern | wc -l)" = 2 ] || { echo "FAIL: a rebuilt plant library did not re-solve"; ls "$cache"; exit 1; }
+  "$work/example-build/servo_loop" | diff "$work/host.txt" - || { echo "FAIL: the same spec and dynamics gave another loop"; exit 1; }
+fi
 
 if [ "$target" = cortex-m ]; then
   pkg="$work/stage/lib/cmake/tern"

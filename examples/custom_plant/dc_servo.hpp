@@ -45,7 +45,8 @@ struct DcServo {
     const T two_pi = static_cast<T>(2.0 * 3.14159265358979323846);
     T e = x[0] - two_pi * Math::floor(x[0] / two_pi);  // [0, 2 pi)
     e = e > static_cast<T>(3.14159265358979323846) ? e - two_pi : e;
-    return (Math::fabs(e) <= static_cast<T>(angle_tol)) & (Math::fabs(x[1]) <= static_cast<T>(speed_tol));
+    const bool there = Math::fabs(e) <= static_cast<T>(angle_tol), still = Math::fabs(x[1]) <= static_cast<T>(speed_tol);
+    return there & still;  // & rather than &&: branch-free, so the solver's lanes vectorise
   }
 };
 
