@@ -42,8 +42,12 @@ target_link_libraries(tern PRIVATE tern_bench OpenMP::OpenMP_CXX)
 # "pendulum-library"; beside tern, where `tern bench` looks for it.
 tern_add_plant(tern_bench_pendulum_library HEADER ${PROJECT_SOURCE_DIR}/generator/plants/include/tern/plants/dynamics.hpp
                MODEL tern::plants::Pendulum4 NAME pendulum-library)
+# Installed into <libdir>/tern, where an installed `tern bench` looks for it next.
 set_target_properties(tern_bench_pendulum_library PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(tern tern_bench_pendulum_library)
+include(GNUInstallDirs)
+install(TARGETS tern_bench_pendulum_library LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/tern)
+target_compile_definitions(tern_bench PRIVATE TERN_BENCH_INSTALLED_PLANT_DIR="${CMAKE_INSTALL_LIBDIR}/tern")
 
 add_executable(lookup_count ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_count.cpp)
 target_link_libraries(lookup_count PRIVATE tern::runtime)

@@ -47,6 +47,9 @@
 #ifndef TERN_BENCH_BINARY_DIR
 #define TERN_BENCH_BINARY_DIR ""
 #endif
+#ifndef TERN_BENCH_INSTALLED_PLANT_DIR
+#define TERN_BENCH_INSTALLED_PLANT_DIR "lib/tern"
+#endif
 #ifndef TERN_BENCH_FLAGS
 #define TERN_BENCH_FLAGS ""
 #endif
@@ -95,7 +98,13 @@ Options default_options(const std::string& self) {
     const std::string p = (dir / name).string();
     if (executable(p)) *field = p;
   }
-  o.plant_library = (dir / "libtern_bench_pendulum_library.so").string();  // checked when used
+  // The bench's plant library: beside tern in the build tree, in <libdir>/tern installed.
+  const char* kPlantLibrary = "libtern_bench_pendulum_library.so";
+  o.plant_library = (dir / kPlantLibrary).string();  // checked when used
+  if (!std::filesystem::exists(o.plant_library, ec)) {
+    const std::filesystem::path installed = dir.parent_path() / TERN_BENCH_INSTALLED_PLANT_DIR / kPlantLibrary;
+    if (std::filesystem::exists(installed, ec)) o.plant_library = installed.string();
+  }
   o.cxx = TERN_BENCH_CXX;
   o.size = TERN_BENCH_SIZE;
   o.nm = TERN_BENCH_NM;
