@@ -68,6 +68,17 @@ print(f"tern sim, 100 trials: {ok}/{n}")
 sys.exit(0 if ok == n == 100 else 1)
 PY
 
+# tern bench on the spec: the child solve gets the plant library too.
+"$tern" --plants "$lib" bench --quick --spec example/dc_servo.toml --format packed2 --no-valgrind \
+  --json bench.json --markdown bench.md -q > /dev/null
+python3 - "$work/bench.json" <<'PY' || { cat bench.md; exit 1; }
+import json, sys
+j = json.load(open(sys.argv[1]))
+rows = [r for r in j["policies"] if r.get("plant") == "dc_servo"] if "policies" in j else []
+print("tern bench --spec dc_servo.toml:", [(r.get("plant"), r.get("format"), r.get("successes"), r.get("trials")) for r in rows])
+sys.exit(0 if rows and rows[0].get("successes") == rows[0].get("trials") else 1)
+PY
+
 if [ "$target" = host ]; then
   # An edited model is solved again: the artifact cache is keyed by the library too.
   cache="$work/example-build/tern_cache"

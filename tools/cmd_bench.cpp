@@ -20,7 +20,7 @@ namespace {
 struct BenchArgs {
   bool quick = false, quiet = false, keep_work = false, no_valgrind = false;
   std::string json = "bench.json", markdown = "bench.md", work, embedded, lookup_bench, lookup_count, plant_library;
-  std::vector<std::string> presets, formats;
+  std::vector<std::string> presets, formats, specs;
   int threads = 0;
   uint32_t trials = 0;
   double min_time = 0;
@@ -52,6 +52,7 @@ void run(const BenchArgs& args) {
   bench::Options o = bench::default_options("/proc/self/exe");
   o.quick = args.quick;
   o.presets = args.presets;
+  o.spec_files = args.specs;
   o.formats = args.formats;
   o.threads = args.threads;
   o.trials = args.trials;
@@ -97,6 +98,9 @@ void add_bench(CLI::App& app) {
   c->add_option("--json", args->json, "Write the bench report as JSON")->capture_default_str();
   c->add_option("--markdown", args->markdown, "Write the bench report as Markdown (also printed)")->capture_default_str();
   c->add_option("--preset", args->presets, "Preset(s) to measure (repeatable; default: every preset)");
+  c->add_option("--spec", args->specs,
+                "Spec file(s) to measure after the presets (repeatable; with --spec alone, no presets); a plant "
+                "library's plant needs --plants, which the child solves get too");
   c->add_option("--format", args->formats, "Table format(s) (repeatable; default: every format tern compile offers)");
   c->add_option("--threads", args->threads, "Solver threads (default: all cores)");
   c->add_option("--trials", args->trials, "Closed-loop trials per table (default 400, --quick 40)")

@@ -23,6 +23,7 @@
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/encode.hpp"
+#include "tern/gen/plant.hpp"
 #include "tern/gen/spec.hpp"
 
 // Where the build put things; CMake defines them (tools/CMakeLists.txt).
@@ -133,7 +134,7 @@ Options default_options(const std::string& self) {
 
 Report run(const Options& in) {
   Options o = in;
-  if (o.presets.empty()) o.presets = gen::preset_names();
+  if (o.presets.empty() && o.spec_files.empty()) o.presets = gen::preset_names();
   if (o.trials == 0) o.trials = o.quick ? 40 : 400;
   if (!(o.min_time > 0)) o.min_time = o.quick ? 0.05 : 0.5;
   if (o.repetitions <= 0) o.repetitions = o.quick ? 3 : 5;
@@ -193,8 +194,15 @@ Report run(const Options& in) {
 
   std::vector<TableJob> tables;
   bool objects_done = false;
-  for (const std::string& preset : o.presets) {
-    gen::ProblemSpec spec = gen::preset(preset);
+  // What to measure: the presets, then the spec files (named by their spec's name).
+  std::vector<std::pair<std::string, gen::ProblemSpec>> problems;
+  for (const std::string& p : o.presets) problems.emplace_back(p, gen::preset(p));
+  for (const std::string& f : o.spec_files) {
+    gen::ProblemSpec s = gen::load_spec_file(f);
+    problems.emplace_back(s.name.empty() ? ident(f) : s.name, s);
+  }
+  for (const auto& [preset, problem] : problems) {
+    gen::ProblemSpec spec = problem;
     if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
     const std::string id = ident(preset);
     const std::string toml = dir + "/" + id + ".toml", artifact = dir + "/" + id + ".tern";
@@ -206,6 +214,11 @@ Report run(const Options& in) {
     std::vector<std::string> argv = {o.tern, "solve", "--spec", toml, "-o", artifact, "--log", dir + "/" + id + ".log.csv",
                                      "--json", json, "--checkpoint-every", "0", "-q"};
     if (o.threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(o.threads)});
+    std::vector<std::string> loaded;  // the plant libraries this process has loaded, for the child too
+    for (const gen::PlantInfo& info : gen::plant_registry())
+      if (info.origin != "built in" && std::find(loaded.begin(), loaded.end(), info.origin) == loaded.end())
+        loaded.push_back(info.origin);
+    for (const std::string& lib : loaded) argv.insert(argv.end(), {"--plants", lib});
     const Process p = run_process(argv, dir);
     if (!p.ok() && !(p.exit_code == 1 && access(json.c_str(), R_OK) == 0))  // 1: written, not converged
       throw std::runtime_error("`" + joined(argv) + "` failed (exit " + std::to_string(p.exit_code) +

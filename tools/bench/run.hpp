@@ -35,6 +35,9 @@ namespace tern::bench {
 struct Options {
   bool quick = false;
   std::vector<std::string> presets;        // default: every preset (gen::preset_names())
+  // Spec files measured like presets, after them (e.g. a plant library's plant: the
+  // child solves get --plants for every loaded plant library).
+  std::vector<std::string> spec_files;
   uint64_t quick_max_nodes = 60000;        // --quick: grids coarsened to at most this (gen::quick_spec)
   int threads = 0;                         // tern solve --threads (0: all cores)
   uint32_t trials = 0;                     // closed-loop trials (0: 400, --quick 40)
