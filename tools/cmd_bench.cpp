@@ -19,8 +19,8 @@ namespace {
 
 struct BenchArgs {
   bool quick = false, quiet = false, keep_work = false, no_valgrind = false;
-  std::string json = "bench.json", markdown = "bench.md", work, embedded, lookup_bench, lookup_count;
-  std::vector<std::string> presets, formats;
+  std::string json = "bench.json", markdown = "bench.md", work, embedded, lookup_bench, lookup_count, plant_library;
+  std::vector<std::string> presets, formats, specs;
   int threads = 0;
   uint32_t trials = 0;
   double min_time = 0;
@@ -52,6 +52,7 @@ void run(const BenchArgs& args) {
   bench::Options o = bench::default_options("/proc/self/exe");
   o.quick = args.quick;
   o.presets = args.presets;
+  o.spec_files = args.specs;
   o.formats = args.formats;
   o.threads = args.threads;
   o.trials = args.trials;
@@ -62,6 +63,7 @@ void run(const BenchArgs& args) {
   if (!args.embedded.empty()) o.embedded = args.embedded;
   if (!args.lookup_bench.empty()) o.lookup_bench = args.lookup_bench;
   if (!args.lookup_count.empty()) o.lookup_count = args.lookup_count;
+  if (!args.plant_library.empty()) o.plant_library = args.plant_library;
   if (args.no_valgrind) o.valgrind.clear();
   o.command = command_line();
   if (!args.quiet)
@@ -96,6 +98,9 @@ void add_bench(CLI::App& app) {
   c->add_option("--json", args->json, "Write the bench report as JSON")->capture_default_str();
   c->add_option("--markdown", args->markdown, "Write the bench report as Markdown (also printed)")->capture_default_str();
   c->add_option("--preset", args->presets, "Preset(s) to measure (repeatable; default: every preset)");
+  c->add_option("--spec", args->specs,
+                "Spec file(s) to measure after the presets (repeatable; with --spec alone, no presets); a plant "
+                "library's plant needs --plants, which the child solves get too");
   c->add_option("--format", args->formats, "Table format(s) (repeatable; default: every format tern compile offers)");
   c->add_option("--threads", args->threads, "Solver threads (default: all cores)");
   c->add_option("--trials", args->trials, "Closed-loop trials per table (default 400, --quick 40)")
@@ -111,6 +116,9 @@ void add_bench(CLI::App& app) {
                 "writes)");
   c->add_option("--lookup-bench", args->lookup_bench, "The lookup_bench executable (default: beside tern)");
   c->add_option("--lookup-count", args->lookup_count, "The lookup_count executable (default: beside tern)");
+  c->add_option("--plant-library", args->plant_library,
+                "The plant library of the 'plant library vs built in' row: tern::plants::Pendulum4 registered as "
+                "pendulum-library (default: libtern_bench_pendulum_library.so beside tern)");
   c->add_flag("--no-valgrind", args->no_valgrind, "Skip the instruction counts");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
   c->footer(

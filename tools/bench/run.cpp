@@ -16,12 +16,14 @@
 #include "bench/format.hpp"
 #include "bench/machine.hpp"
 #include "bench/objects.hpp"
+#include "bench/plant_library.hpp"
 #include "bench/process.hpp"
 #include "bench/tool_output.hpp"
 #include "tern/sim/sim.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/encode.hpp"
+#include "tern/gen/plant.hpp"
 #include "tern/gen/spec.hpp"
 
 // Where the build put things; CMake defines them (tools/CMakeLists.txt).
@@ -45,6 +47,9 @@
 #endif
 #ifndef TERN_BENCH_BINARY_DIR
 #define TERN_BENCH_BINARY_DIR ""
+#endif
+#ifndef TERN_BENCH_INSTALLED_PLANT_DIR
+#define TERN_BENCH_INSTALLED_PLANT_DIR "lib/tern"
 #endif
 #ifndef TERN_BENCH_FLAGS
 #define TERN_BENCH_FLAGS ""
@@ -94,6 +99,13 @@ Options default_options(const std::string& self) {
     const std::string p = (dir / name).string();
     if (executable(p)) *field = p;
   }
+  // The bench's plant library: beside tern in the build tree, in <libdir>/tern installed.
+  const char* kPlantLibrary = "libtern_bench_pendulum_library.so";
+  o.plant_library = (dir / kPlantLibrary).string();  // checked when used
+  if (!std::filesystem::exists(o.plant_library, ec)) {
+    const std::filesystem::path installed = dir.parent_path() / TERN_BENCH_INSTALLED_PLANT_DIR / kPlantLibrary;
+    if (std::filesystem::exists(installed, ec)) o.plant_library = installed.string();
+  }
   o.cxx = TERN_BENCH_CXX;
   o.size = TERN_BENCH_SIZE;
   o.nm = TERN_BENCH_NM;
@@ -122,7 +134,7 @@ Options default_options(const std::string& self) {
 
 Report run(const Options& in) {
   Options o = in;
-  if (o.presets.empty()) o.presets = gen::preset_names();
+  if (o.presets.empty() && o.spec_files.empty()) o.presets = gen::preset_names();
   if (o.trials == 0) o.trials = o.quick ? 40 : 400;
   if (!(o.min_time > 0)) o.min_time = o.quick ? 0.05 : 0.5;
   if (o.repetitions <= 0) o.repetitions = o.quick ? 3 : 5;
@@ -182,8 +194,15 @@ Report run(const Options& in) {
 
   std::vector<TableJob> tables;
   bool objects_done = false;
-  for (const std::string& preset : o.presets) {
-    gen::ProblemSpec spec = gen::preset(preset);
+  // What to measure: the presets, then the spec files (named by their spec's name).
+  std::vector<std::pair<std::string, gen::ProblemSpec>> problems;
+  for (const std::string& p : o.presets) problems.emplace_back(p, gen::preset(p));
+  for (const std::string& f : o.spec_files) {
+    gen::ProblemSpec s = gen::load_spec_file(f);
+    problems.emplace_back(s.name.empty() ? ident(f) : s.name, s);
+  }
+  for (const auto& [preset, problem] : problems) {
+    gen::ProblemSpec spec = problem;
     if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
     const std::string id = ident(preset);
     const std::string toml = dir + "/" + id + ".toml", artifact = dir + "/" + id + ".tern";
@@ -195,6 +214,11 @@ Report run(const Options& in) {
     std::vector<std::string> argv = {o.tern, "solve", "--spec", toml, "-o", artifact, "--log", dir + "/" + id + ".log.csv",
                                      "--json", json, "--checkpoint-every", "0", "-q"};
     if (o.threads > 0) argv.insert(argv.end(), {"--threads", std::to_string(o.threads)});
+    std::vector<std::string> loaded;  // the plant libraries this process has loaded, for the child too
+    for (const gen::PlantInfo& info : gen::plant_registry())
+      if (info.origin != "built in" && std::find(loaded.begin(), loaded.end(), info.origin) == loaded.end())
+        loaded.push_back(info.origin);
+    for (const std::string& lib : loaded) argv.insert(argv.end(), {"--plants", lib});
     const Process p = run_process(argv, dir);
     if (!p.ok() && !(p.exit_code == 1 && access(json.c_str(), R_OK) == 0))  // 1: written, not converged
       throw std::runtime_error("`" + joined(argv) + "` failed (exit " + std::to_string(p.exit_code) +
@@ -327,6 +351,21 @@ Report run(const Options& in) {
       if (!secs) continue;
       rc.code_bytes = code_bytes(*secs);
       r.runtime.push_back(rc);
+    }
+  }
+
+  // 4b. A plant library's transitions against the same model built in.
+  if (std::find(o.presets.begin(), o.presets.end(), "pendulum-4d") != o.presets.end()) {
+    gen::ProblemSpec spec = gen::preset("pendulum-4d");
+    if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
+    say("plant library vs built in: pendulum-4d transitions");
+    try {
+      r.plant_libraries.push_back(
+          bench_plant_library(o.plant_library, "pendulum-library", spec, o.quick ? 20000 : 200000, o.quick ? 3 : 9));
+      const PlantLibraryFigures& f = r.plant_libraries.back();
+      say("  built in " + fixed(f.ns_builtin, 1) + " ns, library " + fixed(f.ns_library, 1) + " ns per state-action");
+    } catch (const std::exception& e) {
+      r.notes.push_back(std::string("plant library vs built in: not measured: ") + e.what());
     }
   }
 
