@@ -89,8 +89,8 @@ TEST_CASE("configure() fills the models from the declared defaults, degrees to r
   CHECK(fu.mr == 0.095);
   CHECK(fu.lp == 0.129);
   CHECK(fu.rm == 8.4);
-  CHECK(fu.angle_tol == doctest::Approx(10.0 * M_PI / 180));
-  CHECK(fu.arm_vel_tol == doctest::Approx(2 * M_PI));
+  CHECK(fu.angle_tol == doctest::Approx(5.0 * M_PI / 180));
+  CHECK(fu.arm_vel_tol == doctest::Approx(M_PI));
 }
 
 TEST_CASE("energy is conserved without input or damping") {

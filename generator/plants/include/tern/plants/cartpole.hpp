@@ -56,16 +56,17 @@ struct CartPole {
     d.goal("cart_velocity_tolerance", &CartPole::cart_vel_tol, 0.5, "m/s", positive(),
            "goal: |x_dot| <= this [m/s]");
     // The grid: the track is the x axis (leaving it fails the hold in the solver); theta
-    // over half a turn (mirror). Velocity ranges from simulated swing-ups (a search over
-    // +-10 N sequences held 0.1 s, minimising the time to the goal on the track): the
-    // fastest ones (about 1.7-1.9 s) reach |x_dot| 3.7-4.2 m/s and |theta_dot| 370-420
-    // deg/s; capping |x_dot| at 3 m/s costs about 0.1-0.2 s, at 2.5 m/s about 0.8 s.
-    d.axis("x", "m", AxisType::bounded, -2.4, 2.4, 0.2);
-    d.axis("theta", "rad", AxisType::angle, 5, 175, 10);
-    d.axis("x_dot", "m/s", AxisType::bounded, -4.0, 4.0, 0.25);
-    d.axis("theta_dot", "rad/s", AxisType::bounded, -600, 600, 30);
+    // over half a turn (mirror). Velocity ranges from simulated swing-ups: the fastest
+    // bang-bang ones on the track (about 1.5-1.6 s) reach |x_dot| 3.3 m/s and |theta_dot|
+    // 400 deg/s; a grid that stops x_dot at 2.5 m/s costs about 0.8 s. The default grid
+    // (437,784 nodes) with dt = 0.05 s and gamma = 0.975 reaches the goal in 400/400
+    // trials at 20 and 200 Hz, median 1.55 and 1.52 s (models branch study).
+    d.axis("x", "m", AxisType::bounded, -2.4, 2.4, 0.3);
+    d.axis("theta", "rad", AxisType::angle, 3.75, 176.25, 7.5);
+    d.axis("x_dot", "m/s", AxisType::bounded, -3.5, 3.5, 0.25);
+    d.axis("theta_dot", "rad/s", AxisType::bounded, -450, 450, 25);
     d.action("force", "N", 10.0);
-    d.hold(0.1);
+    d.hold(0.05);
     d.trial_seconds(10.0);
     // Hanging at rest near the centre of the track.
     d.start(0, -0.2, 0.2);

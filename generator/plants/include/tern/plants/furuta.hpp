@@ -32,9 +32,10 @@
 //
 // Input: the motor voltage, +-V. The default 10 V is, as far as recalled, the largest
 // command Quanser's QUBE-Servo 2 courseware applies (check the unit's manual before
-// running a policy on hardware: this is not a checked rating). Simulated minimum-time
-// swing-ups from hanging at rest take about 0.55-0.66 s at 10 V and 1.1-1.2 s at 5 V
-// (stall torque 0.05 N m at 10 V against the pendulum's 0.015 N m gravity torque).
+// running a policy on hardware: this is not a checked rating). Minimum-time swing-ups
+// from hanging at rest take about 0.5 s at 10 V and 0.95 s at 5 V (tern's policies on
+// the default grid; stall torque 0.05 N m at 10 V against the pendulum's 0.015 N m of
+// gravity torque).
 //
 // State (alpha, theta, alpha_dot, theta_dot). The arm angle does not enter the dynamics
 // or the goal: the arm turns freely (the model has no cable stop; a real unit may).
@@ -71,20 +72,25 @@ struct Furuta {
     d.param("dr", &Furuta::dr, 5e-4, "N m s/rad", non_negative(), "arm viscous damping [N m s/rad]");
     d.param("dp", &Furuta::dp, 1e-5, "N m s/rad", non_negative(), "pendulum viscous damping [N m s/rad]");
     d.param("g", &Furuta::g, 9.81, "m/s^2", non_negative(), "gravity [m/s^2]");
-    d.goal("angle_tolerance", &Furuta::angle_tol, 10.0, "deg", positive(), "goal: |theta - 180 deg| <= this [deg]");
-    d.goal("velocity_tolerance", &Furuta::vel_tol, 100.0, "deg/s", positive(), "goal: |theta_dot| <= this [deg/s]");
-    d.goal("arm_velocity_tolerance", &Furuta::arm_vel_tol, 360.0, "deg/s", positive(),
+    // Tight enough that a balance controller can take over (the minimum-time policy
+    // enters the goal set at its edge): 10 deg, 100 deg/s, 360 deg/s are reached about
+    // 0.04 s sooner.
+    d.goal("angle_tolerance", &Furuta::angle_tol, 5.0, "deg", positive(), "goal: |theta - 180 deg| <= this [deg]");
+    d.goal("velocity_tolerance", &Furuta::vel_tol, 50.0, "deg/s", positive(), "goal: |theta_dot| <= this [deg/s]");
+    d.goal("arm_velocity_tolerance", &Furuta::arm_vel_tol, 180.0, "deg/s", positive(),
            "goal: |alpha_dot| <= this [deg/s]");
     // The arm angle is free and enters neither the dynamics nor the goal: one node
     // (a periodic axis of one 360-degree cell) is enough. theta over half a turn (mirror).
-    // Velocity ranges from simulated swing-ups at 10 V (energy pumping, and a search over
-    // +-10 V sequences held 0.02-0.04 s): the fastest (0.55-0.66 s) reach |alpha_dot|
-    // 880-1130 deg/s and |theta_dot| 1080-1370 deg/s (the pendulum passing the bottom
-    // with the energy of upright: 1230 deg/s).
+    // Velocity ranges from simulated swing-ups at 10 V: the fastest (about 0.45-0.5 s)
+    // reach |alpha_dot| 800-1130 deg/s and |theta_dot| 1000-1370 deg/s (the pendulum
+    // passes the bottom at 1230 deg/s with the energy of upright); stopping alpha_dot at
+    // 800 deg/s costs about 0.05 s. The default grid (185,220 nodes) with dt = 0.02 s and
+    // gamma = 0.95 reaches the goal in 400/400 trials at 50 and 500 Hz, median 0.49 and
+    // 0.48 s (models branch study).
     d.axis("alpha", "rad", AxisType::angle, 0, 0, 360);
     d.axis("theta", "rad", AxisType::angle, 2.5, 177.5, 5);
     d.axis("alpha_dot", "rad/s", AxisType::bounded, -1200, 1200, 50);
-    d.axis("theta_dot", "rad/s", AxisType::bounded, -1500, 1500, 25);
+    d.axis("theta_dot", "rad/s", AxisType::bounded, -1300, 1300, 25);
     d.action("voltage", "V", 10.0);
     d.hold(0.02);
     d.trial_seconds(10.0);
