@@ -34,4 +34,9 @@ TEST_CASE("quick mode: the presets coarsened into grids the runtime accepts") {
   CHECK(x2.axes[1].max == 350);  // periodic: one turn
   CHECK(x2.axes[2].min == -x2.axes[2].max);
   CHECK_THROWS_AS(gen::coarsen(acro, 4), gen::SpecError);  // 18 mirror nodes do not split by 4
+  // A periodic axis of one node (the Furuta pendulum's arm angle) stays one node.
+  const gen::ProblemSpec furuta = gen::coarsen(gen::preset("furuta"), 2);
+  CHECK(furuta.axes[0].count() == 1);
+  CHECK(furuta.axes[0].step == 360);
+  CHECK(furuta.axes[1].step == 10);
 }

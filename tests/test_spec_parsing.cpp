@@ -173,8 +173,8 @@ const std::vector<BadCase>& bad_cases() {
       {"missing name", kPendulum, 1, 1, "", "name", 1, "missing"},
       {"missing plant", kPendulum, 2, 2, "", "plant", 1, "acrobot"},
       {"unknown plant", kPendulum, 2, 2, "plant = \"pendulm\"", "plant", 2, "did you mean 'pendulum'?"},
-      {"unknown plant, no close match", kPendulum, 2, 2, "plant = \"cartpole\"", "plant", 2,
-       "known plants: pendulum, acrobot, integrator"},
+      {"unknown plant, no close match", kPendulum, 2, 2, "plant = \"unicycle\"", "plant", 2,
+       "known plants: pendulum, acrobot, integrator, cartpole, furuta"},
       {"unknown plant parameter", kPendulum, 5, 5, "mass = 1.0", "plant_params.mass", 5, "known parameters: m, l, g"},
       {"unknown goal key", kPendulum, 8, 8, "angle_tolerence = 5.0", "goal.angle_tolerence", 8,
        "did you mean 'angle_tolerance'?"},
@@ -225,8 +225,9 @@ const std::vector<BadCase>& bad_cases() {
 }  // namespace
 
 TEST_CASE("presets have the seed report's grids and validate") {
-  const std::vector<std::string> names = preset_names();
-  REQUIRE(names == std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small"});
+  REQUIRE(preset_names() ==
+          std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "cartpole", "furuta"});
+  const std::vector<std::string> names = {"pendulum", "pendulum-4d", "acrobot", "acrobot-small"};
   const uint64_t expected[] = {1296, 3359232, 30233088, 1889568};  // acrobot-small: 16.0x fewer
   for (size_t i = 0; i < names.size(); ++i) {
     CAPTURE(names[i]);
@@ -262,6 +263,48 @@ TEST_CASE("presets have the seed report's grids and validate") {
   CHECK_THROWS_AS(pend.param("mass"), SpecError);
   CHECK_THROWS_AS(pend.goal_param("height"), SpecError);
   CHECK_THROWS_WITH_AS(preset("acrobat"), doctest::Contains("did you mean 'acrobot'?"), SpecError);
+}
+
+TEST_CASE("the cart-pole and Furuta presets: their plants' defaults, linear axes in the plant's units") {
+  const ProblemSpec cp = preset("cartpole");
+  CHECK(cp.plant == "cartpole");
+  CHECK(node_count(cp) == 17u * 24u * 29u * 37u);
+  CHECK(cp.torque == 10.0);
+  CHECK(cp.dt == 0.05);
+  CHECK(cp.param("mc") == 1.0);
+  CHECK(cp.param("l") == 0.5);
+  CHECK(cp.goal_param("angle_tolerance") == 12.0);
+  CHECK(cp.goal_param("cart_velocity_tolerance") == 0.5);
+  CHECK_FALSE(cp.axes[0].degrees);  // x in m: as written
+  CHECK(cp.axes[0].max_rad() == 2.4);
+  CHECK_FALSE(cp.axes[2].degrees);  // x_dot in m/s
+  CHECK(cp.axes[1].kind == AxisKind::mirror);
+  CHECK(mirror_axis(grid_of(cp)) == 1);
+
+  const ProblemSpec fu = preset("furuta");
+  CHECK(fu.plant == "furuta");
+  CHECK(node_count(fu) == 1u * 36u * 49u * 105u);
+  CHECK(fu.torque == 10.0);  // volts
+  CHECK(fu.dt == 0.02);
+  CHECK(fu.param("rm") == 8.4);
+  CHECK(fu.goal_param("angle_tolerance") == 5.0);
+  CHECK(fu.axes[0].kind == AxisKind::periodic);
+  CHECK(fu.axes[0].count() == 1);  // the arm angle: one node, a full turn
+  CHECK(mirror_axis(grid_of(fu)) == 1);
+  // The plant's own default problem is the preset's grid, less the solver's settings.
+  for (const char* name : {"cartpole", "furuta"}) {
+    CAPTURE(name);
+    const ProblemSpec d = default_spec(name, 4), p = preset(name);
+    for (size_t i = 0; i < 4; ++i) {
+      CHECK(d.axes[i].kind == p.axes[i].kind);
+      CHECK(d.axes[i].degrees == p.axes[i].degrees);
+      CHECK(d.axes[i].min == p.axes[i].min);
+      CHECK(d.axes[i].max == p.axes[i].max);
+      CHECK(d.axes[i].step == p.axes[i].step);
+    }
+    CHECK(d.torque == p.torque);
+    CHECK(d.dt == p.dt);
+  }
 }
 
 TEST_CASE("a minimal file takes every default and equals the preset") {
@@ -385,7 +428,7 @@ TEST_CASE("programmatic specs get the same messages without a file position") {
   CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: axis[1].kind:"), SpecError);
 
   s = preset("pendulum");
-  s.plant = "cartpole";
+  s.plant = "unicycle";
   CHECK_THROWS_WITH_AS(validate(s), doctest::Contains("<spec>: plant: unknown plant"), SpecError);
 
   // Built in code without parameters: validate says what is missing, fill_defaults fixes it.

@@ -1,7 +1,8 @@
-// The plant registry: the built-in models of tern/plants/dynamics.hpp, read through
-// their declarations exactly as a plant library's are (describe<P>()), plus whatever
-// plant libraries were loaded. One entry per plant name; a plant with several state
-// layouts (the pendulum's 2-D and 4-D) has one variant per layout.
+// The plant registry: the built-in models of tern/plants/ (dynamics.hpp, cartpole.hpp,
+// furuta.hpp), read through their declarations exactly as a plant library's are
+// (describe<P>()), plus whatever plant libraries were loaded. One entry per plant
+// name; a plant with several state layouts (the pendulum's 2-D and 4-D) has one
+// variant per layout.
 #include <dlfcn.h>
 
 #include <algorithm>
@@ -13,7 +14,9 @@
 
 #include "tern/gen/plant_library.hpp"
 #include "tern/gen/plant_model.hpp"
+#include "tern/plants/cartpole.hpp"
 #include "tern/plants/dynamics.hpp"
+#include "tern/plants/furuta.hpp"
 
 namespace tern::gen {
 namespace {
@@ -25,7 +28,9 @@ std::vector<PlantInfo> builtin_plants() {
           describe<plants::Pendulum4>("tern::plants::Pendulum4", kBuiltinHeader),
           describe<plants::Acrobot>("tern::plants::Acrobot", kBuiltinHeader),
           describe<plants::Integrator1>("tern::plants::Integrator1", kBuiltinHeader),
-          describe<plants::Integrator2>("tern::plants::Integrator2", kBuiltinHeader)};
+          describe<plants::Integrator2>("tern::plants::Integrator2", kBuiltinHeader),
+          describe<plants::CartPole>("tern::plants::CartPole", "tern/plants/cartpole.hpp"),
+          describe<plants::Furuta>("tern::plants::Furuta", "tern/plants/furuta.hpp")};
 }
 
 bool same_params(const std::vector<ParamInfo>& a, const std::vector<ParamInfo>& b) {

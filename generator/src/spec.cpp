@@ -577,6 +577,13 @@ AxisSpec deg_axis(const char* name, AxisKind kind, double min, double max, doubl
   return a;
 }
 
+// A linear (non-angle) bounded axis, in the plant's own unit (m, m/s).
+AxisSpec linear_axis(const char* name, double min, double max, double step) {
+  AxisSpec a = deg_axis(name, AxisKind::bounded, min, max, step);
+  a.degrees = false;
+  return a;
+}
+
 ProblemSpec make_preset(std::string_view name) {
   ProblemSpec s;
   s.name = std::string(name);
@@ -618,6 +625,33 @@ ProblemSpec make_preset(std::string_view name) {
     // there; its smoother policy is the one the compression study measured.
     s.samples_per_cell = 16;
     s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
+  } else if (name == "cartpole") {
+    // Cart-pole swing-up, the classic benchmark's numbers (Barto, Sutton & Anderson 1983:
+    // cart 1 kg, pole 0.1 kg, half-length 0.5 m, g 9.8, +-10 N, track +-2.4 m; the
+    // plant's defaults, tern/plants/cartpole.hpp). Goal 12 deg, 60 deg/s, 0.5 m/s.
+    // From the models branch study: a 0.05 s hold (gamma 0.975, the seed report's
+    // discount per second) and 7.5 deg of theta reach 400/400 at 20 and 200 Hz, median
+    // about 1.55 s; velocity ranges from the fastest simulated swing-ups.
+    s.plant = "cartpole";
+    s.axes = {linear_axis("x", -2.4, 2.4, 0.3), deg_axis("theta", AxisKind::mirror, 3.75, 176.25, 7.5),
+              linear_axis("x_dot", -3.5, 3.5, 0.25), deg_axis("theta_dot", AxisKind::bounded, -450, 450, 25)};
+    s.torque = 10.0;  // the force [N]
+    s.dt = 0.05;
+    s.gamma = 0.975;
+  } else if (name == "furuta") {
+    // Rotary (Furuta) pendulum, Quanser QUBE-Servo 2 parameters as recalled from its
+    // user manual and courseware (tern/plants/furuta.hpp: arm 0.095 kg, 0.085 m;
+    // pendulum 0.024 kg, 0.129 m; motor 8.4 ohm, 0.042 N m/A, 0.042 V s/rad), +-10 V.
+    // Goal 5 deg, 50 deg/s, arm 180 deg/s. The arm angle enters neither the dynamics
+    // nor the goal: one node. From the models branch study: a 0.02 s hold (gamma 0.95)
+    // reaches 400/400 at 50 and 500 Hz, median about 0.5 s.
+    s.plant = "furuta";
+    s.axes = {deg_axis("alpha", AxisKind::periodic, 0, 0, 360), deg_axis("theta", AxisKind::mirror, 2.5, 177.5, 5),
+              deg_axis("alpha_dot", AxisKind::bounded, -1200, 1200, 50),
+              deg_axis("theta_dot", AxisKind::bounded, -1300, 1300, 25)};
+    s.torque = 10.0;  // the motor voltage [V]
+    s.dt = 0.02;
+    s.gamma = 0.95;
   } else {
     throw SpecError("unknown preset '" + std::string(name) + "'; " + suggest(name, preset_names(), "presets"));
   }
@@ -763,7 +797,9 @@ ProblemSpec default_spec(const std::string& plant_name, size_t dims) {
   return s;
 }
 
-std::vector<std::string> preset_names() { return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small"}; }
+std::vector<std::string> preset_names() {
+  return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "cartpole", "furuta"};
+}
 
 ProblemSpec preset(std::string_view name) {
   ProblemSpec s = make_preset(name);

@@ -22,6 +22,9 @@ ProblemSpec coarsen(const ProblemSpec& spec, uint32_t factor) {
   ProblemSpec s = spec;
   if (factor == 1) return s;
   for (AxisSpec& a : s.axes) {
+    // A periodic axis of one node (one cell of a full turn: a coordinate the plant
+    // does not depend on, e.g. the Furuta pendulum's arm angle) has nothing to coarsen.
+    if (a.kind == AxisKind::periodic && a.count() == 1) continue;
     const double half = a.degrees ? 180.0 : 3.14159265358979323846;
     const double tol = 1e-9 * std::max(1.0, std::fabs(a.max) + std::fabs(a.min));
     const double step = a.step * factor;
