@@ -14,6 +14,7 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 #include "tern/plants/dynamics.hpp"
+#include "tern/sim/sim.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -66,6 +67,7 @@ struct Renamed {
   void action(A... a) { d.action(a...); }
   void hold(double h) { d.hold(h); }
   void start(int a, double lo, double hi) { d.start(a, lo, hi); }
+  void limit(int a, double lo, double hi) { d.limit(a, lo, hi); }
   void trial_seconds(double s) { d.trial_seconds(s); }
   void symmetric() {
     if (keep_symmetry) d.symmetric();
@@ -359,4 +361,25 @@ TEST_CASE("an angle gridded over (-180, 180] solves as the same angle over [0, 3
   MESSAGE("[0, 360) vs (-180, 180]: max |dV| " << worst << ", disagreements " << disagree);
   CHECK(worst < 0.5);
   CHECK(disagree <= static_cast<int>(grid_size(ga)) / 200);
+}
+
+TEST_CASE("tern sim fails a trial whose true state leaves the plant's physical limits") {
+  const ProblemSpec s = preset("cartpole");
+  sim::Simulator simulator(s);
+  REQUIRE(simulator.has_limits());
+  sim::SimSettings set = sim::default_settings(s);
+  set.trials = 20;
+  // A deliberately bad policy: full force in the stored half (the mirror half pushes the
+  // other way). The cart runs off the track in most trials.
+  const sim::PolicyImage push = sim::make_policy_image(s, std::vector<int8_t>(grid_size(grid_of(s)), 1));
+  const sim::RunResult bad = simulator.run(push.view(), set);
+  CHECK(bad.summary.successes == 0);
+  CHECK(bad.summary.left_limits >= 15);
+  for (const sim::TrialResult& t : bad.trials) CHECK(t.left_limits == (std::fabs(t.x_end[0]) > 2.4));
+  // The solved policy stays on the track.
+  const SolveResult r = solve(s);
+  const sim::PolicyImage good = sim::make_policy_image(s, r.policy);
+  const sim::RunResult ok = simulator.run(good.view(), set);
+  CHECK(ok.summary.successes == 20);
+  CHECK(ok.summary.left_limits == 0);
 }

@@ -51,6 +51,7 @@ struct Defaults {
   void action(const char*, const char*, double) {}
   void hold(double) {}
   void start(int, double, double) {}
+  void limit(int, double, double) {}
   void trial_seconds(double) {}
   void symmetric() {}
   void hold_upright(int) {}

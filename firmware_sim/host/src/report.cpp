@@ -64,6 +64,7 @@ std::string metrics_json(const Summary& m, const std::string& indent) {
   kv("successes", std::to_string(m.successes));
   kv("trials", std::to_string(m.trials));
   kv("start_in_goal", std::to_string(m.start_in_goal));
+  if (m.has_limits) kv("left_limits", std::to_string(m.left_limits));
   kv("t_goal_median_s", time_or_null(m.t_goal_median));
   kv("t_goal_p90_s", time_or_null(m.t_goal_p90));
   kv("height_only_rate", m.has_height ? num9(rate(m.height_only)) : "null");
@@ -202,6 +203,8 @@ std::string summary_table(const gen::ProblemSpec& spec, const std::vector<const 
   std::string out = pad("lookup", 9) + pad("rate", 9) + pad("success", 20);
   if (hh) out += pad("height only", 20);
   if (hd) out += pad("reach and hold", 20);
+  const bool hl = runs[0]->summary.has_limits;
+  if (hl) out += pad("left the limits", 20);
   out += pad("t_goal median/p90", 20) + pad("missed deadlines", 18) + "step max/mean\n";
   for (const RunResult* r : runs) {
     const Summary& m = r->summary;
@@ -209,6 +212,7 @@ std::string summary_table(const gen::ProblemSpec& spec, const std::vector<const 
            pad(pct(m.successes, m.trials), 20);
     if (hh) out += pad(pct(m.height_only, m.trials), 20);
     if (hd) out += pad(pct(m.hold, m.trials), 20);
+    if (hl) out += pad(pct(m.left_limits, m.trials), 20);
     const std::string t = m.successes ? fmt("%.2f", m.t_goal_median) + " / " + fmt("%.2f s", m.t_goal_p90) : "-";
     out += pad(t, 20);
     out += pad(std::to_string(m.missed_releases + m.overruns) + " of " + std::to_string(m.ticks), 18);

@@ -127,7 +127,8 @@ bool same_outcome(const TrialResult& a, const TrialResult& b) {
     if (a.x0[d] != b.x0[d] || a.x_end[d] != b.x_end[d]) return false;
   return a.trial == b.trial && a.start_in_goal == b.start_in_goal && a.success == b.success &&
          a.t_goal == b.t_goal && a.height_only == b.height_only && a.t_height == b.t_height && a.hold == b.hold &&
-         a.ticks == b.ticks && a.invalid == b.invalid && a.clamped == b.clamped && a.reserved == b.reserved;
+         a.ticks == b.ticks && a.invalid == b.invalid && a.clamped == b.clamped && a.reserved == b.reserved &&
+         a.left_limits == b.left_limits;
 }
 
 Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::make_plant(spec)) {
@@ -141,6 +142,12 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
     saturate_[d] = a.kind == AxisKind::bounded && a.saturate;
     clip_lo_[d] = a.min_rad(), clip_hi_[d] = a.max_rad();
   }
+  if (const gen::PlantVariant* v = info ? info->variant(spec.axes.size()) : nullptr)
+    for (size_t d = 0; d < v->has_limit.size() && d < static_cast<size_t>(kMaxAxes); ++d)
+      if (v->has_limit[d]) {
+        has_limits_ = limited_[d] = true;
+        limit_lo_[d] = v->limit_lo[d], limit_hi_[d] = v->limit_hi[d];
+      }
   // --param-error scales the masses and lengths: the parameters in kg and m.
   if (info)
     for (const gen::ParamInfo& p : info->params) scaled_.push_back(p.unit == "kg" || p.unit == "m");
@@ -259,6 +266,12 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     for (uint32_t d = 0; d < dims; ++d)
       if (saturate_[d]) x[d] = std::min(clip_hi_[d], std::max(clip_lo_[d], x[d]));
     note(static_cast<double>(step + 1) * h, x);
+    bool inside = true;
+    for (uint32_t d = 0; d < dims; ++d) inside = inside && !(limited_[d] && !(x[d] >= limit_lo_[d] && x[d] <= limit_hi_[d]));
+    if (!inside) {  // off the track: the trial ends here
+      r.left_limits = true;
+      break;
+    }
   }
   if (traj) {
     TrajectorySample ts{static_cast<double>(steps) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};
@@ -293,14 +306,15 @@ RunResult Simulator::run(const PolicyView& policy, const SimSettings& s) const {
 #endif
   for (int64_t i = 0; i < n; ++i)
     out.trials[static_cast<size_t>(i)] = trial(policy, s, static_cast<uint32_t>(i));
-  out.summary = summarize(out.trials, has_height_, has_hold_);
+  out.summary = summarize(out.trials, has_height_, has_hold_, has_limits_);
   return out;
 }
 
-Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold) {
+Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold, bool has_limits) {
   Summary s;
   s.has_height = has_height;
   s.has_hold = has_hold;
+  s.has_limits = has_limits;
   s.trials = static_cast<uint32_t>(trials.size());
   std::vector<double> tg, th;
   double total_step = 0;
@@ -309,6 +323,7 @@ Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool 
     if (t.start_in_goal) ++s.start_in_goal;
     if (has_height && t.height_only) ++s.height_only, th.push_back(t.t_height);
     if (has_hold && t.hold) ++s.hold;
+    if (t.left_limits) ++s.left_limits;
     s.ticks += t.ticks;
     s.invalid += t.invalid;
     s.clamped += t.clamped;

@@ -97,6 +97,10 @@ struct PlantVariant {
   // all: every axis starts anywhere on its range.
   std::vector<bool> has_start;
   std::vector<double> start_lo, start_hi;
+  // Physical limits per axis [lo, hi] in model units (a track's ends): `tern sim` ends a
+  // trial whose true state leaves them, as a failure unless it reached the goal before.
+  std::vector<bool> has_limit;
+  std::vector<double> limit_lo, limit_hi;
   std::string image_type;  // the model's C++ template, e.g. "tern::plants::Pendulum4"
   std::function<std::unique_ptr<Plant>(const ProblemSpec&)> make;
 };

@@ -273,6 +273,15 @@ struct Declaration {
     const size_t a = static_cast<size_t>(axis);
     variant.has_start[a] = true, variant.start_lo[a] = lo, variant.start_hi[a] = hi;
   }
+  void limit(int axis, double lo, double hi) {
+    if (axis < 0 || axis >= P::kDims || !(lo <= hi)) {
+      problems.push_back("limit(" + std::to_string(axis) + ", ...) names no axis of its " +
+                         std::to_string(P::kDims) + "-D state, or its range is empty");
+      return;
+    }
+    const size_t a = static_cast<size_t>(axis);
+    variant.has_limit[a] = true, variant.limit_lo[a] = lo, variant.limit_hi[a] = hi;
+  }
   void trial_seconds(double s) { info.trial_seconds = s; }
   void symmetric() { variant.symmetric = true; }
   void hold_upright(int axis) { info.hold_axis = axis; }
@@ -291,6 +300,9 @@ PlantInfo describe(const std::string& type_name, const std::string& header) {
   decl.variant.has_start.assign(M::kDims, false);
   decl.variant.start_lo.assign(M::kDims, 0.0);
   decl.variant.start_hi.assign(M::kDims, 0.0);
+  decl.variant.has_limit.assign(M::kDims, false);
+  decl.variant.limit_lo.assign(M::kDims, 0.0);
+  decl.variant.limit_hi.assign(M::kDims, 0.0);
   M::declare(decl);
   PlantInfo info = std::move(decl.info);
   const std::string who = "plant '" + (info.name.empty() ? type_name : info.name) + "' (" + type_name + ")";

@@ -86,6 +86,9 @@ struct TrialResult {
   bool height_only = false;
   double t_height = -1;
   bool hold = false;
+  // The true state left the plant's physical limits (docs/PLANTS.md, limit()): the
+  // trial ended there.
+  bool left_limits = false;
   // fw::Controller counters (deterministic).
   uint32_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
   // Scheduler timing (wall clock: varies from run to run).
@@ -107,8 +110,8 @@ struct TrajectorySample {
 
 struct Summary {
   uint32_t trials = 0, successes = 0, start_in_goal = 0;
-  bool has_height = false, has_hold = false;
-  uint32_t height_only = 0, hold = 0;
+  bool has_height = false, has_hold = false, has_limits = false;
+  uint32_t height_only = 0, hold = 0, left_limits = 0;
   double t_goal_median = -1, t_goal_p90 = -1;      // over successes; -1 when none
   double t_height_median = -1, t_height_p90 = -1;
   uint64_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
@@ -135,6 +138,7 @@ class Simulator {
   const gen::ProblemSpec& spec() const { return spec_; }
   const gen::Plant& plant() const { return *plant_; }
   bool has_height() const { return has_height_; }
+  bool has_limits() const { return has_limits_; }
   bool has_hold() const { return has_hold_; }
 
   // Plant step actually used for the settings: period / ceil(period / plant_step).
@@ -151,13 +155,16 @@ class Simulator {
   std::unique_ptr<gen::Plant> plant_;
   bool has_height_ = false, has_hold_ = false;
   uint32_t hold_axis_ = 0;
+  bool has_limits_ = false;
+  bool limited_[kMaxAxes] = {false, false, false, false};
+  double limit_lo_[kMaxAxes] = {0, 0, 0, 0}, limit_hi_[kMaxAxes] = {0, 0, 0, 0};
   double height_ = 0;
   bool saturate_[kMaxAxes] = {false, false, false, false};
   double clip_lo_[kMaxAxes] = {0, 0, 0, 0}, clip_hi_[kMaxAxes] = {0, 0, 0, 0};
   std::vector<bool> scaled_;  // per plant parameter: drawn off by --param-error
 };
 
-Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold);
+Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold, bool has_limits = false);
 
 // A policy held in memory: the same packed bytes a generated header carries
 // (gen::encode_packed2), viewed by the runtime. view() points into this object.

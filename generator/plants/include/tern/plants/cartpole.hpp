@@ -73,6 +73,7 @@ struct CartPole {
     d.start(1, -0.1, 0.1);
     d.start(2, 0.0, 0.0);
     d.start(3, 0.0, 0.0);
+    d.limit(0, -2.4, 2.4);  // the track: tern sim fails a trial that leaves it
     d.symmetric();
     d.hold_upright(1);
   }

@@ -20,6 +20,8 @@
 //       d.hold(0.1);                     // default hold time [s]
 //       d.start(1, -0.1, 0.1);           // tern sim's start box on axis 1 [rad]
 //       d.symmetric();                   // f(-x, -u) = -f(x, u) and goal(-x) = goal(x)
+//       d.limit(0, -2.4, 2.4);           // a physical limit [model units]: tern sim fails a
+//                                        // trial whose true state leaves it (the track's end)
 //     }
 //     // Either continuous dynamics, integrated by tern's sub-stepped RK4 (the goal is
 //     // tested after every sub-step) ...
@@ -102,6 +104,7 @@ struct Configurer {
   void action(const char*, const char*, double) {}
   void hold(double) {}
   void start(int, double, double) {}
+  void limit(int, double, double) {}
   void trial_seconds(double) {}
   void symmetric() {}
   void hold_upright(int) {}
