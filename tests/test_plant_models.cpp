@@ -34,7 +34,7 @@ using Furuta = tern::plants::Furuta<LibM>;
 
 // The declared defaults, in configure()'s order (plant parameters, then goal ones).
 template <class P>
-struct Defaults {
+struct Defaults : tern::plants::IgnoreDeclaration {
   std::vector<double> params, goals;
   std::vector<bool> goal_deg;
   void param(const char*, double P::*, double v, const char*, tern::plants::Range r, const char*) {
@@ -46,15 +46,6 @@ struct Defaults {
     goals.push_back(v);
     goal_deg.push_back(tern::plants::is_degrees(unit));
   }
-  void plant(const char*, const char*) {}
-  void axis(const char*, const char*, tern::plants::AxisType, double, double, double) {}
-  void action(const char*, const char*, double) {}
-  void hold(double) {}
-  void start(int, double, double) {}
-  void limit(int, double, double) {}
-  void trial_seconds(double) {}
-  void symmetric() {}
-  void hold_upright(int) {}
 };
 
 template <class P>

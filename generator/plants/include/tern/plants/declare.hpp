@@ -78,12 +78,30 @@ constexpr bool is_degrees(const char* unit) {
   return unit && unit[0] == 'd' && unit[1] == 'e' && unit[2] == 'g' && (unit[3] == 0 || unit[3] == '/');
 }
 
+// Every declaration call, ignored: a visitor derives from it and declares the calls
+// it reads (hiding these).
+struct IgnoreDeclaration {
+  void plant(const char*, const char*) {}
+  template <class Member>
+  void param(const char*, Member, double, const char*, Range, const char*) {}
+  template <class Member>
+  void goal(const char*, Member, double, const char*, Range, const char*) {}
+  void axis(const char*, const char*, AxisType, double, double, double) {}
+  void action(const char*, const char*, double) {}
+  void hold(double) {}
+  void start(int, double, double) {}
+  void limit(int, double, double) {}
+  void trial_seconds(double) {}
+  void symmetric() {}
+  void hold_upright(int) {}
+};
+
 // Sets a model's members from values in declaration order (plant parameters first,
 // then goal parameters), converting degrees to radians. The firmware image's model
 // of a plant: `configure<P>(values, count)`; every declaration call but param() and
 // goal() is ignored. Returns false when count differs from the declared parameters.
 template <class P>
-struct Configurer {
+struct Configurer : IgnoreDeclaration {
   P* model;
   const double* values;
   size_t count;
@@ -99,15 +117,6 @@ struct Configurer {
   }
   void param(const char*, double P::*member, double, const char* unit, Range, const char*) { set(member, unit); }
   void goal(const char*, double P::*member, double, const char* unit, Range, const char*) { set(member, unit); }
-  void plant(const char*, const char*) {}
-  void axis(const char*, const char*, AxisType, double, double, double) {}
-  void action(const char*, const char*, double) {}
-  void hold(double) {}
-  void start(int, double, double) {}
-  void limit(int, double, double) {}
-  void trial_seconds(double) {}
-  void symmetric() {}
-  void hold_upright(int) {}
 };
 
 // Plant parameters and goal parameters are configured in two passes so that their
