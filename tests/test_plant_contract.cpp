@@ -27,11 +27,12 @@ namespace {
 template <class Math>
 struct LatticeCart {
   static constexpr int kDims = 2;
-  double tol;
+  double tol, stop;
   template <class D>
   static void declare(D& d) {
-    d.plant("lattice-cart", "test: discrete step, saturating axes; goal at rest at p = 0");
-    d.goal("tolerance", &LatticeCart::tol, 0.25, "", plants::positive(), "goal: |p|, |v| <= this");
+    d.plant("lattice-cart", "test: discrete step, saturating axes; goal at p = 0 (at rest, or at any speed)");
+    d.goal("tolerance", &LatticeCart::tol, 0.25, "", plants::positive(), "goal: |p| (and |v|) <= this");
+    d.goal("stop", &LatticeCart::stop, 1.0, "", plants::closed(0.0, 1.0), "1: the goal needs |v| <= tolerance; 0: any v");
     d.axis("p", "m", plants::AxisType::bounded, -4, 4, 1);
     d.axis("v", "m/s", plants::AxisType::bounded, -2, 2, 1);
     d.action("force", "N", 1.0);
@@ -45,7 +46,8 @@ struct LatticeCart {
   }
   template <class T>
   bool in_goal(const T* x) const {
-    return (Math::fabs(x[0]) <= static_cast<T>(tol)) & (Math::fabs(x[1]) <= static_cast<T>(tol));
+    const bool still = (stop < 0.5) | (Math::fabs(x[1]) <= static_cast<T>(tol));
+    return (Math::fabs(x[0]) <= static_cast<T>(tol)) & still;
   }
 };
 
@@ -144,9 +146,10 @@ void register_test_plants() {
   (void)done;
 }
 
-ProblemSpec lattice_spec() {
+ProblemSpec lattice_spec(bool stop = true) {
   register_test_plants();
   ProblemSpec s = default_spec("lattice-cart", 2);
+  s.goal_params[1].second = stop ? 1.0 : 0.0;
   for (AxisSpec& a : s.axes) a.saturate = true;
   s.gamma = 0.9;
   s.epsilon = 1e-6;
@@ -165,8 +168,13 @@ void lattice_step(int& p, int& v, int u) {
 
 }  // namespace
 
-TEST_CASE("a discrete-step plant with saturating axes matches a brute-force solution on a tiny grid") {
-  const ProblemSpec s = lattice_spec();
+namespace {
+
+// The lattice cart solved by tern against a brute-force shortest-path search.
+void check_lattice_against_brute_force(bool stop) {
+  CAPTURE(stop);
+  const ProblemSpec s = lattice_spec(stop);
+  auto goal = [stop](int p, int v) { return p == 0 && (!stop || v == 0); };
   const SolveResult r = solve(s);
   REQUIRE(r.converged);
   const GridSpec g = grid_of(s);
@@ -174,12 +182,13 @@ TEST_CASE("a discrete-step plant with saturating axes matches a brute-force solu
   // Brute force: shortest paths to the goal over the same lattice (relax until stable).
   auto index = [](int p, int v) { return static_cast<uint32_t>((p + 4) * 5 + (v + 2)); };
   std::vector<int> steps(45, -1);
-  steps[index(0, 0)] = 0;
+  for (int v = -2; v <= 2; ++v)
+    if (goal(0, v)) steps[index(0, v)] = 0;
   for (bool changed = true; changed;) {
     changed = false;
     for (int p = -4; p <= 4; ++p)
       for (int v = -2; v <= 2; ++v) {
-        if (p == 0 && v == 0) continue;
+        if (goal(p, v)) continue;
         int& best = steps[index(p, v)];
         for (int u = -1; u <= 1; ++u) {
           int q = p, w = v;
@@ -200,7 +209,7 @@ TEST_CASE("a discrete-step plant with saturating axes matches a brute-force solu
       REQUIRE(x[0] == static_cast<float>(p));
       REQUIRE(x[1] == static_cast<float>(v));
       REQUIRE(steps[i] >= 0);  // every state can reach the goal
-      if (p == 0 && v == 0) continue;
+      if (goal(p, v)) continue;
       // V = 1000 gamma^(steps - 1): the goal's reward, discounted per hold after the first.
       CHECK(r.values[i] == doctest::Approx(1000.0 * std::pow(0.9, steps[i] - 1)).epsilon(1e-5));
       // The greedy action is one of the optimal ones.
@@ -210,8 +219,15 @@ TEST_CASE("a discrete-step plant with saturating axes matches a brute-force solu
       if (std::abs(p + v + 1) > 4 || std::abs(v + 1) > 2) ++saturated_moves;
       ++checked;
     }
-  CHECK(checked == 44);
+  CHECK(checked == (stop ? 44 : 40));
   CHECK(saturated_moves > 0);  // the walls and the speed cap were exercised
+}
+
+}  // namespace
+
+TEST_CASE("a discrete-step plant with saturating axes matches a brute-force solution on a tiny grid") {
+  SUBCASE("goal at rest") { check_lattice_against_brute_force(true); }
+  SUBCASE("a goal with no velocity condition") { check_lattice_against_brute_force(false); }
 }
 
 TEST_CASE("leaving a range that does not saturate ends the hold as out") {
