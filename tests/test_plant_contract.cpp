@@ -15,6 +15,7 @@
 #include "tern/gen/spec.hpp"
 #include "tern/plants/dynamics.hpp"
 #include "tern/sim/sim.hpp"
+#include "tern/sim/sim_cli.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -398,4 +399,29 @@ TEST_CASE("tern sim fails a trial whose true state leaves the plant's physical l
   const sim::RunResult ok = simulator.run(good.view(), set);
   CHECK(ok.summary.successes == 20);
   CHECK(ok.summary.left_limits == 0);
+}
+
+TEST_CASE("tern sim steps a discrete plant once per hold at the policy's rate") {
+  const ProblemSpec s = lattice_spec();
+  const sim::SimSettings set = sim::resolve_sim_options(sim::SimCliOptions{}, s);  // tern sim's defaults
+  sim::check_settings(set, s);
+  sim::Simulator simulator(s);
+  CHECK(simulator.plant_step_for(set) == s.dt);  // the solver's step, not 1 ms
+  sim::SimSettings fast = set;
+  fast.rate_hz = 10.0 / s.dt;
+  CHECK(simulator.plant_step_for(fast) == doctest::Approx(s.dt / 10));  // never more than one period
+  // From a node, the simulated cart follows the solver's lattice exactly: it reaches the goal in
+  // as many holds as the solve's value says.
+  const SolveResult r = solve(s);
+  const sim::PolicyImage image = sim::make_policy_image(s, r.policy);
+  sim::SimSettings one = set;
+  one.trials = 1;
+  one.init_lo[0] = one.init_hi[0] = 3.0;
+  one.init_lo[1] = one.init_hi[1] = -1.0;
+  const sim::TrialResult t = simulator.trial(image.view(), one, 0);
+  REQUIRE(t.success);
+  const GridSpec g = grid_of(s);
+  float x[4] = {3.0f, -1.0f, 0, 0};
+  const double holds = 1 + std::log(r.values[nearest_node(g, x).index] / 1000.0) / std::log(0.9);
+  CHECK(t.t_goal == doctest::Approx(holds * s.dt));
 }

@@ -22,7 +22,7 @@ struct SimCliOptions {
   double noise_angle_deg = 0, noise_velocity_degps = 0;
   uint32_t encoder_counts = 0, delay_ticks = 0;
   int threads = 0;
-  double plant_step_ms = 1.0;
+  std::optional<double> plant_step_ms;  // default: 1 ms; a discrete plant: one hold
   double budget_us = 100.0;
   double disturbance_rate = 0, disturbance_torque = 0, disturbance_ms = 50;
   double param_error_pct = 0;
@@ -43,7 +43,8 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
       ->capture_default_str();
   c->add_option("--delay-ticks", o.delay_ticks, "Actuation delay in control ticks (0..64)")->capture_default_str();
   c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
-  c->add_option("--plant-step-ms", o.plant_step_ms, "Largest RK4 step of the plant [ms] (<= 1)")->capture_default_str();
+  c->add_option("--plant-step-ms", o.plant_step_ms,
+                 "Largest RK4 step of the plant [ms] (<= 1; default 1); a discrete plant: its step (default one hold)");
   c->add_option("--disturbance-rate", o.disturbance_rate,
                  "Random torque pulses per second (Poisson), each on a random joint (0: none)")
       ->capture_default_str();
@@ -71,7 +72,7 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   s.encoder_counts = o.encoder_counts;
   s.delay_ticks = o.delay_ticks;
   s.threads = o.threads;
-  s.plant_step = o.plant_step_ms * 1e-3;
+  if (o.plant_step_ms) s.plant_step = *o.plant_step_ms * 1e-3;
   s.budget = o.budget_us * 1e-6;
   s.disturbance_rate = o.disturbance_rate;
   s.disturbance_torque = o.disturbance_torque;
