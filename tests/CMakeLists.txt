@@ -201,11 +201,13 @@ target_link_libraries(tern_test_plant_wrong_abi PRIVATE tern::plant_sdk)
 tern_add_plant(tern_test_plant_no_name HEADER ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/no_name.hpp MODEL NoName)
 tern_add_plant(tern_test_plant_axis_mismatch HEADER ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/axis_mismatch.hpp
                MODEL AxisMismatch)
+tern_add_plant(tern_test_plant_false_symmetry HEADER ${CMAKE_CURRENT_SOURCE_DIR}/plant_libraries/false_symmetry.hpp
+               MODEL FalseSymmetry)
 add_custom_target(tern_test_plant_libraries ALL DEPENDS tern_test_plant_no_entry tern_test_plant_wrong_abi
-                  tern_test_plant_no_name tern_test_plant_axis_mismatch)
+                  tern_test_plant_no_name tern_test_plant_axis_mismatch tern_test_plant_false_symmetry)
 add_test(NAME plant_library_refused
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/plant_library_refused.sh $<TARGET_FILE:tern>
           ${CMAKE_CURRENT_BINARY_DIR}/plant_library_refused $<TARGET_FILE:tern_test_plant_no_entry>
           $<TARGET_FILE:tern_test_plant_wrong_abi> $<TARGET_FILE:tern_test_plant_no_name>
-          $<TARGET_FILE:tern_test_plant_axis_mismatch>)
+          $<TARGET_FILE:tern_test_plant_axis_mismatch> $<TARGET_FILE:tern_test_plant_false_symmetry>)
 # ---- end of the plant-library block ----

@@ -3,11 +3,11 @@
 # piece at fault, exit 3, whatever the verb: a file that is not a shared object, a
 # missing file, a shared object without tern's entry points, a library built for
 # another tern (ABI string), and plants whose declaration is incomplete (no name; two
-# state dimensions but one axis). The libraries are tests/plant_libraries/, built by
-# tests/CMakeLists.txt (the last two with tern_add_plant()).
-# Usage: plant_library_refused.sh TERN WORK NO_ENTRY.so WRONG_ABI.so NO_NAME.so AXIS_MISMATCH.so
+# state dimensions but one axis; a symmetry the model lacks). The libraries are tests/plant_libraries/, built by
+# tests/CMakeLists.txt (the last three with tern_add_plant()).
+# Usage: plant_library_refused.sh TERN WORK NO_ENTRY.so WRONG_ABI.so NO_NAME.so AXIS_MISMATCH.so FALSE_SYMMETRY.so
 set -euo pipefail
-tern="$1"; work="$2"; no_entry="$3"; wrong_abi="$4"; no_name="$5"; axis_mismatch="$6"
+tern="$1"; work="$2"; no_entry="$3"; wrong_abi="$4"; no_name="$5"; axis_mismatch="$6"; false_symmetry="$7"
 rm -rf "$work"; mkdir -p "$work"
 echo "not a shared object" > "$work/not_a_library.so"
 pass=0; fail=0
@@ -33,6 +33,7 @@ expect "$no_entry" "is not a tern plant library" "tern_plant_library_abi"
 expect "$wrong_abi" "built for another tern or compiler" "tern-plants/0 (another compiler)" "rebuild it"
 expect "$no_name" "no name" "d.plant("
 expect "$axis_mismatch" "axis-mismatch" "declares 1 axes but kDims = 2"
+expect "$false_symmetry" "false-symmetry" "declares the symmetry x -> -x, u -> -u, but the model does not have it"
 # TERN_PLANTS goes the same way, and so does --plants=FILE with another verb.
 rc=0; TERN_PLANTS="$wrong_abi" "$tern" spec list > /dev/null 2> "$work/err.txt" || rc=$?
 if [ "$rc" = 3 ] && grep -qF "$wrong_abi" "$work/err.txt"; then pass=$((pass + 1)); else

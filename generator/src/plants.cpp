@@ -160,7 +160,19 @@ void load_plant_library(const std::string& path) {
   }
   if (plants.empty()) throw PlantError(path + " registers no plants");
   for (PlantInfo& p : plants) p.origin = path;
+  std::vector<std::pair<std::string, uint32_t>> layouts;
+  for (const PlantInfo& p : plants)
+    for (const PlantVariant& v : p.variants) layouts.emplace_back(p.name, v.dims);
   register_plants(std::move(plants));
+  // Each model made once on its own default grid: a declared symmetry the model does not
+  // have, or a declaration its default spec breaks, is refused now rather than at a solve.
+  for (const auto& [name, dims] : layouts) {
+    try {
+      make_plant(default_spec(name, dims));
+    } catch (const std::exception& e) {
+      throw PlantError(path + ": " + e.what());
+    }
+  }
   Registry& r = registry();
   std::lock_guard<std::mutex> g(r.lock);
   r.libraries.push_back(h);
