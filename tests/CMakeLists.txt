@@ -211,3 +211,8 @@ add_test(NAME plant_library_refused
           $<TARGET_FILE:tern_test_plant_wrong_abi> $<TARGET_FILE:tern_test_plant_no_name>
           $<TARGET_FILE:tern_test_plant_axis_mismatch> $<TARGET_FILE:tern_test_plant_false_symmetry>)
 # ---- end of the plant-library block ----
+
+# tern sim --sweep against separate --param-scale runs (issue #16's sweep mode).
+add_test(NAME sim_sweep_matches_separate_runs
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim_sweep_matches_separate_runs.sh $<TARGET_FILE:tern>
+          ${CMAKE_CURRENT_BINARY_DIR}/sim_sweep)

@@ -2,6 +2,7 @@
 // Controller and FixedRateScheduler (firmware_sim/firmware/include/tern/fw/controller.hpp)
 // run over the same packed bytes a generated header carries, viewed in memory,
 // against the plant integrated by RK4 at 1 ms; Monte Carlo by the seed report's protocol.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -28,7 +29,22 @@ struct SimArgs {
   bool compare = false;
   bool quiet = false;
   std::optional<double> require_success;
+  std::string sweep, sweep_csv;  // --sweep NAME=LO:HI:N
 };
+
+// The sweep's table: one row per factor, every run's success and time to goal.
+std::string sweep_csv(const std::string& name, double nominal, const std::vector<sim::RunResult>& runs) {
+  std::string out = "parameter,factor,value,trials,successes,success_rate,t_goal_median_s,t_goal_p90_s\n";
+  for (const sim::RunResult& r : runs) {
+    const double f = r.settings.param_scale.back().second;
+    const sim::Summary& m = r.summary;
+    char row[256];
+    std::snprintf(row, sizeof row, "%s,%.17g,%.17g,%u,%u,%.6f,%.9g,%.9g\n", name.c_str(), f, nominal * f, m.trials,
+                  m.successes, m.success_rate(), m.t_goal_median, m.t_goal_p90);
+    out += row;
+  }
+  return out;
+}
 
 void write_text(const std::string& path, const std::string& text) {
   try {
@@ -70,7 +86,24 @@ void run(const SimArgs& args) {
     throw CommandError{kUsage, e.what()};
   }
   std::vector<sim::SimSettings> configs;
-  if (args.compare) {
+  std::string sweep_name;
+  if (!args.sweep.empty()) {
+    if (args.compare) throw CommandError{kUsage, "--sweep and --compare do not go together"};
+    const size_t eq = args.sweep.find('=');
+    double lo = 0, hi = 0;
+    unsigned n = 0;
+    char tail = 0;
+    if (eq == std::string::npos || eq == 0 ||
+        std::sscanf(args.sweep.c_str() + eq + 1, "%lf:%lf:%u%c", &lo, &hi, &n, &tail) != 3)
+      throw CommandError{kUsage, "--sweep takes NAME=LO:HI:N, e.g. m1=0.75:1.25:21 (got '" + args.sweep + "')"};
+    sweep_name = args.sweep.substr(0, eq);
+    try {
+      configs = sim::sweep_settings(base, sweep_name, lo, hi, n);
+      for (const sim::SimSettings& s : configs) sim::check_settings(s, a.spec);
+    } catch (const std::invalid_argument& e) {
+      throw CommandError{kUsage, e.what()};
+    }
+  } else if (args.compare) {
     std::vector<double> rates = {base.rate_hz};
     if (base.rate_hz != 50.0) rates.push_back(50.0);
     for (LookupMode m : {LookupMode::nearest, LookupMode::vote})
@@ -92,9 +125,27 @@ void run(const SimArgs& args) {
   std::vector<const sim::RunResult*> runs;
   for (const auto& r : results) runs.push_back(&r);
 
-  std::printf("tern sim %s\n%s\n%s", args.artifact.c_str(),
-              sim::settings_line(a.spec, base, results[0].plant_step_used).c_str(),
-              sim::summary_table(a.spec, runs).c_str());
+  std::printf("tern sim %s\n%s\n", args.artifact.c_str(),
+              sim::settings_line(a.spec, base, results[0].plant_step_used).c_str());
+  if (sweep_name.empty()) {
+    std::printf("%s", sim::summary_table(a.spec, runs).c_str());
+  } else {
+    const std::string table = sweep_csv(sweep_name, a.spec.param(sweep_name), results);
+    std::printf("%-10s %-8s %-12s %-20s %s\n", "parameter", "factor", "value", "success", "t_goal median/p90");
+    for (const sim::RunResult& r : results) {
+      const double f = r.settings.param_scale.back().second;
+      const sim::Summary& m = r.summary;
+      char ok[48], t[48];
+      std::snprintf(ok, sizeof ok, "%u/%u (%.1f%%)", m.successes, m.trials, 100.0 * m.success_rate());
+      if (m.successes) std::snprintf(t, sizeof t, "%.2f / %.2f s", m.t_goal_median, m.t_goal_p90);
+      else std::snprintf(t, sizeof t, "-");
+      std::printf("%-10s %-8.4g %-12.6g %-20s %s\n", sweep_name.c_str(), f, a.spec.param(sweep_name) * f, ok, t);
+    }
+    double mean = 0, worst = 1;
+    for (const sim::RunResult& r : results) mean += r.summary.success_rate(), worst = std::min(worst, r.summary.success_rate());
+    std::printf("mean success %.1f%%, lowest %.1f%%\n", 100.0 * mean / static_cast<double>(results.size()), 100.0 * worst);
+    if (!args.sweep_csv.empty()) write_text(args.sweep_csv, table);
+  }
   if (!args.quiet)
     std::printf("(%zu run(s) x %u trials in %.2f s; success = the goal set reached at any plant step, true state)\n",
                 runs.size(), base.trials, seconds);
@@ -134,6 +185,10 @@ void add_sim(CLI::App& app) {
                 "Run over the table encoded as `tern compile --format F` would (packed2, base3, blocks, blocks-flat, auto)");
   c->add_flag("--lossless", args->lossless, "With --format: the artifact's own actions, no admissible freedom");
   c->add_flag("--compare", args->compare, "Run nearest/vote x {policy rate, 50 Hz} and print one table");
+  c->add_option("--sweep", args->sweep,
+                "Robustness sweep NAME=LO:HI:N: the true plant's parameter NAME scaled by N factors from LO to HI, "
+                "one run each (e.g. m1=0.75:1.25:21); prints success per factor");
+  c->add_option("--sweep-csv", args->sweep_csv, "With --sweep: write the table as CSV (plot: tools/plot.py sweep)");
   c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
   c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");
   c->add_option("--require-success", args->require_success,

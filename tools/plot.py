@@ -306,6 +306,29 @@ def cmd_trajectory(a):
     save(fig, a.output)
 
 
+# ---------------------------------------------------------------------------- sweep
+
+
+def cmd_sweep(a):
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for path in a.sweeps:
+        rows = read_csv(path)
+        if "success_rate" not in rows[0] or "factor" not in rows[0]:
+            fail("%s has no factor/success_rate columns (expected `tern sim --sweep ... --sweep-csv`)" % path)
+        label = a.label[a.sweeps.index(path)] if a.label and len(a.label) == len(a.sweeps) else (
+            "%s (%s)" % (rows[0]["parameter"], os.path.basename(path)))
+        ax.plot([as_float(r["factor"]) for r in rows], [100 * as_float(r["success_rate"]) for r in rows],
+                marker="o", markersize=4, label=label)
+    ax.axvline(1.0, color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("true parameter / model parameter")
+    ax.set_ylabel("success [%]")
+    ax.set_ylim(0, 105)
+    ax.set_title(a.title or "Success against parameter scale")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, a.output)
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -325,12 +348,15 @@ def main(argv):
     c = sub.add_parser("trajectory", help="one trial's time series (seed report Fig. 9-17)")
     c.add_argument("trajectory", metavar="TRAJ.csv")
     c.add_argument("--height", type=float, default=None, help="acrobot: draw the goal height h [m]")
+    c = sub.add_parser("sweep", help="success against parameter scale (`tern sim --sweep --sweep-csv`)")
+    c.add_argument("sweeps", nargs="+", metavar="SWEEP.csv")
+    c.add_argument("--label", action="append", help="legend entry per CSV, in order")
     for s in sub.choices.values():
         s.add_argument("-o", "--output", required=True, help="PNG to write")
         s.add_argument("--title", help="override the title")
     a = p.parse_args(argv)
     {"convergence": cmd_convergence, "policy": cmd_policy, "success-map": cmd_success_map,
-     "trajectory": cmd_trajectory}[a.cmd](a)
+     "trajectory": cmd_trajectory, "sweep": cmd_sweep}[a.cmd](a)
 
 
 if __name__ == "__main__":

@@ -194,6 +194,7 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
     out += "  disturbance: " + fmt("%g", s.disturbance_rate) + " pulses/s of +-" + fmt("%g", s.disturbance_torque) +
            " N m for " + fmt("%g", s.disturbance_duration * 1e3) + " ms on a random joint\n";
   if (s.param_error > 0) out += "  model error: masses and lengths within +-" + fmt("%g", s.param_error * 100) + "%\n";
+  for (const auto& [name, factor] : s.param_scale) out += "  true plant: " + name + " x " + fmt("%g", factor) + "\n";
   return out;
 }
 

@@ -120,6 +120,33 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
     bad("--disturbance-torque must be finite, |torque| <= 1000 N m");
   if (!(s.disturbance_duration > 0) || s.disturbance_duration > 10) bad("--disturbance-duration must be in (0, 10] s");
   if (!(s.param_error >= 0 && s.param_error < 0.5)) bad("--param-error must be in [0, 0.5)");
+  const gen::PlantInfo* info = gen::find_plant(spec.plant);
+  for (const auto& [name, factor] : s.param_scale) {
+    const gen::ParamInfo* param = nullptr;
+    if (info)
+      for (const gen::ParamInfo& q : info->params) param = q.name == name ? &q : param;
+    if (!param) bad("--param-scale/--sweep: plant '" + spec.plant + "' has no parameter '" + name + "'");
+    if (!(factor > 0) || !std::isfinite(factor)) bad("--param-scale/--sweep: the factor of '" + name + "' must be > 0");
+    const double scaled = spec.param(name) * factor;
+    if (!param->range.contains(scaled))
+      bad("--param-scale/--sweep: " + name + " x " + std::to_string(factor) + " = " + std::to_string(scaled) +
+          " is outside its valid range (" + param->doc + ")");
+  }
+}
+
+std::vector<SimSettings> sweep_settings(const SimSettings& base, const std::string& name, double lo, double hi,
+                                        uint32_t steps) {
+  if (steps < 1) throw std::invalid_argument("--sweep needs at least 1 step");
+  if (!(lo > 0) || !(hi >= lo) || !std::isfinite(hi))
+    throw std::invalid_argument("--sweep factors must be finite, > 0, and LO <= HI");
+  std::vector<SimSettings> out;
+  for (uint32_t k = 0; k < steps; ++k) {
+    SimSettings s = base;
+    const double f = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
+    s.param_scale.emplace_back(name, f);
+    out.push_back(s);
+  }
+  return out;
 }
 
 bool same_outcome(const TrialResult& a, const TrialResult& b) {
@@ -172,10 +199,13 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   fw::Rng init(s.seed, index, 0), noise(s.seed, index, 1), model(s.seed, index, 2), pulses(s.seed, index, 3);
   // The true plant: the nominal one, or with every mass and length off by a factor.
   std::unique_ptr<gen::Plant> perturbed;
-  if (s.param_error > 0) {
+  if (s.param_error > 0 || !s.param_scale.empty()) {
     gen::ProblemSpec truth = spec_;
+    for (const auto& [name, factor] : s.param_scale)
+      for (auto& kv : truth.plant_params)
+        if (kv.first == name) kv.second *= factor;
     for (size_t i = 0; i < truth.plant_params.size(); ++i)
-      if (i < scaled_.size() && scaled_[i])
+      if (s.param_error > 0 && i < scaled_.size() && scaled_[i])
         truth.plant_params[i].second *= 1.0 + s.param_error * (2.0 * model.uniform() - 1.0);
     perturbed = gen::make_plant(truth);
   }

@@ -58,6 +58,9 @@ struct SimSettings {
   // per trial from U[1 - param_error, 1 + param_error]: the plant parameters whose unit is
   // kg or m (gravity is not). 0: exact model.
   double param_error = 0.0;
+  // The true plant's parameters scaled by these factors (name, factor), before the
+  // --param-error draw: one point of a robustness sweep (`tern sim --sweep`).
+  std::vector<std::pair<std::string, double>> param_scale;
   int threads = 0;                // 0: OpenMP's default
   // Initial state: axis d uniform in [init_lo[d], init_hi[d]) (constant when equal).
   double init_lo[kMaxAxes] = {0, 0, 0, 0};
@@ -72,6 +75,12 @@ inline constexpr uint32_t kMaxDelayTicks = 64;
 //   acrobot:  400 trials, theta1, theta2 ~ U[0, 2pi), zero velocities, 20 s;
 //   others:   400 trials, uniform over the grid's range, 10 s.
 SimSettings default_settings(const gen::ProblemSpec& spec);
+
+// The settings of a one-parameter sweep: `steps` points from lo to hi (factors on the
+// true plant's parameter `name`), each base with that scale added. Throws
+// std::invalid_argument for steps < 1 or a range that is not finite and positive.
+std::vector<SimSettings> sweep_settings(const SimSettings& base, const std::string& name, double lo, double hi,
+                                        uint32_t steps);
 
 // Throws std::invalid_argument naming the bad setting.
 void check_settings(const SimSettings& s, const gen::ProblemSpec& spec);

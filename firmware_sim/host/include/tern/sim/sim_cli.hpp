@@ -6,8 +6,12 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tern/sim/sim.hpp"
 
@@ -26,7 +30,20 @@ struct SimCliOptions {
   double budget_us = 100.0;
   double disturbance_rate = 0, disturbance_torque = 0, disturbance_ms = 50;
   double param_error_pct = 0;
+  std::vector<std::string> param_scale;  // NAME=FACTOR
 };
+
+// "NAME=FACTOR" -> (NAME, FACTOR); throws std::invalid_argument for another shape.
+inline std::pair<std::string, double> parse_param_scale(const std::string& text) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw std::invalid_argument("--param-scale takes NAME=FACTOR, e.g. m1=1.1 (got '" + text + "')");
+  char* end = nullptr;
+  const double f = std::strtod(text.c_str() + eq + 1, &end);
+  if (end == text.c_str() + eq + 1 || *end != '\0')
+    throw std::invalid_argument("--param-scale: '" + text.substr(eq + 1) + "' is not a number (NAME=FACTOR)");
+  return {text.substr(0, eq), f};
+}
 
 inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
   c->add_option("--trials", o.trials, "Trials (default 400, the seed report's protocol)")->check(CLI::PositiveNumber);
@@ -54,6 +71,8 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
   c->add_option("--param-error", o.param_error_pct,
                 "Masses and lengths of the true plant off by up to this many percent (drawn per trial)")
       ->capture_default_str();
+  c->add_option("--param-scale", o.param_scale,
+                 "The true plant's parameter NAME scaled by FACTOR (NAME=FACTOR, repeatable), e.g. m1=1.1");
   c->add_option("--budget-us", o.budget_us, "Wall-time budget of one control step [us]: longer steps are overruns")
       ->capture_default_str();
 }
@@ -78,6 +97,7 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   s.disturbance_torque = o.disturbance_torque;
   s.disturbance_duration = o.disturbance_ms * 1e-3;
   s.param_error = o.param_error_pct * 1e-2;
+  for (const std::string& t : o.param_scale) s.param_scale.push_back(parse_param_scale(t));
   return s;
 }
 
