@@ -690,7 +690,7 @@ ProblemSpec make_preset(std::string_view name) {
     // Cart-pole swing-up, the classic benchmark's numbers (Barto, Sutton & Anderson 1983:
     // cart 1 kg, pole 0.1 kg, half-length 0.5 m, g 9.8, +-10 N, track +-2.4 m; the
     // plant's defaults, tern/plants/cartpole.hpp). Goal 12 deg, 60 deg/s, 0.5 m/s.
-    // From the models branch study: a 0.05 s hold (gamma 0.975, the seed report's
+    // From the study (README, "Cart-pole and Furuta pendulum"): a 0.05 s hold (gamma 0.975, the seed report's
     // discount per second) and 7.5 deg of theta reach 400/400 at 20 and 200 Hz, median
     // about 1.55 s; velocity ranges from the fastest simulated swing-ups.
     s.plant = "cartpole";
@@ -704,7 +704,7 @@ ProblemSpec make_preset(std::string_view name) {
     // user manual and courseware (tern/plants/furuta.hpp: arm 0.095 kg, 0.085 m;
     // pendulum 0.024 kg, 0.129 m; motor 8.4 ohm, 0.042 N m/A, 0.042 V s/rad), +-10 V.
     // Goal 5 deg, 50 deg/s, arm 180 deg/s. The arm angle enters neither the dynamics
-    // nor the goal: one node. From the models branch study: a 0.02 s hold (gamma 0.95)
+    // nor the goal: one node. From the study (README): a 0.02 s hold (gamma 0.95)
     // reaches 400/400 at 50 and 500 Hz, median about 0.5 s.
     s.plant = "furuta";
     s.axes = {deg_axis("alpha", AxisKind::periodic, 0, 0, 360), deg_axis("theta", AxisKind::mirror, 2.5, 177.5, 5),
