@@ -63,6 +63,8 @@ struct Renamed {
   template <class... A>
   void param(A... a) { d.param(a...); }
   template <class... A>
+  void optional_param(A... a) { d.optional_param(a...); }
+  template <class... A>
   void goal(A... a) { d.goal(a...); }
   template <class... A>
   void axis(A... a) { d.axis(a...); }

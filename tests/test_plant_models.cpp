@@ -41,6 +41,9 @@ struct Defaults : tern::plants::IgnoreDeclaration {
     CHECK(r.contains(v));
     params.push_back(v);
   }
+  void optional_param(const char* n, double P::*m, double v, const char* u, tern::plants::Range r, const char* doc) {
+    param(n, m, v, u, r, doc);
+  }
   void goal(const char*, double P::*, double v, const char* unit, tern::plants::Range r, const char*) {
     CHECK(r.contains(v));
     goals.push_back(v);

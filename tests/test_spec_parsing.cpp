@@ -362,7 +362,7 @@ TEST_CASE("to_toml round-trips awkward numbers and strings") {
   CHECK(text.find("torque = 0.30000000000000004") != std::string::npos);
   CHECK(text.find("out = 0.0\n") != std::string::npos);  // -0 prints as 0: one canonical spelling
   const ProblemSpec back = parse_spec(text, "awkward.toml");
-  CHECK(back.plant_params == NamedValues{{"m", 2.5}, {"l", 0.75}, {"g", 9.81}});  // declared order
+  CHECK(back.plant_params == NamedValues{{"m", 2.5}, {"l", 0.75}, {"g", 9.81}, {"b", 0.0}, {"cf", 0.0}});  // declared order
   s.plant_params = back.plant_params;
   check_equal(s, back);
   CHECK(to_toml(back) == text);

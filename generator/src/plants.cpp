@@ -236,10 +236,9 @@ void check_symmetry(const ProblemSpec& spec, const Plant& p) {
 std::vector<double> model_values(const ProblemSpec& spec) {
   const PlantInfo* info = find_plant(spec.plant);
   if (!info) throw SpecError("unknown plant '" + spec.plant + "'");
-  std::vector<std::string> names;
-  for (const ParamInfo& p : info->params) names.push_back(p.name);
-  for (const ParamInfo& p : info->goal_params) names.push_back(p.name);
-  return model_values(spec, names, info->params.size());
+  std::vector<ParamInfo> declared = info->params;
+  declared.insert(declared.end(), info->goal_params.begin(), info->goal_params.end());
+  return model_values(spec, declared, info->params.size());
 }
 
 std::unique_ptr<Plant> make_plant(const ProblemSpec& spec) {

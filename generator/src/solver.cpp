@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <type_traits>
 
 namespace tern::gen {
 namespace {
@@ -163,11 +164,64 @@ inline uint8_t admissible_bits(const float* q, float delta) {
                               (q[2] >= best - delta ? kAdmitPos : 0));
 }
 
+// The deterministic tables a dense backup reads: one per robust parameter set (one
+// for a nominal solve), all compacted to the same swept nodes.
+struct DenseTables {
+  std::vector<const Successor*> succ;
+  RobustBackup backup = RobustBackup::mean;
+};
+
+// How the sets' Q-values combine (a template argument, so a nominal solve runs the
+// single-table code and its results stay bit-identical).
+enum : int { kOneSet = 0, kMeanOfSets = 1, kWorstOfSets = 2 };
+
+// Q-values of the node at swept position k: one table's, or the mean or the smallest
+// over the parameter sets (sets summed in order, then divided: thread-independent).
+template <int D, bool Steps, int Mode>
+inline void q_sets(const DenseTables& t, size_t k, const ExtendedLayout& e, const float* v, const Backup& b,
+                   float* q) {
+  q_dense<D, Steps>(t.succ[0] + k * kActions, e, v, b, q);
+  if constexpr (Mode != kOneSet) {
+    const size_t n = t.succ.size();
+    for (size_t p = 1; p < n; ++p) {
+      float qp[kActions];
+      q_dense<D, Steps>(t.succ[p] + k * kActions, e, v, b, qp);
+      for (int a = 0; a < kActions; ++a) q[a] = Mode == kMeanOfSets ? q[a] + qp[a] : std::min(q[a], qp[a]);
+    }
+    if constexpr (Mode == kMeanOfSets)
+      for (int a = 0; a < kActions; ++a) q[a] /= static_cast<float>(n);
+  }
+}
+
+// Calls f(D, Steps, Mode) with the three as compile-time constants.
+template <class F>
+auto dispatch(uint32_t dims, bool steps, int mode, F&& f) {
+  auto by_mode = [&](auto d, auto st) {
+    if (mode == kMeanOfSets) return f(d, st, std::integral_constant<int, kMeanOfSets>{});
+    if (mode == kWorstOfSets) return f(d, st, std::integral_constant<int, kWorstOfSets>{});
+    return f(d, st, std::integral_constant<int, kOneSet>{});
+  };
+  auto by_steps = [&](auto d) {
+    return steps ? by_mode(d, std::true_type{}) : by_mode(d, std::false_type{});
+  };
+  switch (dims) {
+    case 1: return by_steps(std::integral_constant<int, 1>{});
+    case 2: return by_steps(std::integral_constant<int, 2>{});
+    case 3: return by_steps(std::integral_constant<int, 3>{});
+    default: return by_steps(std::integral_constant<int, 4>{});
+  }
+}
+
+int set_mode(const DenseTables& t) {
+  if (t.succ.size() == 1) return kOneSet;
+  return t.backup == RobustBackup::worst ? kWorstOfSets : kMeanOfSets;
+}
+
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
 // (the others keep the value their terminal rewards give them).
-template <int D, bool Steps>
+template <int D, bool Steps, int Mode>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-               const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
+               const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
                int8_t* policy) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
@@ -175,11 +229,11 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
   const int64_t count = static_cast<int64_t>(nodes.size());
 #pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (count > 50000)
   for (int64_t k = 0; k < count; ++k) {
-    const Successor* s = succ + k * kActions;
     // The gathers are latency-bound: fetch the corners of a node a few ahead.
-    if (kPrefetch && k + kPrefetchAhead < count) prefetch_corners<D>(v_old, e, s + kPrefetchAhead * kActions);
+    if (kPrefetch && k + kPrefetchAhead < count)
+      prefetch_corners<D>(v_old, e, t.succ[0] + (k + kPrefetchAhead) * kActions);
     float q[kActions];
-    q_dense<D, Steps>(s, e, v_old, bk, q);
+    q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
@@ -195,22 +249,12 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 }
 
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                   const std::vector<uint32_t>& ext_of, const Successor* succ, const float* v_old, float* v_new,
+                   const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
                    int8_t* policy) {
-  if (spec.value == ValueKind::steps) {
-    switch (dims) {
-      case 1: return sweep<1, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-      case 2: return sweep<2, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-      case 3: return sweep<3, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-      default: return sweep<4, true>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    }
-  }
-  switch (dims) {
-    case 1: return sweep<1, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    case 2: return sweep<2, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    case 3: return sweep<3, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-    default: return sweep<4, false>(spec, e, nodes, ext_of, succ, v_old, v_new, policy);
-  }
+  return dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
+    return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, v_old, v_new,
+                                                                               policy);
+  });
 }
 
 // One Jacobi sweep with sparse rows (stochastic backups).
@@ -240,15 +284,15 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
 }
 
 // Admissible actions of the swept nodes under the final values.
-template <int D, bool Steps>
+template <int D, bool Steps, int Mode>
 void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                      const Successor* succ, const float* v, uint8_t* adm) {
+                      const DenseTables& t, const float* v, uint8_t* adm) {
   const Backup bk = backup_of(spec);
   const float delta = static_cast<float>(spec.admissible_delta);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
-    q_dense<D, Steps>(succ + k * kActions, e, v, bk, q);
+    q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v, bk, q);
     adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
   }
 }
@@ -266,15 +310,11 @@ void sparse_admissible(const ProblemSpec& spec, const std::vector<uint32_t>& nod
   }
 }
 
-template <bool Steps>
 void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
-                          const std::vector<uint32_t>& nodes, const Successor* succ, const float* v, uint8_t* adm) {
-  switch (dims) {
-    case 1: dense_admissible<1, Steps>(spec, e, nodes, succ, v, adm); break;
-    case 2: dense_admissible<2, Steps>(spec, e, nodes, succ, v, adm); break;
-    case 3: dense_admissible<3, Steps>(spec, e, nodes, succ, v, adm); break;
-    default: dense_admissible<4, Steps>(spec, e, nodes, succ, v, adm); break;
-  }
+                          const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v, uint8_t* adm) {
+  dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
+    dense_admissible<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, adm);
+  });
 }
 
 }  // namespace
@@ -356,17 +396,34 @@ struct BadHold {
   }
 };
 
+std::vector<std::unique_ptr<Plant>> make_set_plants(const ProblemSpec& spec) {
+  std::vector<std::unique_ptr<Plant>> plants;
+  const std::vector<NamedValues> sets = robust_param_sets(spec);
+  for (size_t p = 0; p < sets.size(); ++p) {
+    if (p == 0) {
+      plants.push_back(make_plant(spec));
+      continue;
+    }
+    ProblemSpec s = spec;
+    s.plant_params = sets[p];
+    plants.push_back(make_plant(s));
+  }
+  return plants;
+}
+
 uint64_t solve_memory_bytes(const ProblemSpec& spec) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
+  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
   if (spec.samples_per_cell > 1) {
     // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
-    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each).
-    const uint64_t per_row = std::min<uint64_t>(uint64_t{spec.samples_per_cell} << g.dims, 40);
+    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
+    // robust parameter set (the sets land apart).
+    const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
     return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8;
   }
-  return n * kActions * sizeof(Successor)  // transitions
+  return sets * n * kActions * sizeof(Successor)  // transitions, one table per parameter set
          + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
          + n * (sizeof(uint32_t) + 1)      // extended index map, policy
          + (e.size - n) * 8;               // ghost map
@@ -467,12 +524,19 @@ std::vector<float> sample_offsets(uint32_t dims, uint32_t k) {
 }
 
 SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
+  return compute_sparse_transitions(spec, std::vector<const Plant*>{&plant}, opt);
+}
+
+SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std::vector<const Plant*>& plants,
+                                             const SolveOptions& opt) {
   const auto t0 = Clock::now();
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g), dims = g.dims, K = spec.samples_per_cell;
+  const uint32_t sets = static_cast<uint32_t>(plants.size());
   const std::vector<float> offsets = sample_offsets(dims, K);
-  const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K);
+  // Each of the K samples under each of the parameter sets weighs the same.
+  const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K * sets);
   // A row's terminal part: the samples' mean terminal reward (steps mode: the goal is
   // worth 0 holds, leaving -horizon; the hold's cost of 1 is added in the backup).
   const bool steps = spec.value == ValueKind::steps;
@@ -490,9 +554,10 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
     reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
   for (int64_t b = 0; b < static_cast<int64_t>(blocks); ++b) {
     const uint32_t first = static_cast<uint32_t>(b) * kBlock, last = std::min(n, first + kBlock);
-    const size_t items = static_cast<size_t>(last - first) * K;
+    const size_t per_set = static_cast<size_t>(last - first) * K;  // start states, one parameter set
+    const size_t items = per_set * sets;
     // Sample start states, flattened as (node, sample).
-    std::vector<float> start(items * kMaxAxes, 0.0f);
+    std::vector<float> start(per_set * kMaxAxes, 0.0f);
     for (uint32_t i = first; i < last; ++i) {
       float x[kMaxAxes] = {0, 0, 0, 0};
       node_state(g, i, x);
@@ -515,25 +580,29 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
     std::vector<float> fin(items * kMaxAxes);
     std::vector<std::pair<uint32_t, float>> entries;
     for (int a = 0; a < kActions; ++a) {
-      for (size_t s0 = 0; s0 < items; s0 += kLanes) {
-        const int lanes = static_cast<int>(std::min<size_t>(kLanes, items - s0));
-        Batch batch{};
-        for (int l = 0; l < lanes; ++l)
-          for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
-        const uint32_t used = plant.hold(batch, lanes, torque * action_sign(a), &ends[s0]);
-        sub_total += used;
-        sub_max = std::max(sub_max, used);
-        for (int l = 0; l < lanes; ++l)
-          for (uint32_t d = 0; d < dims; ++d) fin[(s0 + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
-      }
+      // Item (set p, node, sample k) at p * per_set + node * K + k; set p's holds use its plant.
+      for (uint32_t p = 0; p < sets; ++p)
+        for (size_t s0 = 0; s0 < per_set; s0 += kLanes) {
+          const int lanes = static_cast<int>(std::min<size_t>(kLanes, per_set - s0));
+          const size_t o = p * per_set + s0;
+          Batch batch{};
+          for (int l = 0; l < lanes; ++l)
+            for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
+          const uint32_t used = plants[p]->hold(batch, lanes, torque * action_sign(a), &ends[o]);
+          sub_total += used;
+          sub_max = std::max(sub_max, used);
+          for (int l = 0; l < lanes; ++l)
+            for (uint32_t d = 0; d < dims; ++d) fin[(o + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
+        }
       for (uint32_t i = first; i < last; ++i) {
         entries.clear();
         float terminal = 0.0f;
-        for (uint32_t k = 0; k < K; ++k) {
-          const size_t it = (i - first) * static_cast<size_t>(K) + k;
+        for (uint32_t pk = 0; pk < sets * K; ++pk) {
+          const uint32_t p = pk / K, k = pk % K;
+          const size_t it = p * per_set + (i - first) * static_cast<size_t>(K) + k;
           if (ends[it] == HoldEnd::bad) {
-            bad.note((static_cast<uint64_t>(i) * K + k) * kActions + static_cast<uint64_t>(a), &start[it * kMaxAxes], dims,
-                     torque * action_sign(a));
+            bad.note(((static_cast<uint64_t>(p) * n + i) * K + k) * kActions + static_cast<uint64_t>(a),
+                     &start[(it - p * per_set) * kMaxAxes], dims, torque * action_sign(a));
             continue;
           }
           if (ends[it] == HoldEnd::goal) {
@@ -586,8 +655,8 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
     br.corner.shrink_to_fit();
     br.weight.shrink_to_fit();
   }
-  bad.raise(spec, plant);
-  t.stats.transitions = static_cast<uint64_t>(n) * kActions * K;
+  bad.raise(spec, *plants[0]);
+  t.stats.transitions = static_cast<uint64_t>(n) * kActions * K * sets;
   t.stats.goal = goal;
   t.stats.out = outside;
   t.stats.substeps_total = sub_total;
@@ -604,20 +673,31 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
-  const auto plant = make_plant(spec);
+  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
   const bool stochastic = spec.samples_per_cell > 1;
 
   SolveResult r;
   if (opt.on_phase) opt.on_phase("transitions", 0.0);
-  Transitions t;
+  // Deterministic: one table per robust parameter set (one for a nominal spec).
+  std::vector<Transitions> tables;
   SparseTransitions st;
   if (stochastic) {
-    st = compute_sparse_transitions(spec, *plant, opt);
+    std::vector<const Plant*> ptrs;
+    for (const auto& p : plants) ptrs.push_back(p.get());
+    st = compute_sparse_transitions(spec, ptrs, opt);
     r.transition_stats = st.stats;
   } else {
-    t = compute_transitions(spec, *plant, opt);
-    r.transition_stats = t.stats;
+    for (size_t p = 0; p < plants.size(); ++p) {
+      tables.push_back(compute_transitions(spec, *plants[p], opt));
+      const TransitionStats& ts = tables.back().stats;
+      TransitionStats& sum = r.transition_stats;
+      sum.transitions += ts.transitions, sum.goal += ts.goal, sum.out += ts.out;
+      sum.substeps_total += ts.substeps_total, sum.substeps_max = std::max(sum.substeps_max, ts.substeps_max);
+      sum.seconds += ts.seconds;
+    }
   }
+  DenseTables dense;
+  dense.backup = spec.robust.backup;
 
   // Nodes whose every successor is terminal have a fixed value: set it once and
   // sweep only the others (deterministic table: their successors packed to the front).
@@ -641,12 +721,18 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
         dynamic |= sr.size > 0;
         q[a] = steps ? std::max(bk.floor, -1.0f + sr.terminal) : sr.terminal;
       } else {
-        dynamic |= t.succ[row].base < kSuccGoal;
-        q[a] = t.succ[row].base == kSuccGoal ? bk.r_goal : bk.r_out;
+        // All terminal in every set: the sets' terminal Q-values combined as a sweep would.
+        for (size_t p = 0; p < tables.size(); ++p) {
+          const uint32_t base = tables[p].succ[row].base;
+          dynamic |= base < kSuccGoal;
+          const float qp = base == kSuccGoal ? bk.r_goal : bk.r_out;
+          q[a] = p == 0 ? qp : dense.backup == RobustBackup::worst ? std::min(q[a], qp) : q[a] + qp;
+        }
+        if (tables.size() > 1 && dense.backup == RobustBackup::mean) q[a] /= static_cast<float>(tables.size());
       }
     }
     if (dynamic) {
-      if (!stochastic)
+      for (Transitions& t : tables)
         for (int a = 0; a < kActions; ++a)
           t.succ[nodes.size() * kActions + static_cast<size_t>(a)] = t.succ[static_cast<size_t>(i) * kActions + static_cast<size_t>(a)];
       nodes.push_back(i);
@@ -657,6 +743,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       r.admissible[i] = admissible_bits(q, static_cast<float>(spec.admissible_delta));
     }
   }
+  for (const Transitions& t : tables) dense.succ.push_back(t.succ.data());
   const auto ghosts = ghost_map(g, e);
   for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
   uint32_t first_sweep = 1;
@@ -686,7 +773,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   };
   auto last_checkpoint = Clock::now();
   auto backup = [&](const float* from, float* to) {
-    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, t.succ.data(), from, to, r.policy.data());
+    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, from, to, r.policy.data());
     return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, from, to, r.policy.data())
                  : sparse_sweep<false>(spec, nodes, ext_of, st, from, to, r.policy.data());
   };
@@ -727,8 +814,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), r.admissible.data());
     else sparse_admissible<false>(spec, nodes, st, v_old.data(), r.admissible.data());
   } else {
-    if (steps) run_dense_admissible<true>(g.dims, spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data());
-    else run_dense_admissible<false>(g.dims, spec, e, nodes, t.succ.data(), v_old.data(), r.admissible.data());
+    run_dense_admissible(g.dims, spec, e, nodes, dense, v_old.data(), r.admissible.data());
   }
   omp_set_num_threads(saved_threads);
   if (!r.interrupted) {

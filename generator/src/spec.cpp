@@ -205,7 +205,8 @@ std::string range_text(const plants::Range& r) {
   return std::string("in ") + (r.lo_open ? "(" : "[") + shortest(r.lo) + ", " + shortest(r.hi) + (r.hi_open ? ")" : "]");
 }
 
-// Every parameter the plant declares, present once, finite, in its range; nothing else.
+// Every parameter the plant declares (optional ones may be absent), present once, finite,
+// in its range; nothing else.
 void check_named(const Reporter& r, const NamedValues& values, const std::vector<ParamInfo>& declared,
                  const std::string& table, const std::string& plant) {
   const std::vector<std::string> known = names_of(declared);
@@ -221,12 +222,48 @@ void check_named(const Reporter& r, const NamedValues& values, const std::vector
       if (p.name == key && !p.range.contains(values[i].second))
         r.fail(path, "must be " + range_text(p.range) + " (got " + shortest(values[i].second) + "); " + p.doc);
   }
-  for (const std::string& k : known) {
+  for (const ParamInfo& p : declared) {
+    const std::string& k = p.name;
     bool found = false;
     for (const auto& kv : values) found = found || kv.first == k;
-    if (!found)
+    if (!found && !p.optional)
       r.fail(table + "." + k, "missing (plant '" + plant + "' needs it); set it or call fill_defaults()");
   }
+}
+
+void check_robust(const ProblemSpec& s, const PlantInfo& plant, const Reporter& r) {
+  const RobustSpec& rb = s.robust;
+  if (rb.sets < 1 || rb.sets > kMaxRobustSets)
+    r.fail("robust.sets", "must be between 1 and " + std::to_string(kMaxRobustSets) + " (got " +
+                              std::to_string(rb.sets) + "); each set costs one transition table of memory");
+  for (size_t i = 0; i < rb.params.size(); ++i) {
+    const ParamRange& pr = rb.params[i];
+    const std::string path = "robust.params." + pr.name;
+    const ParamInfo* info = nullptr;
+    for (const ParamInfo& p : plant.params) info = p.name == pr.name ? &p : info;
+    if (!info) r.fail(path, unknown_param(plant.name, "robust.params", pr.name, names_of(plant.params)));
+    for (size_t j = 0; j < i; ++j)
+      if (rb.params[j].name == pr.name) r.fail(path, "given twice; keep one");
+    require_finite(r, path, pr.lo);
+    require_finite(r, path, pr.hi);
+    if (!(pr.lo <= pr.hi))
+      r.fail(path, "low must not exceed high (got [" + shortest(pr.lo) + ", " + shortest(pr.hi) + "])");
+    for (const double v : {pr.lo, pr.hi})
+      if (!info->range.contains(v))
+        r.fail(path, "must be " + range_text(info->range) + " at both ends (got " + shortest(v) + "); " + info->doc);
+  }
+  if (!rb.params.empty() && rb.sets < 2)
+    r.fail("robust.sets", "parameter ranges need at least 2 sets (the nominal model and one more; e.g. sets = 8)");
+  if (rb.params.empty() && rb.sets > 1)
+    r.fail("robust.sets", "is " + std::to_string(rb.sets) + " but robust.params gives no ranges: every set would be "
+                          "the nominal model; add [robust.params] or set sets = 1");
+  if (rb.backup == RobustBackup::worst && s.samples_per_cell > 1)
+    r.fail("robust.backup", "\"worst\" works with samples_per_cell = 1 only (got " +
+                                std::to_string(s.samples_per_cell) + "); use \"mean\", or one sample per cell");
+  require_finite(r, "robust.delay", rb.delay);
+  if (!(rb.delay >= 0) || rb.delay > s.dt * (1 + 1e-12))
+    r.fail("robust.delay", "must be in [0, dt = " + shortest(s.dt) + " s] (got " + shortest(rb.delay) +
+                               "); the controller predicts over at most one hold");
 }
 
 void check_spec(const ProblemSpec& s, const Reporter& r) {
@@ -409,6 +446,7 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   if (!(s.reward_goal > s.reward_out))
     r.fail("rewards.goal", "must be greater than rewards.out (got goal = " + shortest(s.reward_goal) +
                                ", out = " + shortest(s.reward_out) + "); reaching the goal must pay more than leaving the grid");
+  check_robust(s, *plant, r);
 }
 
 // ---------------------------------------------------------------------------
@@ -545,7 +583,8 @@ class Parser {
   }
 
   ProblemSpec spec(const toml::table& root) {
-    check_keys(root, "", {"name", "plant", "plant_params", "goal", "axis", "actions", "dynamics", "solver", "rewards"},
+    check_keys(root, "",
+               {"name", "plant", "plant_params", "goal", "axis", "actions", "dynamics", "solver", "rewards", "robust"},
                "top-level keys and tables");
     ProblemSpec s;
     s.name = string(root, "name", "name", true, "add name = \"...\" at the top of the file, before any [table]");
@@ -615,6 +654,46 @@ class Parser {
                     "is worth -horizon); remove it, or set the cost of failure with solver.horizon");
       number(*t, "goal", "rewards.goal", s.reward_goal);
       number(*t, "out", "rewards.out", s.reward_out);
+    }
+    if (const toml::table* t = table(root, "robust", "robust")) {
+      check_keys(*t, "robust", {"sets", "backup", "delay", "params"}, "keys");
+      count(*t, "sets", "robust.sets", s.robust.sets);
+      if (t->get("backup")) {
+        const std::string b = string(*t, "backup", "robust.backup", false, "");
+        if (b == "mean") s.robust.backup = RobustBackup::mean;
+        else if (b == "worst") s.robust.backup = RobustBackup::worst;
+        else r_.fail("robust.backup", "unknown backup (got " + quote(b) + "); " + suggest(b, {"mean", "worst"}, "backups") +
+                                          " (\"mean\": expected time over the sets, \"worst\": the slowest set)");
+      }
+      number(*t, "delay", "robust.delay", s.robust.delay);
+      if (const toml::table* pt = table(*t, "params", "robust.params")) {
+        const std::vector<std::string> known = names_of(plant->params);
+        for (auto&& [k, v] : *pt) {
+          const std::string key(k.str());
+          const std::string path = "robust.params." + key;
+          pos_[path] = k.source().begin;
+          if (std::find(known.begin(), known.end(), key) == known.end())
+            r_.fail(path, unknown_param(plant->name, "robust.params", key, known));
+          pos_[path] = v.source().begin;
+          const toml::array* a = v.as_array();
+          double lo = 0, hi = 0;
+          auto num = [&](const toml::node* n, double& out) {
+            if (auto i = n ? n->as_integer() : nullptr) out = static_cast<double>(i->get());
+            else if (auto f = n ? n->as_floating_point() : nullptr) out = f->get();
+            else return false;
+            return true;
+          };
+          if (!a || a->size() != 2 || !num(a->get(0), lo) || !num(a->get(1), hi))
+            r_.fail(path, "expected [low, high], two numbers in the parameter's unit (got " + describe(v) + ")");
+          s.robust.params.push_back(ParamRange{key, lo, hi});
+        }
+        // Declared order: the text, the hash and the Halton bases do not depend on the file's order.
+        std::vector<ParamRange> ordered;
+        for (const std::string& name : known)
+          for (const ParamRange& r : s.robust.params)
+            if (r.name == name) ordered.push_back(r);
+        s.robust.params = std::move(ordered);
+      }
     }
     return s;
   }
@@ -739,7 +818,8 @@ void named_lines(std::string& out, const NamedValues& values, const std::vector<
     for (const ParamInfo& p : *declared)
       for (size_t i = 0; i < values.size(); ++i)
         if (!done[i] && values[i].first == p.name) {
-          line(out, values[i].first + " = " + toml_float(values[i].second));
+          if (!p.optional || values[i].second != p.default_value)
+            line(out, values[i].first + " = " + toml_float(values[i].second));
           done[i] = true;
           break;
         }
@@ -763,6 +843,9 @@ uint32_t AxisSpec::count() const {
 double ProblemSpec::param(std::string_view key) const {
   for (const auto& [k, v] : plant_params)
     if (k == key) return v;
+  if (const PlantInfo* info = find_plant(plant))  // an optional parameter left out takes its default
+    for (const ParamInfo& p : info->params)
+      if (p.optional && p.name == key) return p.default_value;
   throw SpecError("spec '" + name + "' has no plant parameter '" + std::string(key) + "' (plant '" + plant + "')");
 }
 
@@ -799,6 +882,7 @@ void fill_defaults(ProblemSpec& spec) {
 }
 
 const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
+const char* robust_backup_name(RobustBackup b) { return b == RobustBackup::worst ? "worst" : "mean"; }
 
 void validate(const ProblemSpec& spec) { check_spec(spec, Reporter{"<spec>", nullptr}); }
 
@@ -925,12 +1009,53 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
   line(out, "admissible_delta = " + toml_float(s.admissible_delta),
        steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
-  if (steps) return out;  // no rewards: the goal is worth 0 holds, leaving the grid -horizon
+  if (!steps) {  // no rewards in steps mode: the goal is worth 0 holds, leaving the grid -horizon
+    out += '\n';
+    line(out, "[rewards]");
+    line(out, "goal = " + toml_float(s.reward_goal));
+    line(out, "out = " + toml_float(s.reward_out));
+  }
+  if (s.robust.empty()) return out;  // only then: every nominal spec keeps its text and hash
   out += '\n';
-  line(out, "[rewards]");
-  line(out, "goal = " + toml_float(s.reward_goal));
-  line(out, "out = " + toml_float(s.reward_out));
+  line(out, "[robust]", "model uncertainty the solve plans for");
+  line(out, "sets = " + std::to_string(s.robust.sets), "parameter sets per backup: 0 nominal, then Halton points");
+  line(out, std::string("backup = ") + quote(robust_backup_name(s.robust.backup)), "mean | worst over the sets");
+  line(out, "delay = " + toml_float(s.robust.delay), "[s] actuation delay the controller predicts over");
+  if (!s.robust.params.empty()) {
+    line(out, "[robust.params]", "[low, high] in the parameter's unit");
+    for (const ParamRange& r : s.robust.params)
+      line(out, r.name + " = [" + toml_float(r.lo) + ", " + toml_float(r.hi) + "]");
+  }
   return out;
+}
+
+std::vector<NamedValues> robust_param_sets(const ProblemSpec& spec) {
+  ProblemSpec filled = spec;  // optional parameters left out appear with their defaults
+  fill_defaults(filled);
+  std::vector<NamedValues> sets(std::max<uint32_t>(1, spec.robust.sets), filled.plant_params);
+  const uint32_t m = static_cast<uint32_t>(sets.size()) - 1;  // sets beyond the nominal one
+  for (size_t j = 0; j < spec.robust.params.size() && m > 0; ++j) {
+    // A Latin hypercube: parameter j takes each of m evenly spaced levels from lo to hi
+    // (both ends included) once, in an order shuffled by a fixed generator per parameter,
+    // so no two parameters move together and every set is reproducible.
+    std::vector<uint32_t> level(m);
+    for (uint32_t k = 0; k < m; ++k) level[k] = k;
+    uint64_t state = 0x9E3779B97F4A7C15ull * (j + 1);
+    auto next = [&state] {  // splitmix64
+      uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      return z ^ (z >> 31);
+    };
+    for (uint32_t k = m; k > 1; --k) std::swap(level[k - 1], level[next() % k]);
+    const ParamRange& r = spec.robust.params[j];
+    for (uint32_t k = 0; k < m; ++k) {
+      const double u = m == 1 ? 0.5 : static_cast<double>(level[k]) / static_cast<double>(m - 1);
+      for (auto& kv : sets[k + 1])
+        if (kv.first == r.name) kv.second = r.lo + (r.hi - r.lo) * u;
+    }
+  }
+  return sets;
 }
 
 GridSpec grid_of(const ProblemSpec& spec) {

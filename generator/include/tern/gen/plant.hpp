@@ -76,6 +76,8 @@ struct ParamInfo {
   std::string doc;
   std::string unit;  // "deg" and "deg/s": degrees in the spec, radians in the model
   plants::Range range{-plants::kInf, plants::kInf, true, true};
+  // Written to a spec only when it differs from default_value (d.optional_param()).
+  bool optional = false;
 };
 
 struct AxisInfo {
@@ -141,18 +143,24 @@ void load_plant_library(const std::string& path);
 std::unique_ptr<Plant> make_plant(const ProblemSpec& spec);
 
 // The values a model is configured from (plants::configure()): the named plant
-// parameters (the first plant_count names), then the named goal parameters.
-// Throws PlantError for a name the spec lacks.
-inline std::vector<double> model_values(const ProblemSpec& spec, const std::vector<std::string>& names,
+// parameters (the first plant_count of `declared`), then the named goal parameters.
+// An optional parameter the spec lacks takes its default (specs written before it
+// existed stay valid); any other missing name throws PlantError.
+inline std::vector<double> model_values(const ProblemSpec& spec, const std::vector<ParamInfo>& declared,
                                         size_t plant_count) {
   std::vector<double> v;
-  for (size_t i = 0; i < names.size(); ++i) {
+  for (size_t i = 0; i < declared.size(); ++i) {
     const NamedValues& from = i < plant_count ? spec.plant_params : spec.goal_params;
-    const auto it = std::find_if(from.begin(), from.end(), [&](const auto& kv) { return kv.first == names[i]; });
-    if (it == from.end())
+    const std::string& name = declared[i].name;
+    const auto it = std::find_if(from.begin(), from.end(), [&](const auto& kv) { return kv.first == name; });
+    if (it != from.end()) {
+      v.push_back(it->second);
+    } else if (declared[i].optional) {
+      v.push_back(declared[i].default_value);
+    } else {
       throw PlantError("plant '" + spec.plant + "': the spec has no " + (i < plant_count ? "parameter '" : "goal parameter '") +
-                       names[i] + "' (call fill_defaults() on specs built in code)");
-    v.push_back(it->second);
+                       name + "' (call fill_defaults() on specs built in code)");
+    }
   }
   return v;
 }

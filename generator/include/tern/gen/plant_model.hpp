@@ -239,17 +239,21 @@ struct Declaration {
     info.doc = doc ? doc : "";
   }
   void add(std::vector<ParamInfo>& to, const char* what, const char* name, double P::*member, double value,
-           const char* unit, plants::Range range, const char* doc) {
+           const char* unit, plants::Range range, const char* doc, bool optional = false) {
     const std::string n = name ? name : "";
     if (n.empty() || !member) problems.push_back(std::string(what) + " with no name or member");
     if (!range.contains(value))
       problems.push_back(std::string(what) + " '" + n + "': its default " + std::to_string(value) +
                          " is outside its own valid range");
-    to.push_back(ParamInfo{n, value, doc ? doc : "", unit ? unit : "", range});
+    to.push_back(ParamInfo{n, value, doc ? doc : "", unit ? unit : "", range, optional});
   }
   void param(const char* name, double P::*member, double value, const char* unit, plants::Range range,
              const char* doc) {
     add(info.params, "parameter", name, member, value, unit, range, doc);
+  }
+  void optional_param(const char* name, double P::*member, double value, const char* unit, plants::Range range,
+                      const char* doc) {
+    add(info.params, "parameter", name, member, value, unit, range, doc, true);
   }
   void goal(const char* name, double P::*member, double value, const char* unit, plants::Range range,
             const char* doc) {
@@ -319,13 +323,12 @@ PlantInfo describe(const std::string& type_name, const std::string& header) {
   v.dims = static_cast<uint32_t>(M::kDims);
   v.discrete = plants::is_discrete<M>;
   v.image_type = type_name;
-  std::vector<std::string> names;
-  for (const ParamInfo& p : info.params) names.push_back(p.name);
-  const size_t plant_count = names.size();
-  for (const ParamInfo& p : info.goal_params) names.push_back(p.name);
-  v.make = [names, plant_count](const ProblemSpec& spec) -> std::unique_ptr<Plant> {
+  std::vector<ParamInfo> declared = info.params;
+  const size_t plant_count = declared.size();
+  declared.insert(declared.end(), info.goal_params.begin(), info.goal_params.end());
+  v.make = [declared, plant_count](const ProblemSpec& spec) -> std::unique_ptr<Plant> {
     M m{};
-    const std::vector<double> values = model_values(spec, names, plant_count);
+    const std::vector<double> values = model_values(spec, declared, plant_count);
     plants::configure(m, values.data(), values.size());
     return std::make_unique<PlantModel<M>>(m, spec);
   };

@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -132,6 +133,13 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec);
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
 SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
+// The same over robust parameter sets (one plant per set): every (sample, set) pair
+// weighs 1 / (K * sets), so a row is the mean over the sets of each set's cell average.
+SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std::vector<const Plant*>& plants,
+                                             const SolveOptions& opt);
+
+// One plant per robust parameter set (robust_param_sets): the spec's own first.
+std::vector<std::unique_ptr<Plant>> make_set_plants(const ProblemSpec& spec);
 SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt = {});
 
 // Greedy action with symmetric tie-breaking: exact ties prefer 0, and a tie between

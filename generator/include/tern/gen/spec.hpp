@@ -52,6 +52,33 @@ enum class ValueKind : uint8_t {
 };
 const char* value_kind_name(ValueKind k);  // "discounted", "steps"
 
+// Model uncertainty the solve plans for (`[robust]`). Empty by default, and then not
+// written at all: nominal specs keep their text and hash.
+enum class RobustBackup : uint8_t {
+  mean,   // Q = the mean over the parameter sets (the expected time to the goal)
+  worst,  // Q = the smallest over them (every set's time bounded)
+};
+const char* robust_backup_name(RobustBackup b);  // "mean", "worst"
+
+struct ParamRange {
+  std::string name;  // a plant parameter
+  double lo = 0, hi = 0;  // in the parameter's spec unit
+};
+
+struct RobustSpec {
+  std::vector<ParamRange> params;  // in the plant's declared order
+  // Parameter sets every backup covers: set 0 is the nominal model, sets 1.. a Latin
+  // hypercube over the ranges (robust_param_sets). 1: the nominal model alone.
+  uint32_t sets = 1;
+  RobustBackup backup = RobustBackup::mean;
+  // Actuation delay [s] (0..dt) the controller compensates: it predicts the measured
+  // state forward over the delay with the nominal model and the commands in flight,
+  // then looks the action up (`tern sim` does this by default for such a policy).
+  double delay = 0;
+  bool empty() const { return params.empty() && sets == 1 && backup == RobustBackup::mean && delay == 0; }
+};
+inline constexpr uint32_t kMaxRobustSets = 64;
+
 struct ProblemSpec {
   std::string name;          // free text, e.g. "acrobot"
   std::string plant;         // a registered plant: "pendulum", "acrobot", ...
@@ -85,10 +112,18 @@ struct ProblemSpec {
   // it is in holds; below 1, every admissible action makes progress towards the goal.
   double admissible_delta = 1.0;
 
+  RobustSpec robust;
+
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
   double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)
   bool has_goal_param(std::string_view key) const;
 };
+
+// The plant parameters of each robust parameter set (RobustSpec::sets of them): set 0
+// the spec's own values; sets 1..m a Latin hypercube over the ranges (each parameter
+// takes each of m evenly spaced levels from low to high once, in a fixed shuffled
+// order); parameters without a range keep the spec's value.
+std::vector<NamedValues> robust_param_sets(const ProblemSpec& spec);
 
 // Parses and validates a TOML spec. `origin` names the file in error messages.
 ProblemSpec parse_spec(std::string_view toml_text, std::string_view origin);

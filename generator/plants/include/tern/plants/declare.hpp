@@ -38,6 +38,10 @@
 // in degrees by default (unit = "deg") or in radians; any other unit ("m", "m/s") is
 // used as it is. Axis defaults (min, max, step) are in the spec's default unit.
 //
+// A parameter declared with d.optional_param() instead of d.param() (same arguments)
+// is written to a spec only when it differs from its default: a plant can gain one
+// (e.g. joint friction, default 0) without changing existing specs and their hashes.
+//
 // Optional members, found when present:
 //   template <class T> void deriv(const T* x, T u, T* dx, T e1) const;  // external torque on joint 1
 //   double energy(const double* x) const;       // tests
@@ -85,6 +89,8 @@ struct IgnoreDeclaration {
   template <class Member>
   void param(const char*, Member, double, const char*, Range, const char*) {}
   template <class Member>
+  void optional_param(const char*, Member, double, const char*, Range, const char*) {}
+  template <class Member>
   void goal(const char*, Member, double, const char*, Range, const char*) {}
   void axis(const char*, const char*, AxisType, double, double, double) {}
   void action(const char*, const char*, double) {}
@@ -116,6 +122,9 @@ struct Configurer : IgnoreDeclaration {
     model->*member = is_degrees(unit) ? v * kRadPerDeg : v;
   }
   void param(const char*, double P::*member, double, const char* unit, Range, const char*) { set(member, unit); }
+  void optional_param(const char* n, double P::*m, double d, const char* u, Range r, const char* doc) {
+    param(n, m, d, u, r, doc);
+  }
   void goal(const char*, double P::*member, double, const char* unit, Range, const char*) { set(member, unit); }
 };
 
@@ -126,6 +135,9 @@ struct ParamsFirst : Configurer<P> {
   bool goals = false;
   void param(const char* n, double P::*m, double d, const char* u, Range r, const char* doc) {
     if (!goals) Configurer<P>::param(n, m, d, u, r, doc);
+  }
+  void optional_param(const char* n, double P::*m, double d, const char* u, Range r, const char* doc) {
+    param(n, m, d, u, r, doc);
   }
   void goal(const char* n, double P::*m, double d, const char* u, Range r, const char* doc) {
     if (goals) Configurer<P>::goal(n, m, d, u, r, doc);

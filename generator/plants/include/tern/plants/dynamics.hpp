@@ -51,6 +51,15 @@ double wrap_pi_sensor(double a) {
   return r > kPi ? r - kTwoPi : r;
 }
 
+// Joint friction: viscous b * w plus Coulomb cf * sign(w), the sign regularised as
+// w / (|w| + kCoulombWidth) so the dynamics stay smooth for RK4 (below ~0.01 rad/s
+// the Coulomb part acts as a stiff viscous one instead of sticking).
+inline constexpr double kCoulombWidth = 0.01;  // [rad/s]
+template <class Math, class T>
+T joint_friction(T w, double b, double cf) {
+  return static_cast<T>(b) * w + static_cast<T>(cf) * w / (Math::fabs(w) + static_cast<T>(kCoulombWidth));
+}
+
 // Pendulum, the seed report's Eq. 1 (docs/SEED_REPORT.md): theta measured from hanging down, goal upright (theta = pi).
 // With Dims = 4 the state is (theta, x2, theta_dot, x4) as in the seed report's Table 1:
 // x2 and x4 are passive coordinates that never change.
@@ -58,7 +67,7 @@ template <int Dims, class Math>
 struct Pendulum {
   static constexpr int kDims = Dims;
   static constexpr int kVel = Dims / 2;  // index of theta_dot
-  double m, l, g, angle_tol, vel_tol;
+  double m, l, g, b, cf, angle_tol, vel_tol;
 
   template <class D>
   static void declare(D& d) {
@@ -66,6 +75,8 @@ struct Pendulum {
     d.param("m", &Pendulum::m, 1.0, "kg", positive(), "mass [kg]");
     d.param("l", &Pendulum::l, 1.0, "m", positive(), "length [m]");
     d.param("g", &Pendulum::g, 10.0, "m/s^2", non_negative(), "gravity [m/s^2]");
+    d.optional_param("b", &Pendulum::b, 0.0, "N m s/rad", non_negative(), "viscous friction at the joint [N m s/rad]");
+    d.optional_param("cf", &Pendulum::cf, 0.0, "N m", non_negative(), "Coulomb friction at the joint [N m]");
     d.goal("angle_tolerance", &Pendulum::angle_tol, 5.0, "deg", positive(), "goal: |theta - 180 deg| <= this [deg]");
     d.goal("velocity_tolerance", &Pendulum::vel_tol, 5.0, "deg/s", positive(), "goal: |theta_dot| <= this [deg/s]");
     d.axis("theta", "rad", AxisType::angle, 5, 175, 10);
@@ -88,7 +99,9 @@ struct Pendulum {
     const T ml2 = static_cast<T>(m * l * l), mgl = static_cast<T>(m * g * l);
     for (int d = 0; d < Dims; ++d) dx[d] = T(0);
     dx[0] = x[kVel];
-    dx[kVel] = Math::fnma(mgl, Math::sin(x[0]), u + e1) / ml2;
+    T tau = u + e1;
+    if (b != 0.0 || cf != 0.0) tau = tau - joint_friction<Math>(x[kVel], b, cf);
+    dx[kVel] = Math::fnma(mgl, Math::sin(x[0]), tau) / ml2;
   }
   template <class T>
   bool in_goal(const T* x) const {
@@ -106,7 +119,7 @@ struct Pendulum {
 template <class Math>
 struct Acrobot {
   static constexpr int kDims = 4;
-  double m1, l1, lc1, m2, l2, lc2, g, height, vel_tol;
+  double m1, l1, lc1, m2, l2, lc2, g, b1, b2, cf1, cf2, height, vel_tol;
 
   template <class D>
   static void declare(D& d) {
@@ -119,6 +132,10 @@ struct Acrobot {
     d.param("l2", &Acrobot::l2, 2.0, "m", positive(), "link 2 length [m]");
     d.param("lc2", &Acrobot::lc2, 1.0, "m", non_negative(), "link 2 centre of mass [m]");
     d.param("g", &Acrobot::g, 9.8, "m/s^2", non_negative(), "gravity [m/s^2]");
+    d.optional_param("b1", &Acrobot::b1, 0.0, "N m s/rad", non_negative(), "viscous friction at the shoulder [N m s/rad]");
+    d.optional_param("b2", &Acrobot::b2, 0.0, "N m s/rad", non_negative(), "viscous friction at the elbow [N m s/rad]");
+    d.optional_param("cf1", &Acrobot::cf1, 0.0, "N m", non_negative(), "Coulomb friction at the shoulder [N m]");
+    d.optional_param("cf2", &Acrobot::cf2, 0.0, "N m", non_negative(), "Coulomb friction at the elbow [N m]");
     d.goal("height", &Acrobot::height, 2.0, "m", any(), "goal: tip height above the base >= this [m]");
     d.goal("velocity_tolerance", &Acrobot::vel_tol, 10.0, "deg/s", positive(),
            "goal: |theta1_dot|, |theta2_dot| <= this [deg/s]");
@@ -139,6 +156,8 @@ struct Acrobot {
   //   d1 q1'' + d2 q2'' + phi1 = e1,   d2 q1'' + d22 q2'' + h2 + phi2 = u.
   template <class T>
   void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
+    if (b1 != 0.0 || cf1 != 0.0) e1 = e1 - joint_friction<Math>(x[2], b1, cf1);
+    if (b2 != 0.0 || cf2 != 0.0) u = u - joint_friction<Math>(x[3], b2, cf2);
     const T I1 = static_cast<T>(m1 * l1 * l1 / 12.0), I2 = static_cast<T>(m2 * l2 * l2 / 12.0);
     const T a = static_cast<T>(m2 * l1 * lc2);
     T s2, c2, s1, c1, s12, c12;

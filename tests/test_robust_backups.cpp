@@ -1,0 +1,271 @@
+// Robust backups ([robust]): the parameter sets, the mean and worst-case backups
+// against a brute-force Bellman iteration over per-set transitions, the stochastic
+// rows against the per-set rows, determinism, and the spec's checks.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "tern/gen/grid_nodes.hpp"
+#include "tern/gen/plant.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+namespace {
+
+// The pendulum with its mass and length uncertain by +-20%, one sample per cell.
+ProblemSpec robust_pendulum(uint32_t sets, RobustBackup backup) {
+  ProblemSpec s = preset("pendulum");
+  s.name = "pendulum-robust-test";
+  s.samples_per_cell = 1;
+  s.robust.sets = sets;
+  s.robust.backup = backup;
+  s.robust.params = {{"m", 0.8, 1.2}, {"l", 0.8, 1.2}};
+  validate(s);
+  return s;
+}
+
+double param_of(const NamedValues& v, const char* name) {
+  for (const auto& kv : v)
+    if (kv.first == name) return kv.second;
+  return NAN;
+}
+
+// Where one hold from every node ends, per parameter set (the solver's batches).
+struct End {
+  int kind;
+  float x[4];
+};
+std::vector<End> ends_of(const ProblemSpec& s, const Plant& plant) {
+  const GridSpec g = grid_of(s);
+  const uint32_t n = grid_size(g);
+  std::vector<End> next(static_cast<size_t>(n) * 3);
+  for (uint32_t first = 0; first < n; first += kLanes)
+    for (int a = 0; a < 3; ++a) {
+      const int lanes = static_cast<int>(std::min<uint32_t>(kLanes, n - first));
+      Batch b{};
+      for (int l = 0; l < lanes; ++l) {
+        float x[4] = {0, 0, 0, 0};
+        node_state(g, first + static_cast<uint32_t>(l), x);
+        for (uint32_t d = 0; d < g.dims; ++d) b.x[d][l] = x[d];
+      }
+      HoldEnd end[kLanes];
+      plant.hold(b, lanes, static_cast<float>(s.torque) * static_cast<float>(a - 1), end);
+      for (int l = 0; l < lanes; ++l) {
+        End& e = next[(first + static_cast<uint32_t>(l)) * 3 + static_cast<uint32_t>(a)];
+        e.kind = static_cast<int>(end[l]);
+        for (uint32_t d = 0; d < g.dims; ++d) e.x[d] = b.x[d][l];
+      }
+    }
+  return next;
+}
+
+// Interpolated value of an end state through the runtime's fold and locate (2-D).
+double interpolate(const GridSpec& g, const std::vector<double>& v, const float* x) {
+  const Folded f = fold(g, x);
+  bool out = false;
+  const AxisCell c0 = locate(g.axis[0], f.x[0], &out), c1 = locate(g.axis[1], f.x[1], &out);
+  double acc = 0;
+  for (int corner = 0; corner < 4; ++corner) {
+    const int32_t idx[4] = {c0.cell + (corner >> 1), c1.cell + (corner & 1), 0, 0};
+    const double w = ((corner >> 1) ? c0.frac : 1 - c0.frac) * ((corner & 1) ? c1.frac : 1 - c1.frac);
+    acc += w * v[corner_node(g, idx).index];
+  }
+  return acc;
+}
+
+// Brute-force value iteration in double: Q of each set from its own transitions,
+// combined by the mean or the minimum, then the max over actions.
+std::vector<double> brute_force(const ProblemSpec& s, uint32_t sweeps) {
+  const GridSpec g = grid_of(s);
+  const uint32_t n = grid_size(g);
+  const std::vector<NamedValues> sets = robust_param_sets(s);
+  std::vector<std::vector<End>> ends;
+  for (const NamedValues& p : sets) {
+    ProblemSpec one = s;
+    one.plant_params = p;
+    ends.push_back(ends_of(s, *make_plant(one)));
+  }
+  std::vector<double> v(n, 0.0), w(n);
+  for (uint32_t k = 0; k < sweeps; ++k) {
+    for (uint32_t i = 0; i < n; ++i) {
+      double best = -1e300;
+      for (int a = 0; a < 3; ++a) {
+        double q = s.robust.backup == RobustBackup::worst ? 1e300 : 0.0;
+        for (const std::vector<End>& e : ends) {
+          const End& t = e[i * 3 + static_cast<uint32_t>(a)];
+          const double qp = t.kind == 1 ? s.reward_goal : t.kind == 2 ? s.reward_out : s.gamma * interpolate(g, v, t.x);
+          q = s.robust.backup == RobustBackup::worst ? std::min(q, qp) : q + qp / static_cast<double>(ends.size());
+        }
+        best = std::max(best, q);
+      }
+      w[i] = best;
+    }
+    v.swap(w);
+  }
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("robust parameter sets: the nominal model first, then every level of every range once") {
+  const ProblemSpec s = robust_pendulum(9, RobustBackup::mean);
+  const std::vector<NamedValues> sets = robust_param_sets(s);
+  REQUIRE(sets.size() == 9);
+  CHECK(sets[0] == s.plant_params);
+  for (const char* name : {"m", "l"}) {
+    std::multiset<double> levels;
+    for (size_t k = 1; k < sets.size(); ++k) levels.insert(param_of(sets[k], name));
+    std::multiset<double> expected;
+    for (int j = 0; j < 8; ++j) expected.insert(0.8 + (1.2 - 0.8) * (static_cast<double>(j) / 7.0));
+    CHECK(levels == expected);  // lo and hi included, each level once
+  }
+  // The two parameters are shuffled independently: they do not move together.
+  bool together = true;
+  for (size_t k = 1; k < sets.size(); ++k) together = together && param_of(sets[k], "m") == param_of(sets[k], "l");
+  CHECK_FALSE(together);
+  for (size_t k = 1; k < sets.size(); ++k) CHECK(param_of(sets[k], "g") == s.param("g"));  // no range: as in the spec
+  CHECK(robust_param_sets(s) == sets);  // reproducible
+  ProblemSpec nominal = preset("pendulum");
+  CHECK(robust_param_sets(nominal).size() == 1);
+}
+
+TEST_CASE("the mean backup equals the average of the per-set backups (brute force, tiny grid)") {
+  ProblemSpec s = robust_pendulum(5, RobustBackup::mean);
+  s.max_sweeps = 30;
+  s.epsilon = 1e-9;
+  const SolveResult r = solve(s);
+  const std::vector<double> v = brute_force(s, s.max_sweeps);
+  double worst = 0;
+  for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::fabs(v[i] - r.values[i]));
+  MESSAGE("mean of 5 sets: max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
+  CHECK(worst < 0.05);  // float values and 16-bit fractions against double
+  // A wrong combination is far off: the nominal model alone.
+  ProblemSpec one = s;
+  one.robust = RobustSpec{};
+  const SolveResult r1 = solve(one);
+  double off = 0;
+  for (size_t i = 0; i < v.size(); ++i) off = std::max(off, std::fabs(v[i] - r1.values[i]));
+  CHECK(off > 1.0);
+}
+
+TEST_CASE("the worst-case backup equals the minimum over the per-set backups (brute force, tiny grid)") {
+  ProblemSpec s = robust_pendulum(5, RobustBackup::worst);
+  s.max_sweeps = 30;
+  s.epsilon = 1e-9;
+  const SolveResult r = solve(s);
+  const std::vector<double> v = brute_force(s, s.max_sweeps);
+  double worst = 0;
+  for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::fabs(v[i] - r.values[i]));
+  MESSAGE("worst of 5 sets: max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
+  CHECK(worst < 0.05);
+  const SolveResult mean = solve(robust_pendulum(5, RobustBackup::mean));
+  uint32_t lower = 0;
+  for (size_t i = 0; i < v.size(); ++i) lower += r.values[i] < mean.values[i] - 1e-3f;
+  CHECK(lower > 0);  // the worst case is below the mean somewhere
+}
+
+TEST_CASE("stochastic rows over parameter sets are the mean of each set's rows") {
+  ProblemSpec s = robust_pendulum(4, RobustBackup::mean);
+  s.samples_per_cell = 4;
+  validate(s);
+  const auto plants = make_set_plants(s);
+  std::vector<const Plant*> ptrs;
+  for (const auto& p : plants) ptrs.push_back(p.get());
+  const SparseTransitions all = compute_sparse_transitions(s, ptrs, SolveOptions{});
+  std::vector<SparseTransitions> each;
+  for (const Plant* p : ptrs) each.push_back(compute_sparse_transitions(s, *p, SolveOptions{}));
+  const GridSpec g = grid_of(s);
+  const ExtendedLayout e = extended_layout(g);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1000.0f, 1000.0f);
+  std::vector<float> v(e.size);
+  for (float& x : v) x = u(rng);
+  auto value = [&](const SparseTransitions::Row& row) {
+    double acc = row.terminal;
+    for (uint32_t j = 0; j < row.size; ++j) acc += static_cast<double>(row.weight[j]) * v[row.corner[j]];
+    return acc;
+  };
+  double worst = 0;
+  for (uint32_t i = 0; i < grid_size(g); ++i)
+    for (int a = 0; a < 3; ++a) {
+      double mean = 0;
+      for (const SparseTransitions& t : each) mean += value(t.row(i, a)) / static_cast<double>(each.size());
+      worst = std::max(worst, std::fabs(mean - value(all.row(i, a))));
+    }
+  MESSAGE("max |row value - mean of per-set row values|: " << worst);
+  CHECK(worst < 1e-2);  // float weights summed in another order
+  CHECK(all.stats.transitions == 4 * each[0].stats.transitions);
+}
+
+TEST_CASE("robust solves are bit-identical whatever the thread count") {
+  for (const RobustBackup b : {RobustBackup::mean, RobustBackup::worst}) {
+    const ProblemSpec s = robust_pendulum(6, b);
+    SolveOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const SolveResult r1 = solve(s, one), r2 = solve(s, two);
+    CHECK(r1.values == r2.values);
+    CHECK(r1.policy == r2.policy);
+    CHECK(r1.admissible == r2.admissible);
+  }
+}
+
+TEST_CASE("[robust] is written only when set, round-trips, and its mistakes name file:line:key") {
+  const ProblemSpec nominal = preset("acrobot");
+  CHECK(to_toml(nominal).find("[robust]") == std::string::npos);
+  CHECK(to_toml(nominal).find("b1") == std::string::npos);  // friction at its default 0: not written
+  ProblemSpec s = nominal;
+  s.robust.sets = 8;
+  s.robust.params = {{"m1", 0.9, 1.1}, {"l2", 1.8, 2.2}};
+  s.robust.delay = 0.1;
+  validate(s);
+  const std::string text = to_toml(s);
+  const ProblemSpec back = parse_spec(text, "robust.toml");
+  CHECK(to_toml(back) == text);
+  CHECK(spec_hash(back) != spec_hash(nominal));
+  REQUIRE(back.robust.params.size() == 2);
+  CHECK(back.robust.params[1].hi == 2.2);
+  CHECK(back.robust.delay == 0.1);
+
+  auto fails = [&](const std::string& robust, const char* needle) {
+    const std::string t = to_toml(nominal) + "\n" + robust;
+    CAPTURE(robust);
+    CHECK_THROWS_WITH_AS(parse_spec(t, "r.toml"), doctest::Contains(needle), SpecError);
+  };
+  fails("[robust]\nsets = 4\n[robust.params]\nm9 = [1, 2]\n", "robust.params.m9");
+  fails("[robust]\nsets = 4\n[robust.params]\nm1 = [1.2, 0.8]\n", "low must not exceed high");
+  fails("[robust]\nsets = 4\n[robust.params]\nm1 = [-1, 1]\n", "must be > 0 at both ends");
+  fails("[robust]\nsets = 4\n[robust.params]\nm1 = 1.1\n", "expected [low, high]");
+  fails("[robust]\nsets = 4\n", "gives no ranges");
+  fails("[robust]\n[robust.params]\nm1 = [0.9, 1.1]\n", "need at least 2 sets");
+  fails("[robust]\nsets = 65\n[robust.params]\nm1 = [0.9, 1.1]\n", "between 1 and 64");
+  fails("[robust]\ndelay = 0.5\n", "robust.delay");
+  fails("[robust]\nbackup = \"median\"\n", "unknown backup");
+  fails("[robust]\nspread = 1\n", "robust.spread");
+  ProblemSpec k16 = preset("acrobot-small");
+  const std::string worst16 =
+      to_toml(k16) + "\n[robust]\nsets = 2\nbackup = \"worst\"\n[robust.params]\nm1 = [0.9, 1.1]\n";
+  CHECK_THROWS_WITH_AS(parse_spec(worst16, "w.toml"), doctest::Contains("samples_per_cell = 1 only"), SpecError);
+  // The line of the mistake is named.
+  const std::string bad = to_toml(nominal) + "\n[robust]\nsets = 4\n[robust.params]\nm1 = [0.9, 1.1]\nl1 = [2, 1]\n";
+  const size_t lines = static_cast<size_t>(std::count(bad.begin(), bad.end(), '\n'));
+  const std::string where = "r.toml:" + std::to_string(lines);
+  CHECK_THROWS_WITH_AS(parse_spec(bad, "r.toml"), doctest::Contains(where.c_str()), SpecError);
+}
+
+TEST_CASE("the memory estimate counts one transition table per parameter set") {
+  const ProblemSpec one = preset("acrobot");
+  ProblemSpec four = one;
+  four.robust.sets = 4;
+  four.robust.params = {{"m2", 0.9, 1.1}};
+  const uint64_t n = node_count(one);
+  CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) == 3 * n * 3 * sizeof(Successor));
+}
