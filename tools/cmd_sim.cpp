@@ -4,6 +4,7 @@
 // against the plant integrated by RK4 at 1 ms; Monte Carlo by the seed report's protocol.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -29,18 +30,37 @@ struct SimArgs {
   bool compare = false;
   bool quiet = false;
   std::optional<double> require_success;
-  std::string sweep, sweep_csv;  // --sweep NAME=LO:HI:N
+  std::string sweep, sweep_values, sweep_csv;  // --sweep / --sweep-values NAME=LO:HI:N
 };
 
-// The sweep's table: one row per factor, every run's success and time to goal.
-std::string sweep_csv(const std::string& name, double nominal, const std::vector<sim::RunResult>& runs) {
+// One point of a sweep: the factor on the nominal value (--sweep) or the value set
+// (--sweep-values; its factor is empty when the nominal value is 0).
+struct SweepPoint {
+  std::string factor;
+  double value;
+};
+SweepPoint sweep_point(const sim::RunResult& r, bool values, double nominal) {
+  char f[32];
+  if (!values) {
+    const double k = r.settings.param_scale.back().second;
+    std::snprintf(f, sizeof f, "%.17g", k);
+    return {f, nominal * k};
+  }
+  const double v = r.settings.param_value.back().second;
+  if (nominal == 0) return {"", v};
+  std::snprintf(f, sizeof f, "%.17g", v / nominal);
+  return {f, v};
+}
+
+// The sweep's table: one row per point, every run's success and time to goal.
+std::string sweep_csv(const std::string& name, bool values, double nominal, const std::vector<sim::RunResult>& runs) {
   std::string out = "parameter,factor,value,trials,successes,success_rate,t_goal_median_s,t_goal_p90_s\n";
   for (const sim::RunResult& r : runs) {
-    const double f = r.settings.param_scale.back().second;
+    const SweepPoint pt = sweep_point(r, values, nominal);
     const sim::Summary& m = r.summary;
     char row[256];
-    std::snprintf(row, sizeof row, "%s,%.17g,%.17g,%u,%u,%.6f,%.9g,%.9g\n", name.c_str(), f, nominal * f, m.trials,
-                  m.successes, m.success_rate(), m.t_goal_median, m.t_goal_p90);
+    std::snprintf(row, sizeof row, "%s,%s,%.17g,%u,%u,%.6f,%.9g,%.9g\n", name.c_str(), pt.factor.c_str(), pt.value,
+                  m.trials, m.successes, m.success_rate(), m.t_goal_median, m.t_goal_p90);
     out += row;
   }
   return out;
@@ -87,18 +107,24 @@ void run(const SimArgs& args) {
   }
   std::vector<sim::SimSettings> configs;
   std::string sweep_name;
-  if (!args.sweep.empty()) {
-    if (args.compare) throw CommandError{kUsage, "--sweep and --compare do not go together"};
-    const size_t eq = args.sweep.find('=');
+  const bool by_values = !args.sweep_values.empty();
+  if (!args.sweep.empty() || by_values) {
+    const char* option = by_values ? "--sweep-values" : "--sweep";
+    const std::string& text = by_values ? args.sweep_values : args.sweep;
+    if (!args.sweep.empty() && by_values) throw CommandError{kUsage, "--sweep and --sweep-values do not go together"};
+    if (args.compare) throw CommandError{kUsage, std::string(option) + " and --compare do not go together"};
+    const size_t eq = text.find('=');
     double lo = 0, hi = 0;
     unsigned n = 0;
     char tail = 0;
     if (eq == std::string::npos || eq == 0 ||
-        std::sscanf(args.sweep.c_str() + eq + 1, "%lf:%lf:%u%c", &lo, &hi, &n, &tail) != 3)
-      throw CommandError{kUsage, "--sweep takes NAME=LO:HI:N, e.g. m1=0.75:1.25:21 (got '" + args.sweep + "')"};
-    sweep_name = args.sweep.substr(0, eq);
+        std::sscanf(text.c_str() + eq + 1, "%lf:%lf:%u%c", &lo, &hi, &n, &tail) != 3)
+      throw CommandError{kUsage, std::string(option) + " takes NAME=LO:HI:N, e.g. " +
+                                     (by_values ? "b1=0:0.1:11" : "m1=0.75:1.25:21") + " (got '" + text + "')"};
+    sweep_name = text.substr(0, eq);
     try {
-      configs = sim::sweep_settings(base, sweep_name, lo, hi, n);
+      configs = by_values ? sim::sweep_value_settings(base, sweep_name, lo, hi, n)
+                          : sim::sweep_settings(base, sweep_name, lo, hi, n);
       for (const sim::SimSettings& s : configs) sim::check_settings(s, a.spec);
     } catch (const std::invalid_argument& e) {
       throw CommandError{kUsage, e.what()};
@@ -130,16 +156,18 @@ void run(const SimArgs& args) {
   if (sweep_name.empty()) {
     std::printf("%s", sim::summary_table(a.spec, runs).c_str());
   } else {
-    const std::string table = sweep_csv(sweep_name, a.spec.param(sweep_name), results);
+    const double nominal = a.spec.param(sweep_name);
+    const std::string table = sweep_csv(sweep_name, by_values, nominal, results);
     std::printf("%-10s %-8s %-12s %-20s %s\n", "parameter", "factor", "value", "success", "t_goal median/p90");
     for (const sim::RunResult& r : results) {
-      const double f = r.settings.param_scale.back().second;
+      const SweepPoint pt = sweep_point(r, by_values, nominal);
       const sim::Summary& m = r.summary;
       char ok[48], t[48];
       std::snprintf(ok, sizeof ok, "%u/%u (%.1f%%)", m.successes, m.trials, 100.0 * m.success_rate());
       if (m.successes) std::snprintf(t, sizeof t, "%.2f / %.2f s", m.t_goal_median, m.t_goal_p90);
       else std::snprintf(t, sizeof t, "-");
-      std::printf("%-10s %-8.4g %-12.6g %-20s %s\n", sweep_name.c_str(), f, a.spec.param(sweep_name) * f, ok, t);
+      std::printf("%-10s %-8.4g %-12.6g %-20s %s\n", sweep_name.c_str(), pt.factor.empty() ? NAN : std::stod(pt.factor),
+                  pt.value, ok, t);
     }
     double mean = 0, worst = 1;
     for (const sim::RunResult& r : results) mean += r.summary.success_rate(), worst = std::min(worst, r.summary.success_rate());
@@ -188,6 +216,9 @@ void add_sim(CLI::App& app) {
   c->add_option("--sweep", args->sweep,
                 "Robustness sweep NAME=LO:HI:N: the true plant's parameter NAME scaled by N factors from LO to HI, "
                 "one run each (e.g. m1=0.75:1.25:21); prints success per factor");
+  c->add_option("--sweep-values", args->sweep_values,
+                "Robustness sweep NAME=LO:HI:N over values: the true plant's parameter NAME set to N values from LO "
+                "to HI (for parameters whose nominal value is 0, e.g. friction b1=0:0.1:11)");
   c->add_option("--sweep-csv", args->sweep_csv, "With --sweep: write the table as CSV (plot: tools/plot.py sweep)");
   c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
   c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");

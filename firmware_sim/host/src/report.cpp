@@ -38,6 +38,8 @@ std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, do
   j += ", \"noise_velocity_degps\": " + num9(s.noise_velocity * kDegPerRad);
   j += ", \"encoder_counts\": " + std::to_string(s.encoder_counts);
   j += ", \"delay_ticks\": " + std::to_string(s.delay_ticks);
+  if (s.delay > 0) j += ", \"delay_s\": " + num9(s.delay);
+  if (s.predict > 0) j += ", \"predict_s\": " + num9(s.predict);
   j += ", \"budget_us\": " + num9(s.budget * 1e6);
   j += ", \"disturbance_rate_hz\": " + num9(s.disturbance_rate);
   j += ", \"disturbance_torque_nm\": " + num9(s.disturbance_torque);
@@ -188,12 +190,15 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
   else
     out += "no noise";
   out += s.encoder_counts ? ", encoder " + std::to_string(s.encoder_counts) + " counts/rev" : ", ideal angles";
-  out += "; actuation delay " + std::to_string(s.delay_ticks) + " tick(s); step budget " + fmt("%g", s.budget * 1e6) +
-         " us\n";
+  out += "; actuation delay " + std::to_string(s.delay_ticks) + " tick(s)";
+  if (s.delay > 0) out += " + " + fmt("%g", s.delay * 1e3) + " ms";
+  if (s.predict > 0) out += ", predicted over " + fmt("%g", s.predict * 1e3) + " ms";
+  out += "; step budget " + fmt("%g", s.budget * 1e6) + " us\n";
   if (s.disturbance_rate > 0 && s.disturbance_torque != 0)
     out += "  disturbance: " + fmt("%g", s.disturbance_rate) + " pulses/s of +-" + fmt("%g", s.disturbance_torque) +
            " N m for " + fmt("%g", s.disturbance_duration * 1e3) + " ms on a random joint\n";
   if (s.param_error > 0) out += "  model error: masses and lengths within +-" + fmt("%g", s.param_error * 100) + "%\n";
+  for (const auto& [name, value] : s.param_value) out += "  true plant: " + name + " = " + fmt("%g", value) + "\n";
   for (const auto& [name, factor] : s.param_scale) out += "  true plant: " + name + " x " + fmt("%g", factor) + "\n";
   return out;
 }

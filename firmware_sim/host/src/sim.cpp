@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <stdexcept>
 
 #include "tern/fw/rng.hpp"
@@ -68,6 +69,7 @@ const char* lookup_name(LookupMode m) { return m == LookupMode::vote ? "vote" : 
 SimSettings default_settings(const gen::ProblemSpec& spec) {
   SimSettings s;
   s.rate_hz = spec.dt > 0 ? 1.0 / spec.dt : 5.0;
+  s.predict = spec.robust.delay;  // a policy made for a delay predicts over it
   const size_t n = std::min<size_t>(spec.axes.size(), kMaxAxes);
   for (size_t d = 0; d < n; ++d) {
     const gen::AxisSpec& a = spec.axes[d];
@@ -113,6 +115,10 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
       !std::isfinite(s.noise_velocity))
     bad("noise levels must be finite and >= 0");
   if (s.delay_ticks > kMaxDelayTicks) bad("--delay-ticks must be at most " + std::to_string(kMaxDelayTicks));
+  if (!(s.delay >= 0) || s.delay > 10) bad("--delay-ms must be in [0, 10000] ms");
+  if (!(s.predict >= 0) || s.predict > 10) bad("--predict-ms must be in [0, 10000] ms");
+  if (s.predict > 0 && v && v->discrete)
+    bad("--predict-ms: prediction integrates the model's deriv(); plant '" + spec.plant + "' is discrete");
   if (!(s.budget > 0)) bad("the step budget must be > 0");
   if (!(s.disturbance_rate >= 0) || !std::isfinite(s.disturbance_rate) || s.disturbance_rate > 1e3)
     bad("--disturbance-rate must be in [0, 1000] pulses/s");
@@ -121,13 +127,25 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
   if (!(s.disturbance_duration > 0) || s.disturbance_duration > 10) bad("--disturbance-duration must be in (0, 10] s");
   if (!(s.param_error >= 0 && s.param_error < 0.5)) bad("--param-error must be in [0, 0.5)");
   const gen::PlantInfo* info = gen::find_plant(spec.plant);
-  for (const auto& [name, factor] : s.param_scale) {
+  auto declared = [&](const std::string& name, const char* option) {
     const gen::ParamInfo* param = nullptr;
     if (info)
       for (const gen::ParamInfo& q : info->params) param = q.name == name ? &q : param;
-    if (!param) bad("--param-scale/--sweep: plant '" + spec.plant + "' has no parameter '" + name + "'");
+    if (!param) bad(std::string(option) + ": plant '" + spec.plant + "' has no parameter '" + name + "'");
+    return param;
+  };
+  for (const auto& [name, value] : s.param_value) {
+    const gen::ParamInfo* param = declared(name, "--param/--sweep-values");
+    if (!std::isfinite(value) || !param->range.contains(value))
+      bad("--param/--sweep-values: " + name + " = " + std::to_string(value) + " is outside its valid range (" +
+          param->doc + ")");
+  }
+  for (const auto& [name, factor] : s.param_scale) {
+    const gen::ParamInfo* param = declared(name, "--param-scale/--sweep");
     if (!(factor > 0) || !std::isfinite(factor)) bad("--param-scale/--sweep: the factor of '" + name + "' must be > 0");
-    const double scaled = spec.param(name) * factor;
+    double nominal = spec.param(name);
+    for (const auto& [n2, v2] : s.param_value) nominal = n2 == name ? v2 : nominal;
+    const double scaled = nominal * factor;
     if (!param->range.contains(scaled))
       bad("--param-scale/--sweep: " + name + " x " + std::to_string(factor) + " = " + std::to_string(scaled) +
           " is outside its valid range (" + param->doc + ")");
@@ -144,6 +162,21 @@ std::vector<SimSettings> sweep_settings(const SimSettings& base, const std::stri
     SimSettings s = base;
     const double f = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
     s.param_scale.emplace_back(name, f);
+    out.push_back(s);
+  }
+  return out;
+}
+
+std::vector<SimSettings> sweep_value_settings(const SimSettings& base, const std::string& name, double lo, double hi,
+                                              uint32_t steps) {
+  if (steps < 1) throw std::invalid_argument("--sweep-values needs at least 1 step");
+  if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi >= lo))
+    throw std::invalid_argument("--sweep-values: the values must be finite, LO <= HI");
+  std::vector<SimSettings> out;
+  for (uint32_t k = 0; k < steps; ++k) {
+    SimSettings s = base;
+    const double v = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
+    s.param_value.emplace_back(name, v);
     out.push_back(s);
   }
   return out;
@@ -182,6 +215,28 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
 
 Simulator::~Simulator() = default;
 
+void Simulator::predict(const float* y, float u, const std::deque<std::pair<uint64_t, float>>& in_flight,
+                        uint64_t now_ns, uint64_t horizon_ns, double h_max, const bool* angle, float* out) const {
+  // The nominal model (the controller's), from the reading, with the torque the actuator
+  // holds now until each command in flight arrives; RK4 steps of at most h_max.
+  const uint32_t dims = static_cast<uint32_t>(spec_.axes.size());
+  double x[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < dims; ++d) x[d] = y[d];
+  const uint64_t end_ns = now_ns + horizon_ns;
+  uint64_t t = now_ns;
+  size_t next = 0;
+  double torque = u;
+  while (t < end_ns) {
+    while (next < in_flight.size() && in_flight[next].first <= t) torque = in_flight[next++].second;
+    const uint64_t until = next < in_flight.size() ? std::min(end_ns, in_flight[next].first) : end_ns;
+    const double span = static_cast<double>(until - t) * 1e-9;
+    const uint64_t n = static_cast<uint64_t>(std::max(1.0, std::ceil(span / h_max - 1e-9)));
+    for (uint64_t i = 0; i < n; ++i) rk4(*plant_, dims, x, torque, span / static_cast<double>(n));
+    t = until;
+  }
+  for (uint32_t d = 0; d < dims; ++d) out[d] = static_cast<float>(angle[d] ? wrap_two_pi(x[d]) : x[d]);
+}
+
 double Simulator::plant_step_for(const SimSettings& s) const {
   const double period = static_cast<double>(fw::period_ns_from_hz(s.rate_hz)) * 1e-9;
   const double n = std::ceil(period / s.plant_step - 1e-9);
@@ -199,8 +254,12 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   fw::Rng init(s.seed, index, 0), noise(s.seed, index, 1), model(s.seed, index, 2), pulses(s.seed, index, 3);
   // The true plant: the nominal one, or with every mass and length off by a factor.
   std::unique_ptr<gen::Plant> perturbed;
-  if (s.param_error > 0 || !s.param_scale.empty()) {
+  if (s.param_error > 0 || !s.param_scale.empty() || !s.param_value.empty()) {
     gen::ProblemSpec truth = spec_;
+    gen::fill_defaults(truth);  // declared order, optional parameters present: --param b=... finds b
+    for (const auto& [name, value] : s.param_value)
+      for (auto& kv : truth.plant_params)
+        if (kv.first == name) kv.second = value;
     for (const auto& [name, factor] : s.param_scale)
       for (auto& kv : truth.plant_params)
         if (kv.first == name) kv.second *= factor;
@@ -241,9 +300,17 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   fw::Controller controller(policy, s.lookup);
   fw::FixedRateScheduler<HostClock> scheduler(controller, period_ns,
                                           static_cast<uint64_t>(std::llround(s.budget * 1e9)), HostClock{});
-  std::array<float, kMaxDelayTicks + 1> line{};  // commands in flight; line[k % size] = command of tick k
-  uint64_t tick = 0;
+  // Commands in flight: (time the actuator takes it [ns], command), in issue order.
+  const uint64_t delay_ns = s.delay_ticks * period_ns + static_cast<uint64_t>(std::llround(s.delay * 1e9));
+  std::deque<std::pair<uint64_t, float>> in_flight;
   float u = 0.0f;  // torque the actuator applies now
+  auto take_arrived = [&](uint64_t now) {
+    while (!in_flight.empty() && in_flight.front().first <= now) {
+      u = in_flight.front().second;
+      in_flight.pop_front();
+    }
+  };
+  const uint64_t predict_ns = static_cast<uint64_t>(std::llround(s.predict * 1e9));
   float y[kMaxAxes] = {0, 0, 0, 0};
 
   auto note = [&](double t, const double* xs) {
@@ -258,6 +325,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   for (uint64_t step = 0; step < steps; ++step) {
     const uint64_t k = step / per_tick, j = step % per_tick;
     const uint64_t now_ns = k * period_ns + j * period_ns / per_tick;
+    take_arrived(now_ns);
     if (scheduler.due(now_ns)) {
       for (uint32_t d = 0; d < dims; ++d) {
         double v = x[d];
@@ -271,11 +339,15 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         y[d] = static_cast<float>(v);
       }
       float command = 0.0f;
-      scheduler.poll(now_ns, y, &command);
-      const size_t n = line.size();
-      line[tick % n] = command;
-      u = tick >= s.delay_ticks ? line[(tick - s.delay_ticks) % n] : 0.0f;
-      ++tick;
+      if (predict_ns > 0) {
+        float yp[kMaxAxes] = {0, 0, 0, 0};
+        predict(y, u, in_flight, now_ns, predict_ns, h, angle, yp);
+        scheduler.poll(now_ns, yp, &command);
+      } else {
+        scheduler.poll(now_ns, y, &command);
+      }
+      in_flight.emplace_back(now_ns + delay_ns, command);
+      take_arrived(now_ns);
     }
     if (traj) {
       TrajectorySample ts{static_cast<double>(step) * h, {0, 0, 0, 0}, {0, 0, 0, 0}, u, false, 0};

@@ -6,8 +6,9 @@
 // torque held between control ticks. At each release of the fw::FixedRateScheduler the
 // sensors are read (angles wrapped to [0, 2pi), Gaussian noise added, angles then
 // quantised by an encoder of N counts per turn: reading floor(angle / res) * res),
-// the fw::Controller looks the action up, and the command enters an actuation delay
-// line of `delay_ticks` ticks (0 before the first command arrives).
+// the fw::Controller looks the action up (at the state predicted over `predict` when
+// set), and the command enters an actuation delay of `delay_ticks` ticks plus `delay`
+// seconds (0 before the first command arrives).
 //
 // Metrics, all on the TRUE state, tested at t = 0 and after every plant step up to
 // `duration`:
@@ -25,6 +26,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +48,14 @@ struct SimSettings {
   double noise_velocity = 0.0;    // [rad/s]
   uint32_t encoder_counts = 0;    // angle quantisation, counts per revolution (0: ideal)
   uint32_t delay_ticks = 0;       // actuation delay [control ticks]
+  // More actuation delay [s], on top of delay_ticks: a command reaches the actuator at
+  // the first plant step at or after its tick time plus the whole delay (so a delay
+  // that is not whole ticks is resolved to the plant step, 1 ms by default).
+  double delay = 0.0;
+  // Delay compensation: the controller predicts the measured state this far ahead [s]
+  // with the nominal model and the commands in flight, then looks the action up at the
+  // predicted state. Defaults to the spec's [robust] delay (0: none).
+  double predict = 0.0;
   double budget = 100.0e-6;       // deadline for one control step's wall time [s]
   double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
   // Disturbance: torque pulses of +-disturbance_torque [N m] lasting disturbance_duration [s],
@@ -61,6 +71,9 @@ struct SimSettings {
   // The true plant's parameters scaled by these factors (name, factor), before the
   // --param-error draw: one point of a robustness sweep (`tern sim --sweep`).
   std::vector<std::pair<std::string, double>> param_scale;
+  // The true plant's parameters set to these values (name, value; e.g. friction, whose
+  // nominal value is 0), before the scales and the draw (`tern sim --param`, --sweep-values).
+  std::vector<std::pair<std::string, double>> param_value;
   int threads = 0;                // 0: OpenMP's default
   // Initial state: axis d uniform in [init_lo[d], init_hi[d]) (constant when equal).
   double init_lo[kMaxAxes] = {0, 0, 0, 0};
@@ -81,6 +94,10 @@ SimSettings default_settings(const gen::ProblemSpec& spec);
 // std::invalid_argument for steps < 1 or a range that is not finite and positive.
 std::vector<SimSettings> sweep_settings(const SimSettings& base, const std::string& name, double lo, double hi,
                                         uint32_t steps);
+// The same with the parameter set to `steps` values from lo to hi (param_value), for
+// parameters whose nominal value may be 0 (friction). Throws for a range not finite.
+std::vector<SimSettings> sweep_value_settings(const SimSettings& base, const std::string& name, double lo, double hi,
+                                              uint32_t steps);
 
 // Throws std::invalid_argument naming the bad setting.
 void check_settings(const SimSettings& s, const gen::ProblemSpec& spec);
@@ -160,6 +177,10 @@ class Simulator {
   RunResult run(const PolicyView& policy, const SimSettings& s) const;
 
  private:
+  // The reading y carried `horizon_ns` ahead by the nominal model (delay compensation).
+  void predict(const float* y, float u, const std::deque<std::pair<uint64_t, float>>& in_flight, uint64_t now_ns,
+               uint64_t horizon_ns, double h_max, const bool* angle, float* out) const;
+
   gen::ProblemSpec spec_;
   std::unique_ptr<gen::Plant> plant_;
   bool has_height_ = false, has_hold_ = false;

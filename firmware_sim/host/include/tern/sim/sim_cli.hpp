@@ -31,18 +31,28 @@ struct SimCliOptions {
   double disturbance_rate = 0, disturbance_torque = 0, disturbance_ms = 50;
   double param_error_pct = 0;
   std::vector<std::string> param_scale;  // NAME=FACTOR
+  std::vector<std::string> param_value;  // NAME=VALUE
+  double delay_ms = 0;
+  std::optional<double> predict_ms;  // default: the spec's [robust] delay
 };
 
-// "NAME=FACTOR" -> (NAME, FACTOR); throws std::invalid_argument for another shape.
-inline std::pair<std::string, double> parse_param_scale(const std::string& text) {
+// "NAME=NUMBER" -> (NAME, NUMBER); throws std::invalid_argument naming the option for
+// another shape (what: "FACTOR" or "VALUE").
+inline std::pair<std::string, double> parse_named_number(const std::string& text, const char* option,
+                                                         const char* what, const char* example) {
   const size_t eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw std::invalid_argument("--param-scale takes NAME=FACTOR, e.g. m1=1.1 (got '" + text + "')");
+    throw std::invalid_argument(std::string(option) + " takes NAME=" + what + ", e.g. " + example + " (got '" + text +
+                                "')");
   char* end = nullptr;
   const double f = std::strtod(text.c_str() + eq + 1, &end);
   if (end == text.c_str() + eq + 1 || *end != '\0')
-    throw std::invalid_argument("--param-scale: '" + text.substr(eq + 1) + "' is not a number (NAME=FACTOR)");
+    throw std::invalid_argument(std::string(option) + ": '" + text.substr(eq + 1) + "' is not a number (NAME=" +
+                                what + ")");
   return {text.substr(0, eq), f};
+}
+inline std::pair<std::string, double> parse_param_scale(const std::string& text) {
+  return parse_named_number(text, "--param-scale", "FACTOR", "m1=1.1");
 }
 
 inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
@@ -59,6 +69,12 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
   c->add_option("--encoder-counts", o.encoder_counts, "Angle encoder counts per revolution (0: ideal)")
       ->capture_default_str();
   c->add_option("--delay-ticks", o.delay_ticks, "Actuation delay in control ticks (0..64)")->capture_default_str();
+  c->add_option("--delay-ms", o.delay_ms,
+                "More actuation delay [ms], any length (added to --delay-ticks; resolved to the plant step)")
+      ->capture_default_str();
+  c->add_option("--predict-ms", o.predict_ms,
+                "Delay compensation: look the action up at the state predicted this far ahead by the nominal model "
+                "and the commands in flight [ms] (default: the spec's [robust] delay; 0: off)");
   c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
   c->add_option("--plant-step-ms", o.plant_step_ms,
                  "Largest RK4 step of the plant [ms] (<= 1; default 1); a discrete plant: its step (default one hold)");
@@ -73,6 +89,8 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
       ->capture_default_str();
   c->add_option("--param-scale", o.param_scale,
                  "The true plant's parameter NAME scaled by FACTOR (NAME=FACTOR, repeatable), e.g. m1=1.1");
+  c->add_option("--param", o.param_value,
+                 "The true plant's parameter NAME set to VALUE (NAME=VALUE, repeatable), e.g. b1=0.05 (friction)");
   c->add_option("--budget-us", o.budget_us, "Wall-time budget of one control step [us]: longer steps are overruns")
       ->capture_default_str();
 }
@@ -98,6 +116,9 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   s.disturbance_duration = o.disturbance_ms * 1e-3;
   s.param_error = o.param_error_pct * 1e-2;
   for (const std::string& t : o.param_scale) s.param_scale.push_back(parse_param_scale(t));
+  for (const std::string& t : o.param_value) s.param_value.push_back(parse_named_number(t, "--param", "VALUE", "b1=0.05"));
+  s.delay = o.delay_ms * 1e-3;
+  if (o.predict_ms) s.predict = *o.predict_ms * 1e-3;
   return s;
 }
 
