@@ -60,6 +60,7 @@ sim::Summary run(const std::vector<int8_t>& policy, const sim::SimSettings& s, c
   const sim::RunResult r = sim.run(image.view(), s);
   MESSAGE(s.trials << " trials, " << std::string(sim::lookup_name(s.lookup)) << " " << s.rate_hz << " Hz, noise "
                    << s.noise_angle << " rad / " << s.noise_velocity << " rad/s, delay " << s.delay_ticks
+                   << " ticks + " << s.delay << " s, predict " << s.predict << " s"
                    << ": success " << r.summary.successes << ", hold " << r.summary.hold << ", t_goal median "
                    << r.summary.t_goal_median << " s, p90 " << r.summary.t_goal_p90 << " s");
   return r.summary;
@@ -236,4 +237,35 @@ TEST_CASE("disturbances and model error are seeded, and strong ones defeat the c
   s.disturbance_rate = 20;  // a 20 N m pulse train: four times the motor's torque
   s.disturbance_torque = 20;
   CHECK(sim.run(image.view(), s).summary.success_rate() < 0.5);
+}
+
+TEST_CASE("a delay of whole ticks given in seconds runs exactly as --delay-ticks does") {
+  const sim::PolicyImage image = sim::make_policy_image(fixture().spec, fixture().policy);
+  const sim::Simulator sim(fixture().spec);
+  for (double hz : {5.0, 50.0}) {
+    sim::SimSettings ticks = protocol(40, hz), seconds = protocol(40, hz);
+    ticks.delay_ticks = 1;
+    seconds.delay = 1.0 / hz;
+    const sim::RunResult a = sim.run(image.view(), ticks), b = sim.run(image.view(), seconds);
+    REQUIRE(a.trials.size() == b.trials.size());
+    for (size_t i = 0; i < a.trials.size(); ++i) CHECK(sim::same_outcome(a.trials[i], b.trials[i]));
+  }
+}
+
+TEST_CASE("a controller that predicts the state over a known delay beats the one that does not") {
+  // 200 ms of actuation delay at the policy's own 5 Hz: the nominal controller acts on
+  // a state one hold old and mostly fails; predicting it forward with the nominal model
+  // over the commands in flight recovers the swing-up.
+  sim::SimSettings s = protocol(100, 5);
+  s.delay = 0.2;
+  const sim::Summary late = run(fixture().policy, s);
+  s.predict = 0.2;
+  const sim::Summary predicted = run(fixture().policy, s);
+  CHECK(late.success_rate() < 0.6);
+  CHECK(predicted.success_rate() >= 0.95);
+  // Half a hold, not a whole tick: the prediction still helps, and a wrong policy fails.
+  s.delay = s.predict = 0.1;
+  CHECK(run(fixture().policy, s).success_rate() >= 0.95);
+  std::vector<int8_t> zero(fixture().policy.size(), 0);
+  CHECK(run(zero, s).success_rate() < 0.1);
 }

@@ -4,7 +4,6 @@
 // against the plant integrated by RK4 at 1 ms; Monte Carlo by the seed report's protocol.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -166,8 +165,9 @@ void run(const SimArgs& args) {
       std::snprintf(ok, sizeof ok, "%u/%u (%.1f%%)", m.successes, m.trials, 100.0 * m.success_rate());
       if (m.successes) std::snprintf(t, sizeof t, "%.2f / %.2f s", m.t_goal_median, m.t_goal_p90);
       else std::snprintf(t, sizeof t, "-");
-      std::printf("%-10s %-8.4g %-12.6g %-20s %s\n", sweep_name.c_str(), pt.factor.empty() ? NAN : std::stod(pt.factor),
-                  pt.value, ok, t);
+      char factor[24] = "-";  // no factor on a nominal value of 0
+      if (!pt.factor.empty()) std::snprintf(factor, sizeof factor, "%.4g", std::stod(pt.factor));
+      std::printf("%-10s %-8s %-12.6g %-20s %s\n", sweep_name.c_str(), factor, pt.value, ok, t);
     }
     double mean = 0, worst = 1;
     for (const sim::RunResult& r : results) mean += r.summary.success_rate(), worst = std::min(worst, r.summary.success_rate());

@@ -310,17 +310,27 @@ def cmd_trajectory(a):
 
 
 def cmd_sweep(a):
+    # --sweep CSVs give a factor per row; --sweep-values CSVs of a parameter whose
+    # nominal value is 0 (friction) give none: those are drawn against the value.
     fig, ax = plt.subplots(figsize=(7, 4.2))
+    by_value = None
     for path in a.sweeps:
         rows = read_csv(path)
-        if "success_rate" not in rows[0] or "factor" not in rows[0]:
+        if not rows or "success_rate" not in rows[0] or "factor" not in rows[0]:
             fail("%s has no factor/success_rate columns (expected `tern sim --sweep ... --sweep-csv`)" % path)
+        values = all(r["factor"] == "" for r in rows)
+        if by_value is not None and values != by_value:
+            fail("%s: cannot draw factor sweeps and value sweeps (no factor: nominal value 0) on one figure" % path)
+        by_value = values
         label = a.label[a.sweeps.index(path)] if a.label and len(a.label) == len(a.sweeps) else (
             "%s (%s)" % (rows[0]["parameter"], os.path.basename(path)))
-        ax.plot([as_float(r["factor"]) for r in rows], [100 * as_float(r["success_rate"]) for r in rows],
-                marker="o", markersize=4, label=label)
-    ax.axvline(1.0, color="grey", linestyle=":", linewidth=1)
-    ax.set_xlabel("true parameter / model parameter")
+        x = [as_float(r["value" if values else "factor"]) for r in rows]
+        ax.plot(x, [100 * as_float(r["success_rate"]) for r in rows], marker="o", markersize=4, label=label)
+    if by_value:
+        ax.set_xlabel("true parameter value (the model's: 0)")
+    else:
+        ax.axvline(1.0, color="grey", linestyle=":", linewidth=1)
+        ax.set_xlabel("true parameter / model parameter")
     ax.set_ylabel("success [%]")
     ax.set_ylim(0, 105)
     ax.set_title(a.title or "Success against parameter scale")

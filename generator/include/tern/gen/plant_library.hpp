@@ -21,7 +21,8 @@
 namespace tern::gen {
 
 inline std::string plant_library_abi() {
-  return std::string("tern-plants/1 (" __VERSION__ ") ") + std::to_string(sizeof(PlantInfo)) + "/" +
+  return std::string("tern-plants/2 (" __VERSION__ ") ") + std::to_string(sizeof(PlantInfo)) + "/" +
+         std::to_string(sizeof(ParamInfo)) + "/" +
          std::to_string(sizeof(PlantVariant)) + "/" + std::to_string(sizeof(ProblemSpec)) + "/" +
          std::to_string(sizeof(AxisSpec));
 }
