@@ -687,7 +687,7 @@ class Parser {
             r_.fail(path, "expected [low, high], two numbers in the parameter's unit (got " + describe(v) + ")");
           s.robust.params.push_back(ParamRange{key, lo, hi});
         }
-        // Declared order: the text, the hash and the Halton bases do not depend on the file's order.
+        // Declared order: the text, the hash and the parameter sets do not depend on the file's order.
         std::vector<ParamRange> ordered;
         for (const std::string& name : known)
           for (const ParamRange& r : s.robust.params)
@@ -765,6 +765,19 @@ ProblemSpec make_preset(std::string_view name) {
     // there; its smoother policy is the one the compression study measured.
     s.samples_per_cell = 16;
     s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
+  } else if (name == "acrobot-robust") {
+    // acrobot-small's grid planned for a model known to +-10%: every mass, length and
+    // centre of mass ranges over +-10% of the nominal, 16 parameter sets (the nominal
+    // one and 15 of a Latin hypercube), backups averaged over them, one sample per cell
+    // (K = 16 with parameter sets blurred the pendulum's policy near the goal and lost
+    // it at 50 Hz: README, "Robustness to model error").
+    s = make_preset("acrobot-small");
+    s.name = std::string(name);
+    s.samples_per_cell = 1;
+    s.robust.sets = 16;
+    s.robust.backup = RobustBackup::mean;
+    s.robust.params = {{"m1", 0.9, 1.1}, {"l1", 0.9, 1.1}, {"lc1", 0.45, 0.55},
+                       {"m2", 0.9, 1.1}, {"l2", 1.8, 2.2}, {"lc2", 0.9, 1.1}};
   } else if (name == "cartpole") {
     // Cart-pole swing-up, the classic benchmark's numbers (Barto, Sutton & Anderson 1983:
     // cart 1 kg, pole 0.1 kg, half-length 0.5 m, g 9.8, +-10 N, track +-2.4 m; the
@@ -945,7 +958,7 @@ ProblemSpec default_spec(const std::string& plant_name, size_t dims) {
 }
 
 std::vector<std::string> preset_names() {
-  return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "cartpole", "furuta"};
+  return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "acrobot-robust", "cartpole", "furuta"};
 }
 
 ProblemSpec preset(std::string_view name) {
@@ -1018,7 +1031,7 @@ std::string to_toml(const ProblemSpec& s) {
   if (s.robust.empty()) return out;  // only then: every nominal spec keeps its text and hash
   out += '\n';
   line(out, "[robust]", "model uncertainty the solve plans for");
-  line(out, "sets = " + std::to_string(s.robust.sets), "parameter sets per backup: 0 nominal, then Halton points");
+  line(out, "sets = " + std::to_string(s.robust.sets), "parameter sets per backup: set 0 nominal, then a Latin hypercube");
   line(out, std::string("backup = ") + quote(robust_backup_name(s.robust.backup)), "mean | worst over the sets");
   line(out, "delay = " + toml_float(s.robust.delay), "[s] actuation delay the controller predicts over");
   if (!s.robust.params.empty()) {
