@@ -73,7 +73,7 @@ endif()
 # no libm). Built with `all`, so a violation breaks every build of the tests.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   add_library(tern_runtime_strict OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/strict/strict.cpp)
-  target_link_libraries(tern_runtime_strict PRIVATE tern::runtime)
+  target_link_libraries(tern_runtime_strict PRIVATE tern::runtime tern::firmware)
   target_include_directories(tern_runtime_strict PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/golden)
   target_compile_options(tern_runtime_strict PRIVATE -ffreestanding -nostdinc++ ${TERN_FIRMWARE_CXX_FLAGS}
     ${TERN_FIRMWARE_WARNINGS} -Wpedantic -Wdouble-promotion -Wcast-align -Wold-style-cast -Wundef)

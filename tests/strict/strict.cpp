@@ -9,6 +9,7 @@
 // The static_asserts below also prove that lookup() is a constant expression and,
 // for the golden grid, that it returns the table's action at every node of both
 // halves (the mirrored node with the action negated), at compile time.
+#include "tern/fw/predictor.hpp"
 #include "tern/tern.hpp"
 
 #include "tiny.hpp"
@@ -84,4 +85,16 @@ extern "C" uint8_t tern_strict_check(const tern::PolicyView* view) {
 extern "C" float tern_strict_first_torque(const float* state) {
   static const float first = tern::lookup(tern_policy_tiny::kView, state).torque;
   return first;
+}
+// The delay predictor in single precision, as a Cortex-M4F runs it (the step here a
+// double integrator: the predictor's own code is what the flags check).
+extern "C" float tern_strict_predict(uint64_t now_ns, float command, float x0, float v0) {
+  static tern::fw::DelayPredictor<8> predictor(20000000u, 5000000u);
+  predictor.issued(now_ns, command);
+  float s[2] = {x0, v0};
+  predictor.predict(now_ns, s, [](float* x, float u, float h) {
+    x[0] += x[1] * h + 0.5f * u * h * h;
+    x[1] += u * h;
+  });
+  return s[0];
 }

@@ -9,6 +9,7 @@
 #include <deque>
 #include <stdexcept>
 
+#include "tern/fw/predictor.hpp"
 #include "tern/fw/rng.hpp"
 #include "tern/gen/encode.hpp"
 #include "tern/plants/dynamics.hpp"
@@ -117,6 +118,8 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
   if (s.delay_ticks > kMaxDelayTicks) bad("--delay-ticks must be at most " + std::to_string(kMaxDelayTicks));
   if (!(s.delay >= 0) || s.delay > 10) bad("--delay-ms must be in [0, 10000] ms");
   if (!(s.predict >= 0) || s.predict > 10) bad("--predict-ms must be in [0, 10000] ms");
+  if (s.predict * s.rate_hz > kMaxDelayTicks)
+    bad("--predict-ms: at most " + std::to_string(kMaxDelayTicks) + " control periods of commands in flight");
   if (s.predict > 0 && v && v->discrete)
     bad("--predict-ms: prediction integrates the model's deriv(); plant '" + spec.plant + "' is discrete");
   if (!(s.budget > 0)) bad("the step budget must be > 0");
@@ -215,28 +218,6 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
 
 Simulator::~Simulator() = default;
 
-void Simulator::predict(const float* y, float u, const std::deque<std::pair<uint64_t, float>>& in_flight,
-                        uint64_t now_ns, uint64_t horizon_ns, double h_max, const bool* angle, float* out) const {
-  // The nominal model (the controller's), from the reading, with the torque the actuator
-  // holds now until each command in flight arrives; RK4 steps of at most h_max.
-  const uint32_t dims = static_cast<uint32_t>(spec_.axes.size());
-  double x[kMaxAxes] = {0, 0, 0, 0};
-  for (uint32_t d = 0; d < dims; ++d) x[d] = y[d];
-  const uint64_t end_ns = now_ns + horizon_ns;
-  uint64_t t = now_ns;
-  size_t next = 0;
-  double torque = u;
-  while (t < end_ns) {
-    while (next < in_flight.size() && in_flight[next].first <= t) torque = in_flight[next++].second;
-    const uint64_t until = next < in_flight.size() ? std::min(end_ns, in_flight[next].first) : end_ns;
-    const double span = static_cast<double>(until - t) * 1e-9;
-    const uint64_t n = static_cast<uint64_t>(std::max(1.0, std::ceil(span / h_max - 1e-9)));
-    for (uint64_t i = 0; i < n; ++i) rk4(*plant_, dims, x, torque, span / static_cast<double>(n));
-    t = until;
-  }
-  for (uint32_t d = 0; d < dims; ++d) out[d] = static_cast<float>(angle[d] ? wrap_two_pi(x[d]) : x[d]);
-}
-
 double Simulator::plant_step_for(const SimSettings& s) const {
   const double period = static_cast<double>(fw::period_ns_from_hz(s.rate_hz)) * 1e-9;
   const double n = std::ceil(period / s.plant_step - 1e-9);
@@ -310,7 +291,9 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
       in_flight.pop_front();
     }
   };
+  // The controller's side of a known delay: what it sent, and when it lands (fw::DelayPredictor).
   const uint64_t predict_ns = static_cast<uint64_t>(std::llround(s.predict * 1e9));
+  fw::DelayPredictor<kMaxDelayTicks + 1> predictor(predict_ns, static_cast<uint64_t>(std::llround(h * 1e9)));
   float y[kMaxAxes] = {0, 0, 0, 0};
 
   auto note = [&](double t, const double* xs) {
@@ -339,10 +322,16 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         y[d] = static_cast<float>(v);
       }
       float command = 0.0f;
-      if (predict_ns > 0) {
+      if (predict_ns > 0) {  // the nominal model (the controller's) from the reading, over the delay
+        double xp[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < dims; ++d) xp[d] = y[d];
+        predictor.predict(now_ns, xp, [&](double* state, double torque, double step_s) {
+          rk4(*plant_, dims, state, torque, step_s);
+        });
         float yp[kMaxAxes] = {0, 0, 0, 0};
-        predict(y, u, in_flight, now_ns, predict_ns, h, angle, yp);
+        for (uint32_t d = 0; d < dims; ++d) yp[d] = static_cast<float>(angle[d] ? wrap_two_pi(xp[d]) : xp[d]);
         scheduler.poll(now_ns, yp, &command);
+        predictor.issued(now_ns, command);
       } else {
         scheduler.poll(now_ns, y, &command);
       }

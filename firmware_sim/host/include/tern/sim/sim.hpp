@@ -26,7 +26,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -177,10 +176,6 @@ class Simulator {
   RunResult run(const PolicyView& policy, const SimSettings& s) const;
 
  private:
-  // The reading y carried `horizon_ns` ahead by the nominal model (delay compensation).
-  void predict(const float* y, float u, const std::deque<std::pair<uint64_t, float>>& in_flight, uint64_t now_ns,
-               uint64_t horizon_ns, double h_max, const bool* angle, float* out) const;
-
   gen::ProblemSpec spec_;
   std::unique_ptr<gen::Plant> plant_;
   bool has_height_ = false, has_hold_ = false;
