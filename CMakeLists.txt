@@ -12,6 +12,7 @@ option(TERN_BUILD_TESTS "Build the test suite" ON)
 option(TERN_NATIVE "Optimise the generator for this machine's CPU (-march=native)" ON)
 option(TERN_FUZZ "Build only the libFuzzer targets (clang), with ASan and UBSan" OFF)
 option(TERN_SANITIZE "Build everything with ASan and UBSan (tools/sanitize.sh)" OFF)
+option(TERN_PYTHON "Build the Python module (import tern; needs pybind11)" ON)
 
 if(TERN_FUZZ OR TERN_SANITIZE)
   # NDEBUG: Debian's toml++ 3.3 asserts on some malformed input instead of throwing.
@@ -59,6 +60,9 @@ if(TERN_FUZZ)
 endif()
 add_subdirectory(firmware_sim)
 add_subdirectory(tools)
+if(TERN_PYTHON AND NOT TERN_SANITIZE)
+  add_subdirectory(generator/python)
+endif()
 
 # tern_add_policy() in this build tree, and the installed package (find_package(tern)).
 set(TERN_EXECUTABLE "$<TARGET_FILE:tern>")

@@ -216,3 +216,8 @@ add_test(NAME plant_library_refused
 add_test(NAME sim_sweep_matches_separate_runs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim_sweep_matches_separate_runs.sh $<TARGET_FILE:tern>
           ${CMAKE_CURRENT_BINARY_DIR}/sim_sweep)
+
+# The Python module (issue #21), tested from a staged install: tests/python/.
+if(TARGET tern_python_module)
+  add_subdirectory(python)
+endif()

@@ -6,7 +6,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build}"
 
 packages=(g++ cmake make libeigen3-dev libzstd-dev doctest-dev libcli11-dev libtomlplusplus-dev
-          python3-matplotlib python3-numpy
+          python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pybind11 python3-pil  # the Python module: generator/python
           clang-14 libfuzzer-14-dev libomp-14-dev
           libbenchmark-dev valgrind nlohmann-json3-dev
           gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)  # Cortex-M builds under QEMU: tools/embedded.sh
