@@ -191,24 +191,34 @@ Encoding parse_encoding(const std::string& e) {
   throw py::value_error("encoding must be packed2, base3 or blocks (got '" + e + "')");
 }
 
-// Runs fn(i, state) over the rows of an (..., dims) float32 array, with the GIL
-// released for big batches. Returns the leading shape.
+// Runs fn(i, tern::lookup(view, row i, mode)) over the rows of an (..., dims) float32
+// array, with the GIL released for big batches. The view was checked once when the
+// Policy was made (check_view), so the loop calls the runtime's lookup_usable, which
+// is lookup() without its per-call view check, with the mode a constant: the same
+// bits (tests/python compares with lookup()), without re-checking per state.
+template <LookupMode M, class Fn>
+void lookup_rows(const PolicyView& v, const float* x, size_t n, uint32_t dims, Fn& fn) {
+  for (size_t i = 0; i < n; ++i) fn(i, detail::lookup_usable(v, x + i * dims, M));
+}
+
 template <class Fn>
-std::vector<py::ssize_t> for_each_state(const PyPolicy& p, const py::array_t<float, py::array::c_style | py::array::forcecast>& s,
-                                        Fn&& fn) {
+void for_each_lookup(const PyPolicy& p, const py::array_t<float, py::array::c_style | py::array::forcecast>& s, Fn&& fn) {
   const uint32_t dims = p.grid.dims;
   if (s.ndim() < 1 || s.shape(s.ndim() - 1) != static_cast<py::ssize_t>(dims))
     throw py::value_error("states must have shape (..., " + std::to_string(dims) + ") for this grid");
-  std::vector<py::ssize_t> lead(s.shape(), s.shape() + s.ndim() - 1);
   const size_t n = static_cast<size_t>(s.size()) / dims;
   const float* x = s.data();
+  const PolicyView v = p.view();
+  auto run = [&] {
+    if (p.mode == LookupMode::vote) lookup_rows<LookupMode::vote>(v, x, n, dims, fn);
+    else lookup_rows<LookupMode::nearest>(v, x, n, dims, fn);
+  };
   if (n >= 4096) {
     py::gil_scoped_release nogil;
-    for (size_t i = 0; i < n; ++i) fn(i, x + i * dims);
+    run();
   } else {
-    for (size_t i = 0; i < n; ++i) fn(i, x + i * dims);
+    run();
   }
-  return lead;
 }
 
 template <class T>
@@ -698,9 +708,7 @@ PYBIND11_MODULE(_tern, m) {
            [](const PyPolicy& p, const py::array_t<float, py::array::c_style | py::array::forcecast>& s) {
              py::array_t<float> out = empty_like_lead<float>(s);
              float* o = out.mutable_data();
-             const PolicyView v = p.view();
-             const LookupMode mode = p.mode;
-             for_each_state(p, s, [&](size_t i, const float* x) { o[i] = lookup(v, x, mode).torque; });
+             for_each_lookup(p, s, [o](size_t i, const Action& a) { o[i] = a.torque; });
              return out;
            },
            py::arg("states"))
@@ -713,10 +721,7 @@ PYBIND11_MODULE(_tern, m) {
              int8_t* sg = sign.mutable_data();
              float* tq = torque.mutable_data();
              uint8_t* st = status.mutable_data();
-             const PolicyView v = p.view();
-             const LookupMode mode = p.mode;
-             for_each_state(p, s, [&](size_t i, const float* x) {
-               const Action a = lookup(v, x, mode);
+             for_each_lookup(p, s, [&](size_t i, const Action& a) {
                sg[i] = a.sign, tq[i] = a.torque, st[i] = static_cast<uint8_t>(a.status);
              });
              return py::make_tuple(sign, torque, status);
@@ -726,9 +731,7 @@ PYBIND11_MODULE(_tern, m) {
            [](const PyPolicy& p, const py::array_t<float, py::array::c_style | py::array::forcecast>& s) {
              py::array_t<int8_t> out = empty_like_lead<int8_t>(s);
              int8_t* o = out.mutable_data();
-             const PolicyView v = p.view();
-             const LookupMode mode = p.mode;
-             for_each_state(p, s, [&](size_t i, const float* x) { o[i] = lookup(v, x, mode).sign; });
+             for_each_lookup(p, s, [o](size_t i, const Action& a) { o[i] = a.sign; });
              return out;
            },
            py::arg("states"))

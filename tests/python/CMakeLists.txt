@@ -31,3 +31,10 @@ foreach(entry ${TERN_PYTHON_TESTS})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED tern_python_stage
     ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR};TERN_STAGE=${stage};TERN_EXE=${stage}/bin/tern;TERN_LOOKUP_REF=$<TARGET_FILE:tern_lookup_ref>;TERN_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work_${cls}")
 endforeach()
+
+# python3 -m tern.bench runs from the install and prints a rate for every format and mode.
+add_test(NAME python_bench_reports_lookups_per_second
+  COMMAND ${TERN_PYTHON_EXECUTABLE} -m tern.bench --preset pendulum --coarsen 1 --n 20000 --n-single 2000 --repeat 1)
+set_tests_properties(python_bench_reports_lookups_per_second PROPERTIES FIXTURES_REQUIRED tern_python_stage
+  ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR}"
+  PASS_REGULAR_EXPRESSION "blocks +vote +[0-9.]+ M [(] *[0-9.]+ M[)] +[0-9.]+ M")
