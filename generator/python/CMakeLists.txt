@@ -14,7 +14,7 @@ if(Python_FOUND)
   find_package(pybind11 2.6 CONFIG QUIET)
 endif()
 if(NOT Python_FOUND OR NOT pybind11_FOUND)
-  message(STATUS "tern Python module: OFF (needs Python 3 headers and pybind11: apt-get install pybind11-dev "
+  message(STATUS "tern Python module: OFF, its tests skipped (needs Python 3 headers and pybind11: apt-get install pybind11-dev "
                  "python3-pybind11 python3-dev, or configure with -DTERN_PYTHON=OFF to silence this)")
   return()
 endif()
