@@ -71,6 +71,7 @@ for p in "${plants[@]}"; do
 done
 
 summary=()
+declare -A gif_trial
 for p in "${plants[@]}"; do
   step "simulate $p: the seed report's protocol (tern sim, table viewed in memory)"
   "$tern" sim "$out/$p.tern" --json "$out/${p}_sim.json" --csv "$out/${p}_trials.csv"
@@ -101,6 +102,7 @@ for p in "${plants[@]}"; do
     "$py" "$here/tools/plot.py" trajectory "$out/${p}_trajectory_$t.csv" ${height[@]+"${height[@]}"} -o "$out/${p}_trajectory_$t.png"
   done
   [ -n "$bad" ] || echo "(no failed $p trial to plot)"
+  gif_trial[$p]="${ok:-0}"
   "$tern" export "$out/$p.tern" --policy-npy "$out/${p}_policy.npy"
   "$py" "$here/tools/plot.py" policy "$out/${p}_policy.npy" -o "$out/${p}_policy.png"
   "$py" "$here/tools/plot.py" success-map "$out/${p}_trials.csv" -o "$out/${p}_success_map.png"
@@ -108,6 +110,21 @@ done
 logs=()
 for p in "${plants[@]}"; do logs+=("$out/$p.tern.log.csv"); done
 "$py" "$here/tools/plot.py" convergence "${logs[@]}" -o "$out/convergence.png"
+
+step "animations: one GIF per plant (python3 -m tern.plot, the Python module of this build)"
+pydir="$build/generator/python"
+if compgen -G "$pydir/tern/_tern*.so" >/dev/null && "$py" -c "import matplotlib, PIL" 2>/dev/null; then
+  anim=("${plants[@]}")
+  for p in cartpole furuta; do  # seconds each: solved here for their animations only
+    "$tern" solve --preset "$p" -o "$out/$p.tern" -q
+    anim+=("$p")
+  done
+  for p in "${anim[@]}"; do
+    PYTHONPATH="$pydir" "$py" -m tern.plot "$out/$p.tern" -o "$out/${p}_trial.gif" --trial "${gif_trial[$p]:-0}"
+  done
+else
+  echo "(skipped: the Python module is not built (pybind11-dev python3-pybind11 python3-dev), or matplotlib/Pillow missing)"
+fi
 
 step "done"
 for line in "${summary[@]}"; do echo "$line"; done
@@ -121,5 +138,6 @@ Outputs in $out:
   *_compare.json                 nearest/vote x {5 Hz, 50 Hz}
   *_trajectory_N.csv/.png        one successful (and one failed) trial
   *_policy.png, *_success_map.png, convergence.png   figures
+  *_trial.gif                    a successful trial animated, per plant (pendulum, acrobot, cartpole, furuta)
 Firmware simulators: $build/firmware_sim/tern_fw_sim_<name> (built from firmware_sim/header_sil/ against the headers).
 EOF

@@ -22,6 +22,15 @@ set(TERN_PYTHON_TESTS
   python_bad_spec_raises_with_message:BadInput
   python_sim_equals_tern_sim_json:SimEqualsCli
   python_solve_releases_gil_and_honours_ctrl_c:SolveThreads)
+# tern.plot needs matplotlib and Pillow (python3-matplotlib, python3-pil).
+execute_process(COMMAND ${TERN_PYTHON_EXECUTABLE} -c "import matplotlib, PIL" RESULT_VARIABLE tern_no_plot
+                OUTPUT_QUIET ERROR_QUIET)
+if(tern_no_plot EQUAL 0)
+  list(APPEND TERN_PYTHON_TESTS python_plot_writes_animated_gif:Plot)
+else()
+  message(STATUS "tern Python test python_plot_writes_animated_gif: skipped (needs python3-matplotlib python3-pil)")
+endif()
+
 foreach(entry ${TERN_PYTHON_TESTS})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)
@@ -29,7 +38,7 @@ foreach(entry ${TERN_PYTHON_TESTS})
   add_test(NAME ${name} COMMAND ${TERN_PYTHON_EXECUTABLE} -m unittest -v test_python_module.${cls}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED tern_python_stage
-    ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR};TERN_STAGE=${stage};TERN_EXE=${stage}/bin/tern;TERN_LOOKUP_REF=$<TARGET_FILE:tern_lookup_ref>;TERN_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work_${cls}")
+    ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR};TERN_STAGE=${stage};TERN_EXE=${stage}/bin/tern;TERN_LOOKUP_REF=$<TARGET_FILE:tern_lookup_ref>;TERN_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work_${cls};TERN_PYTHON=${TERN_PYTHON_EXECUTABLE}")
 endforeach()
 
 # python3 -m tern.bench runs from the install and prints a rate for every format and mode.

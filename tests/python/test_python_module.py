@@ -387,5 +387,30 @@ class SolveThreads(unittest.TestCase):
             tern.solve(spec, progress=bad)
 
 
+class Plot(unittest.TestCase):
+    """python3 -m tern.plot writes an animated GIF of a trial that moves and ends after the goal."""
+
+    def test_gif_of_pendulum_trial(self):
+        from PIL import Image, ImageChops
+
+        d = fresh_dir("plot")
+        art = os.path.join(d, "p.tern")
+        solved("pendulum").save(art)
+        gif = os.path.join(d, "p.gif")
+        fps, after = 10, 0.5
+        subprocess.run([os.environ.get("TERN_PYTHON", "python3"), "-m", "tern.plot", art, "-o", gif, "--trial", "1",
+                        "--fps", str(fps), "--after", str(after), "--dpi", "40"], check=True, capture_output=True)
+        tr = tern.trajectory(tern.load(art), 1)
+        self.assertTrue(tr["success"])
+        with Image.open(gif) as im:
+            # One frame per 1/fps s from 0 to the goal time + after.
+            self.assertEqual(im.n_frames, int((tr["t_goal"] + after) * fps + 1e-9) + 1)
+            im.seek(0)
+            first = im.convert("RGB")
+            im.seek(im.n_frames - 1)
+            last = im.convert("RGB")
+        self.assertIsNotNone(ImageChops.difference(first, last).getbbox(), "the first and last frames are the same")
+
+
 if __name__ == "__main__":
     unittest.main()
