@@ -38,7 +38,7 @@ foreach(entry ${TERN_PYTHON_TESTS})
   add_test(NAME ${name} COMMAND ${TERN_PYTHON_EXECUTABLE} -m unittest -v test_python_module.${cls}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED tern_python_stage
-    ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR};TERN_STAGE=${stage};TERN_EXE=${stage}/bin/tern;TERN_LOOKUP_REF=$<TARGET_FILE:tern_lookup_ref>;TERN_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work_${cls};TERN_PYTHON=${TERN_PYTHON_EXECUTABLE}")
+    ENVIRONMENT "PYTHONPATH=${stage}/${TERN_PYTHON_INSTALL_DIR};TERN_STAGE=${stage};TERN_EXE=${stage}/bin/tern;TERN_LOOKUP_REF=$<TARGET_FILE:tern_lookup_ref>;TERN_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work_${cls};TERN_PYTHON=${TERN_PYTHON_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 
 # python3 -m tern.bench runs from the install and prints a rate for every format and mode.

@@ -357,6 +357,19 @@ class SolveThreads(unittest.TestCase):
         with open(cli, "rb") as f1, open(out, "rb") as f2:
             self.assertEqual(f1.read(), f2.read())
 
+    def test_ctrl_c_without_progress_callback_stops_the_solver(self):
+        # SIGINT from another thread while no Python code runs: the solver polls the
+        # signal itself. Were it not polled, the solve would finish and Python would
+        # raise a plain KeyboardInterrupt afterwards, without the solver's message.
+        timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        try:
+            with self.assertRaises(KeyboardInterrupt) as cm:
+                tern.solve(specs()["acrobot"], threads=1)
+        finally:
+            timer.cancel()
+        self.assertIn("interrupted after sweep", str(cm.exception))
+
     def test_ctrl_c_between_sweeps_and_progress_errors(self):
         spec = tern.Spec.preset("pendulum")
         d = fresh_dir("ctrlc2")
