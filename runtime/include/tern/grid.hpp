@@ -22,6 +22,12 @@
 #else
 #define TERN_ALWAYS_INLINE inline
 #endif
+// The common path of the index math is laid out as the fall-through.
+#if defined(__GNUC__)
+#define TERN_LIKELY(x) __builtin_expect(!!(x), 1)
+#else
+#define TERN_LIKELY(x) (x)
+#endif
 
 namespace tern {
 
@@ -160,32 +166,122 @@ inline constexpr Folded fold(const GridSpec& g, const float* state) {
 // Position of a folded coordinate in node units: (x - min) / step.
 TERN_ALWAYS_INLINE constexpr float node_units(const Axis& a, float x) { return (x - a.min) / a.step; }
 
-// Nearest node along one axis of a folded coordinate. Sets *clamped when a bounded
-// coordinate lay outside the grid range.
-TERN_ALWAYS_INLINE constexpr uint32_t nearest_index(const Axis& a, float x, bool* clamped) {
-  const float t = node_units(a, x);
-  const float top = static_cast<float>(a.count - 1);
-  if (a.kind == AxisKind::periodic) {
-    // t lies in about [-count, count] for a wrapped angle; fold to [0, count).
-    const float n = static_cast<float>(a.count);
-    float r = detail::floor_small(t + 0.5f);
-    r -= n * detail::floor_small(r / n);
-    const uint32_t i = static_cast<uint32_t>(r);
-    return i >= a.count ? 0u : i;
-  }
-  // A state exactly on an edge node can land a few ulps outside after the mirror
-  // fold's negation: that is not clamping. kEdgeSlack is in node units.
-  if (t <= 0.0f) {
-    if (a.kind == AxisKind::bounded && t < -kEdgeSlack) *clamped = true;
-    return 0u;
-  }
-  if (t >= top) {
-    if (a.kind == AxisKind::bounded && t > top + kEdgeSlack) *clamped = true;
-    return a.count - 1;
-  }
-  // 0 < t < top < 2^30 here: truncation is floor, without floor_small's correction.
-  return static_cast<uint32_t>(t + 0.5f);
+// ---- The nearest node ----
+//
+// Every nearest-node lookup (the generic and the compiled one, the fixed-point one of
+// tern/fixed.hpp and the generator's nearest_node) maps a state to a node with the
+// functions below, so they agree bit for bit. The common path has no division, floor
+// or angle wrap, and no a*b+c a compiler could contract into a fused multiply-add (which
+// would change the result on one target and not another):
+//  - An angle becomes turn units, 2^32 per turn: 4 * trunc(v * 2^30 / 2pi), mod 2^32, so
+//    the wrap is the integer overflow. Its node is (u + offset) * circle >> 32: nodes are
+//    spaced exactly 1/circle turn apart, node j's cell [j - 1/2, j + 1/2) of a step.
+//  - A mirror axis is indexed over its whole virtual circle (2 pi / step nodes). A virtual
+//    node j >= count is stored node reflect - j, and the state is reflected in index space
+//    (node i -> count - 1 - i on every other axis: the grid's mirror contract), with the
+//    action negated. A seam node (on 0 or pi) is its own reflection, so which side claims a
+//    state there does not matter for a policy that keeps the contract (tern compile checks).
+//  - A velocity's node is trunc((v - (min - step/2)) * (1/step)), clamped to the grid.
+namespace detail {
+
+// 2^30 / (2 pi) as a float: v * kTurnScale is v in units of 2^-30 turn.
+inline constexpr float kTurnScale = static_cast<float>(1073741824.0 / 6.283185307179586476925286766559);
+// The largest |v| whose v * kTurnScale fits an int32 (4 pi - 4e-7): within it the
+// conversion is one instruction; beyond it (up to kMaxAngle) it goes through int64.
+inline constexpr float kFastAngle = 0x1.921fb4p+3f;
+static_assert(kFastAngle * kTurnScale < 2147483648.0f, "kFastAngle: v * kTurnScale must fit an int32");
+
+// Per axis, the constants of its nearest-node math, a function of the Axis alone
+// (two structs, each filled member by member: GCC clears a partly zero one with memset).
+struct AnglePlan {
+  uint32_t count;    // stored nodes
+  uint32_t circle;   // nodes per turn (a mirror axis: its virtual circle's)
+  uint32_t offset;   // turn units added so that node j's cell starts at j * 2^32 / circle
+  uint32_t reflect;  // mirror: virtual node j >= count is stored node reflect - j
+};
+struct BoundedPlan {
+  uint32_t count;
+  float lo, inv;             // t = (v - lo) * inv is the node position + 1/2
+  float top;                 // 1 <= t < top: an inner node, trunc(t) (the common path)
+  float clamp_lo, clamp_hi;  // t below / above these: outside the grid (clamped)
+};
+
+// The largest float that is <= x and a whole number (x itself below 2^24).
+inline constexpr float float_at_most(uint32_t x) {
+  uint32_t shift = 0;
+  while ((x >> shift) >= (1u << 24)) ++shift;
+  return static_cast<float>((x >> shift) << shift);
 }
+
+// Turn units (2^32 per turn) of an angle's position q = trunc(v * kTurnScale).
+inline constexpr uint32_t turns_of_int(int32_t q) { return static_cast<uint32_t>(q) * 4u; }
+
+inline constexpr BoundedPlan bounded_plan(const Axis& a) {
+  // a.step * 0.5f is exact, so lo is the same whether or not a compiler fuses it.
+  return BoundedPlan{a.count, a.min - a.step * 0.5f, 1.0f / a.step, float_at_most(a.count - 1u), 0.5f - kEdgeSlack,
+                     float_at_most(a.count) - 0.5f + kEdgeSlack};
+}
+
+inline constexpr AnglePlan angle_plan(const Axis& a) {
+  uint32_t circle = a.count, reflect = 0u;
+  if (a.kind == AxisKind::mirror) {
+    // Nodes at 0 or step/2, and at pi or pi - step/2 (the mirror contract): the virtual
+    // circle has 2*count nodes less the seam nodes, which are their own reflections.
+    const bool on_zero = a.min < 0.25f * a.step;
+    const bool on_pi = a.min + a.step * static_cast<float>(a.count - 1u) > kPi - 0.25f * a.step;
+    circle = 2u * a.count - (on_zero ? 1u : 0u) - (on_pi ? 1u : 0u);
+    if (circle == 0u) circle = 1u;
+    reflect = circle - 1u + (on_zero ? 1u : 0u);
+  }
+  // min in turn units (the same conversion as a state's, so a state on min is the node's
+  // centre), less half a cell, ceil(2^31 / circle).
+  const uint32_t half = 0x7FFFFFFFu / circle + 1u;
+  return AnglePlan{a.count, circle, half - turns_of_int(static_cast<int32_t>(a.min * kTurnScale)), reflect};
+}
+
+// Turn units of an angle; false when |v| > kMaxAngle or v is NaN (invalid input).
+TERN_ALWAYS_INLINE constexpr bool angle_turns(float v, uint32_t* turns) {
+  const float t = v * kTurnScale;
+  if (TERN_LIKELY(within(v, kFastAngle))) {
+    *turns = turns_of_int(static_cast<int32_t>(t));
+    return true;
+  }
+  if (!within(v, kMaxAngle)) return false;
+  // 2^31 <= |t| < 2^44: t is a whole number; t mod 2^30 (all the wrap needs: 4 * 2^30
+  // is a whole turn) is exact in float, without an int64 conversion (a libgcc call):
+  // k * 2^30 and t - k * 2^30 are exact, so fused or not, the result is the same.
+  const float k = static_cast<float>(static_cast<int32_t>(t * 0x1p-30f));
+  *turns = turns_of_int(static_cast<int32_t>(t - k * 0x1p30f));
+  return true;
+}
+
+// The node (mirror: virtual node) of an angle's turn units.
+TERN_ALWAYS_INLINE constexpr uint32_t angle_node(const AnglePlan& p, uint32_t turns) {
+  return static_cast<uint32_t>((static_cast<uint64_t>(turns + p.offset) * p.circle) >> 32);
+}
+
+// The node of a velocity; false for NaN or +-Inf. Sets *clamped beyond the grid's edge
+// nodes (by more than kEdgeSlack of a step: a node on the edge is not clamped).
+TERN_ALWAYS_INLINE constexpr bool bounded_node(const BoundedPlan& p, float v, uint32_t* node, bool* clamped) {
+  const float t = (v - p.lo) * p.inv;
+  if (TERN_LIKELY(t >= 1.0f && t < p.top)) {  // NaN fails both
+    *node = static_cast<uint32_t>(t);
+    return true;
+  }
+  if (!is_finite(v)) return false;
+  if (t < 1.0f) {
+    *node = 0u;
+    if (t < p.clamp_lo) *clamped = true;
+  } else {
+    const uint32_t last = p.count - 1u;
+    const uint32_t i = t < 1073741824.0f ? static_cast<uint32_t>(t) : last;  // t may be +Inf
+    *node = i < last ? i : last;
+    if (t > p.clamp_hi) *clamped = true;
+  }
+  return true;
+}
+
+}  // namespace detail
 
 // The node nearest to a state, in the stored half. index is the flat node index
 // (last axis fastest); sign is -1 when the state was mirrored.
@@ -195,14 +291,39 @@ struct NodeRef {
   Status status;
 };
 
-inline constexpr NodeRef nearest_node(const GridSpec& g, const float* state) {
-  const Folded f = fold(g, state);
-  if (f.status == Status::invalid) return NodeRef{0u, 1, Status::invalid};
+// The nearest node and (into idx, when not null) its per-axis indices. Invalid input
+// (NaN, +-Inf, |angle| > kMaxAngle) gives index 0 and Status::invalid.
+inline constexpr NodeRef nearest_node(const GridSpec& g, const float* state, uint32_t* idx = nullptr) {
   bool clamped = false;
-  uint32_t index = 0;
-  for (uint32_t d = 0; d < g.dims; ++d)
-    index = index * g.axis[d].count + nearest_index(g.axis[d], f.x[d], &clamped);
-  return NodeRef{index, f.sign, clamped ? Status::clamped : Status::ok};
+  uint32_t own[kMaxAxes] = {0u, 0u, 0u, 0u};
+  uint32_t* node = idx != nullptr ? idx : own;
+  uint32_t flat = 0u, reflect = 0u;
+  bool mirrored = false;
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const AxisKind kind = g.axis[d].kind;
+    uint32_t i = 0u;
+    if (kind == AxisKind::bounded) {
+      if (!detail::bounded_node(detail::bounded_plan(g.axis[d]), state[d], &i, &clamped))
+        return NodeRef{0u, 1, Status::invalid};
+    } else {
+      const detail::AnglePlan p = detail::angle_plan(g.axis[d]);
+      uint32_t turns = 0u;
+      if (!detail::angle_turns(state[d], &turns)) return NodeRef{0u, 1, Status::invalid};
+      i = detail::angle_node(p, turns);
+      if (kind == AxisKind::mirror) mirrored = i >= p.count, reflect = p.reflect;
+    }
+    node[d] = i;
+    flat = flat * g.axis[d].count + i;
+  }
+  if (!mirrored) return NodeRef{flat, 1, clamped ? Status::clamped : Status::ok};
+  // Reflected in index space: flat' = sum (c_d - 1 - i_d) s_d, reflect - j on the mirror axis.
+  uint32_t k = 0u;
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const uint32_t r = g.axis[d].kind == AxisKind::mirror ? reflect : g.axis[d].count - 1u;
+    k = k * g.axis[d].count + r;
+    node[d] = r - node[d];
+  }
+  return NodeRef{k - flat, -1, clamped ? Status::clamped : Status::ok};
 }
 
 // Interpolation cell along one axis of a folded coordinate: corners cell and cell+1,
@@ -215,7 +336,7 @@ struct AxisCell {
   float frac;
 };
 
-inline constexpr AxisCell locate(const Axis& a, float x, bool* outside) {
+TERN_ALWAYS_INLINE constexpr AxisCell locate(const Axis& a, float x, bool* outside) {
   float t = node_units(a, x);
   if (a.kind == AxisKind::bounded) {
     const float top = static_cast<float>(a.count - 1);

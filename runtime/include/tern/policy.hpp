@@ -265,25 +265,12 @@ inline constexpr Action lookup_usable(const PolicyView& v, const float* state, L
   const uint32_t nodes = grid_size(g);
   bool reserved = false;
 
-  if (mode == LookupMode::nearest && v.encoding != Encoding::blocks) {
-    const NodeRef r = nearest_node(g, state);
-    if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
-    const int a = detail::decode(v, r.index, &reserved) * r.sign;
-    return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
-  }
-  if (mode == LookupMode::nearest) {  // nearest_node(), keeping the per-axis indices
-    const Folded f = fold(g, state);
-    if (f.status == Status::invalid) return detail::no_action(Status::invalid);
-    bool clamped = false;
+  if (mode == LookupMode::nearest) {
     uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
-    uint32_t index = 0;
-    for (uint32_t d = 0; d < g.dims; ++d) {
-      idx[d] = nearest_index(g.axis[d], f.x[d], &clamped);
-      index = index * g.axis[d].count + idx[d];
-    }
-    if (index >= nodes) return detail::no_action(Status::invalid);
-    const int a = detail::decode(v, index, &reserved, idx) * f.sign;
-    return detail::make_action(a, v.torque, reserved ? Status::reserved_code : (clamped ? Status::clamped : Status::ok));
+    const NodeRef r = nearest_node(g, state, idx);
+    if (r.status == Status::invalid || r.index >= nodes) return detail::no_action(Status::invalid);
+    const int a = detail::decode(v, r.index, &reserved, idx) * r.sign;
+    return detail::make_action(a, v.torque, reserved ? Status::reserved_code : r.status);
   }
   if (mode != LookupMode::vote) return detail::no_action(Status::invalid);
 
@@ -338,64 +325,47 @@ inline constexpr Action lookup(const PolicyView& v, const float* state,
 
 namespace detail {
 
-// Checks, wraps and stores the angles from axis D on, and copies the velocities;
-// false for an invalid angle (fold()'s test). A velocity is checked in
-// nearest_axes(), off the common path: NaN and +-Inf never land inside the grid.
+// The nearest node from axis D on, as nearest_node(): the flat index (Horner, the mirror
+// axis's virtual node included) into *flat, per-axis nodes into idx; false for invalid
+// input. Each axis's constants are literals here (its plan, at compile time).
 template <const GridSpec& G, uint32_t D>
-TERN_ALWAYS_INLINE constexpr bool fold_axes(const float* state, float* x) noexcept {
+TERN_ALWAYS_INLINE constexpr bool nearest_axes(const float* state, uint32_t* flat, uint32_t* idx,
+                                               bool* clamped) noexcept {
   if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
     return true;
   } else {
-    const float v = state[D];
+    uint32_t i = 0u;
     if constexpr (G.axis[D].kind == AxisKind::bounded) {
-      x[D] = v;
+      constexpr BoundedPlan p = bounded_plan(G.axis[D]);
+      if (!bounded_node(p, state[D], &i, clamped)) return false;
     } else {
-      if (!within(v, kMaxAngle)) return false;
-      x[D] = wrap_two_pi(v);
+      constexpr AnglePlan p = angle_plan(G.axis[D]);
+      uint32_t turns = 0u;
+      if (!angle_turns(state[D], &turns)) return false;
+      i = angle_node(p, turns);
     }
-    return fold_axes<G, D + 1u>(state, x);
+    idx[D] = i;
+    *flat = *flat * G.axis[D].count + i;
+    return nearest_axes<G, D + 1u>(state, flat, idx, clamped);
   }
 }
 
-// The mirror reflection x -> -x of fold(), axis D and after.
+// The constant of the index-space reflection: flat' = kReflect - flat (see nearest_node()).
+template <const GridSpec& G>
+inline constexpr uint32_t reflect_constant() {
+  const int m = mirror_axis(G);
+  uint32_t k = 0u;
+  for (uint32_t d = 0; d < G.dims; ++d)
+    k = k * G.axis[d].count + (static_cast<int>(d) == m ? angle_plan(G.axis[d]).reflect : G.axis[d].count - 1u);
+  return k;
+}
+
 template <const GridSpec& G, uint32_t D>
-TERN_ALWAYS_INLINE constexpr void reflect_axes(float* x) noexcept {
+TERN_ALWAYS_INLINE constexpr void reflect_idx(uint32_t* idx) noexcept {
   if constexpr (D < G.dims && D < static_cast<uint32_t>(kMaxAxes)) {
-    if constexpr (G.axis[D].kind == AxisKind::bounded) {
-      x[D] = -x[D];
-    } else if constexpr (G.axis[D].kind == AxisKind::mirror) {
-      x[D] = kTwoPi - x[D];  // x in (pi, 2*pi): never 2*pi, so fold()'s correction is a no-op
-    } else {
-      const float r = kTwoPi - x[D];
-      x[D] = r >= kTwoPi ? r - kTwoPi : r;
-    }
-    reflect_axes<G, D + 1u>(x);
-  }
-}
-
-// Flat index of the nearest node from axis D on (into *index, per-axis indices into
-// idx), as nearest_index(); false for a velocity that is NaN or +-Inf.
-template <const GridSpec& G, uint32_t D>
-TERN_ALWAYS_INLINE constexpr bool nearest_axes(const float* x, uint32_t* index, uint32_t* idx,
-                                                bool* clamped) noexcept {
-  if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
-    return true;
-  } else {
-    constexpr Axis a = G.axis[D];
-    if constexpr (a.kind == AxisKind::bounded) {
-      // nearest_index()'s interior case first: a finite velocity strictly inside.
-      const float t = node_units(a, x[D]);
-      if (t > 0.0f && t < static_cast<float>(a.count - 1u)) {
-        idx[D] = static_cast<uint32_t>(t + 0.5f);
-      } else {
-        if (!is_finite(x[D])) return false;
-        idx[D] = nearest_index(a, x[D], clamped);
-      }
-    } else {
-      idx[D] = nearest_index(a, x[D], clamped);
-    }
-    *index = *index * a.count + idx[D];
-    return nearest_axes<G, D + 1u>(x, index, idx, clamped);
+    if constexpr (G.axis[D].kind == AxisKind::mirror) idx[D] = angle_plan(G.axis[D]).reflect - idx[D];
+    else idx[D] = G.axis[D].count - 1u - idx[D];
+    reflect_idx<G, D + 1u>(idx);
   }
 }
 
@@ -411,28 +381,26 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
   }
 }
 
-// The compiled nearest-node lookup (state not null), inlined into its caller whole:
-// a few hundred bytes, folded over the grid's constants.
-template <const PolicyView& V>
-TERN_ALWAYS_INLINE constexpr Action nearest_compiled(const float* state) noexcept {
+// The compiled nearest lookup's second half, shared with the fixed-point one
+// (tern/fixed.hpp): node and idx from the per-axis nodes (a mirror axis's possibly
+// virtual), reflected when virtual, then decoded. IntegerOnly: no float operation (an
+// FPU-less core would call a soft-float helper for a * torque), the torque picked instead.
+template <const PolicyView& V, bool IntegerOnly>
+TERN_ALWAYS_INLINE constexpr Action nearest_finish(uint32_t node, uint32_t* idx, bool clamped) noexcept {
   constexpr const GridSpec& g = *V.grid;
-  float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
-  if (!detail::fold_axes<g, 0u>(state, x)) return detail::no_action(Status::invalid);
+  bool reserved = false;
   int sign = 1;
   constexpr int m = mirror_axis(g);
   if constexpr (m >= 0) {
-    if (x[m] > kPi) {
+    if (idx[m] >= g.axis[m].count) {  // a virtual node: the reflected state, in index space
       sign = -1;
-      detail::reflect_axes<g, 0u>(x);
+      node = reflect_constant<g>() - node;
+      if constexpr (V.encoding == Encoding::blocks) reflect_idx<g, 0u>(idx);
     }
   }
-  bool clamped = false, reserved = false;
-  uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
-  uint32_t node = 0u;
-  if (!detail::nearest_axes<g, 0u>(x, &node, idx, &clamped)) return detail::no_action(Status::invalid);
   const Status status_if_kept = clamped ? Status::clamped : Status::ok;
   // torque > 0 (not >= 0: -0.0f * 0 would give -0.0f where make_action() gives +0.0f).
-  if constexpr (V.encoding == Encoding::packed2 && V.torque > 0.0f && V.torque <= 3.402823466e38f) {
+  if constexpr (!IntegerOnly && V.encoding == Encoding::packed2 && V.torque > 0.0f && V.torque <= 3.402823466e38f) {
     // sign_of_code() and make_action() without branches: codes 0, 1, 2, 3 give
     // (code & 1) - (code >> 1) = 0, +1, -1, 0, and the torque a * torque is exact.
     const uint32_t code = (static_cast<uint32_t>(V.table[packed2_byte(node)]) >> packed2_shift(node)) & 3u;
@@ -443,6 +411,160 @@ TERN_ALWAYS_INLINE constexpr Action nearest_compiled(const float* state) noexcep
     const int a = detail::decode_static<V>(node, idx, &reserved) * sign;
     return detail::make_action(a, V.torque, reserved ? Status::reserved_code : status_if_kept);
   }
+}
+
+// The compiled nearest-node lookup (state not null), inlined into its caller whole:
+// a few hundred bytes, folded over the grid's constants.
+template <const PolicyView& V>
+TERN_ALWAYS_INLINE constexpr Action nearest_compiled(const float* state) noexcept {
+  constexpr const GridSpec& g = *V.grid;
+  bool clamped = false;
+  uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
+  uint32_t node = 0u;
+  if (!detail::nearest_axes<g, 0u>(state, &node, idx, &clamped)) return detail::no_action(Status::invalid);
+  return nearest_finish<V, false>(node, idx, clamped);
+}
+
+// ---- The compiled vote: lookup_usable()'s vote, unrolled over the axes and corners ----
+// Every float is computed by the same expression, in the same order, as the generic vote
+// (fold(), locate(), the weights multiplied axis by axis, summed corner by corner), so
+// the result is the same bit for bit; only the loops and the per-call view are gone.
+
+// fold()'s first loop, axis D on: false for an invalid coordinate.
+template <const GridSpec& G, uint32_t D>
+TERN_ALWAYS_INLINE constexpr bool vote_fold(const float* state, float* x) noexcept {
+  if constexpr (D >= G.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
+    return true;
+  } else {
+    const float v = state[D];
+    constexpr bool angle = G.axis[D].kind != AxisKind::bounded;
+    if (!within(v, angle ? kMaxAngle : 3.402823466e38f)) return false;
+    x[D] = angle ? wrap_two_pi(v) : v;
+    return vote_fold<G, D + 1u>(state, x);
+  }
+}
+
+// fold()'s reflection, axis D on.
+template <const GridSpec& G, uint32_t D>
+TERN_ALWAYS_INLINE constexpr void vote_reflect(float* x) noexcept {
+  if constexpr (D < G.dims && D < static_cast<uint32_t>(kMaxAxes)) {
+    if constexpr (G.axis[D].kind == AxisKind::bounded) {
+      x[D] = -x[D];
+    } else {
+      const float r = kTwoPi - x[D];
+      x[D] = r >= kTwoPi ? r - kTwoPi : r;
+    }
+    vote_reflect<G, D + 1u>(x);
+  }
+}
+
+// locate() per axis, axis D on, with the axis's constants folded in.
+template <const GridSpec& G, uint32_t D>
+TERN_ALWAYS_INLINE constexpr void vote_locate(const float* x, int32_t* cell, float* frac, bool* outside) noexcept {
+  if constexpr (D < G.dims && D < static_cast<uint32_t>(kMaxAxes)) {
+    constexpr Axis a = G.axis[D];
+    const AxisCell c = locate(a, x[D], outside);
+    cell[D] = c.cell;
+    frac[D] = c.frac;
+    vote_locate<G, D + 1u>(x, cell, frac, outside);
+  }
+}
+
+// corner_node()'s last step on one index: count means 0, below 0 means 0.
+inline constexpr uint32_t corner_wrap(int32_t v, int32_t n) {
+  if (v >= n) v -= n;
+  return static_cast<uint32_t>(v < 0 ? 0 : v);
+}
+
+struct VoteSums {
+  float neg, zero, pos;
+};
+
+template <const PolicyView& V, uint32_t D, int32_t Up>
+TERN_ALWAYS_INLINE constexpr bool vote_branch(const int32_t* cell, const float* frac, float w, uint32_t plain,
+                                              uint32_t refl, bool virt, VoteSums* sums, bool* reserved) noexcept;
+
+// The corners below axis D, depth first (up = 0 first, first axis slowest: the generic
+// loop's corner order), each corner resolved as corner_node() does: its flat index
+// unreflected (plain) and reflected (refl: node count-1-i, and on the mirror axis the
+// real node a virtual one stands for), and virt when the mirror axis's corner is virtual
+// (then the reflected node, action negated). w is the weight so far, multiplied axis by
+// axis as in the generic loop.
+template <const PolicyView& V, uint32_t D>
+TERN_ALWAYS_INLINE constexpr bool vote_tree(const int32_t* cell, const float* frac, float w, uint32_t plain,
+                                            uint32_t refl, bool virt, VoteSums* sums, bool* reserved) noexcept {
+  constexpr const GridSpec& g = *V.grid;
+  if constexpr (D >= g.dims || D >= static_cast<uint32_t>(kMaxAxes)) {
+    if (!(w > 0.0f)) return true;  // a corner without weight neither votes nor reports
+    const uint32_t node = virt ? refl : plain;
+    if (node >= grid_size(g)) return false;  // only on a broken grid
+    int a = 0;
+    if constexpr (V.encoding == Encoding::blocks) {  // addressed by per-axis indices
+      uint32_t idx[kMaxAxes] = {0u, 0u, 0u, 0u};
+      unflatten(g, node, idx);
+      a = decode_static<V>(node, idx, reserved);
+    } else {
+      a = decode_static<V>(node, nullptr, reserved);
+    }
+    if (virt) a = -a;
+    if (a > 0) sums->pos += w;
+    else if (a < 0) sums->neg += w;
+    else sums->zero += w;
+    return true;
+  } else {
+    return vote_branch<V, D, 0>(cell, frac, w, plain, refl, virt, sums, reserved) &&
+           vote_branch<V, D, 1>(cell, frac, w, plain, refl, virt, sums, reserved);
+  }
+}
+
+// Corner Up (0: cell, 1: cell + 1) along axis D, then the axes below it.
+template <const PolicyView& V, uint32_t D, int32_t Up>
+TERN_ALWAYS_INLINE constexpr bool vote_branch(const int32_t* cell, const float* frac, float w, uint32_t plain,
+                                              uint32_t refl, bool virt, VoteSums* sums, bool* reserved) noexcept {
+  constexpr const GridSpec& g = *V.grid;
+  constexpr Axis a = g.axis[D];
+  constexpr int32_t n = static_cast<int32_t>(a.count);
+  constexpr uint32_t stride = grid_stride(g, D);
+  const int32_t j = cell[D] + Up;
+  const float wd = w * (Up != 0 ? frac[D] : 1.0f - frac[D]);
+  if constexpr (a.kind == AxisKind::mirror) {
+    // corner_node()'s partners, normalised as its flat index does.
+    constexpr uint32_t below = corner_wrap(mirror_partner_index(a, -1), n);
+    constexpr uint32_t above = corner_wrap(mirror_partner_index(a, n), n);
+    const bool v = Up == 0 ? j < 0 : j >= n;  // cell is in [-1, count-1]
+    const uint32_t real = (v ? (Up == 0 ? below : above) : static_cast<uint32_t>(j)) * stride;
+    return vote_tree<V, D + 1u>(cell, frac, wd, plain + real, refl + real, v, sums, reserved);
+  } else {
+    const int32_t wrapped = Up != 0 && j >= n ? j - n : j;  // periodic: corner count is node 0
+    return vote_tree<V, D + 1u>(cell, frac, wd, plain + corner_wrap(wrapped, n) * stride,
+                                refl + corner_wrap(n - 1 - wrapped, n) * stride, virt, sums, reserved);
+  }
+}
+
+template <const PolicyView& V>
+TERN_ALWAYS_INLINE constexpr Action vote_compiled(const float* state) noexcept {
+  constexpr const GridSpec& g = *V.grid;
+  float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
+  if (!vote_fold<g, 0u>(state, x)) return no_action(Status::invalid);
+  int sign = 1;
+  constexpr int m = mirror_axis(g);
+  if constexpr (m >= 0) {
+    if (x[m] > kPi) {
+      sign = -1;
+      vote_reflect<g, 0u>(x);
+    }
+  }
+  bool outside = false, reserved = false;
+  int32_t cell[kMaxAxes] = {0, 0, 0, 0};
+  float frac[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
+  vote_locate<g, 0u>(x, cell, frac, &outside);
+  VoteSums sums{0.0f, 0.0f, 0.0f};
+  if (!vote_tree<V, 0u>(cell, frac, 1.0f, 0u, 0u, false, &sums, &reserved)) return no_action(Status::invalid);
+  int a = 0;  // exact ties, including -1 against +1, give 0
+  if (sums.pos > sums.neg && sums.pos > sums.zero) a = 1;
+  if (sums.neg > sums.pos && sums.neg > sums.zero) a = -1;
+  const Status st = reserved ? Status::reserved_code : (outside ? Status::clamped : Status::ok);
+  return make_action(a * sign, V.torque, st);
 }
 
 }  // namespace detail
@@ -456,7 +578,7 @@ TERN_ALWAYS_INLINE constexpr Action lookup(const float* state, LookupMode mode =
   static_assert(detail::grid_consistent(*V.grid), "tern::lookup<V>: the grid breaks the mirror contract");
   if (state == nullptr) return detail::no_action(Status::invalid);
   if (mode == LookupMode::nearest) return detail::nearest_compiled<V>(state);
-  if (mode == LookupMode::vote) return detail::lookup_usable(V, state, LookupMode::vote);
+  if (mode == LookupMode::vote) return detail::vote_compiled<V>(state);
   return detail::no_action(Status::invalid);
 }
 
