@@ -21,6 +21,10 @@
 //   nearest_inlined, vote_inlined   the same lookups flattened into the caller (all
 //             inlined, the constexpr view visible to the optimiser)
 //   compiled, compiled_vote   tern::lookup<kView>(state, mode), the compiled lookup
+//   fixed     tern::fixed::lookup<kView, counts, bits>(int state): the integer lookup, the
+//             same states rounded to encoder counts (TERN_FIXED_COUNTS per turn, 4096) and
+//             Q-format rates (TERN_FIXED_FRAC_BITS, 16), checked first against the float
+//             lookup of their float twins (every state, both sides of every rounding edge)
 // over kStates seeded states spread over the grid and a step beyond it on the bounded
 // axes (so some are clamped), angles over two turns either side of 0 (wrap, mirror).
 //
@@ -43,6 +47,7 @@
 #include TERN_POLICY_HEADER
 #include "tern/emb/board.hpp"
 #include "tern/emb/semihost.h"
+#include "tern/fixed.hpp"
 #include "tern/fw/controller.hpp"
 #include "tern/tern.hpp"
 
@@ -57,6 +62,13 @@ static_assert(tern::detail::grid_consistent(policy::kGrid), "the compiled-in gri
 #ifndef TERN_BENCH_REPEAT
 #define TERN_BENCH_REPEAT 512
 #endif
+// The fixed-point lookup's integer units: encoder counts per turn, rate fraction bits.
+#ifndef TERN_FIXED_COUNTS
+#define TERN_FIXED_COUNTS 4096
+#endif
+#ifndef TERN_FIXED_FRAC_BITS
+#define TERN_FIXED_FRAC_BITS 16
+#endif
 
 namespace {
 
@@ -68,6 +80,24 @@ constexpr double kTwoPiD = 6.283185307179586476925286766559;
 struct StateSet {
   float v[kStates][4];
 };
+// The same states in the fixed lookup's integer units (rounded to the nearest count / Q value).
+struct IntStateSet {
+  int32_t v[kStates][4];
+};
+constexpr uint32_t kCounts = TERN_FIXED_COUNTS, kFracBits = TERN_FIXED_FRAC_BITS;
+
+constexpr int32_t round_to_int(double x) { return static_cast<int32_t>(x < 0.0 ? x - 0.5 : x + 0.5); }
+
+constexpr IntStateSet to_ints(const tern::GridSpec& g, const StateSet& s) {
+  IntStateSet r{};
+  for (uint32_t i = 0; i < kStates; ++i)
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      const bool bounded = g.axis[d].kind == tern::AxisKind::bounded;
+      const double x = static_cast<double>(s.v[i][d]);
+      r.v[i][d] = round_to_int(bounded ? x * static_cast<double>(1u << kFracBits) : x * kCounts / kTwoPiD);
+    }
+  return r;
+}
 
 // Seeded states, generated at compile time (no floating point at run time here).
 constexpr StateSet make_states(const tern::GridSpec& g, uint64_t seed) {
@@ -130,6 +160,13 @@ __attribute__((noinline, used)) void tern_bench_compiled_vote(const float* s, vo
   *static_cast<tern::Action*>(out) = tern::lookup<policy::kView>(s, tern::LookupMode::vote);
 }
 
+// The fixed-point lookup (tern/fixed.hpp): integer state, integer index math. The state
+// arrives through the float* of BenchFn: it points to int32_t objects (IntStateSet).
+__attribute__((noinline, used)) void tern_bench_fixed(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) =
+      tern::fixed::lookup<policy::kView, kCounts, kFracBits>(reinterpret_cast<const int32_t*>(s));
+}
+
 tern::fw::Controller g_bench_controller = tern::fw::Controller::compiled<policy::kView>();
 
 __attribute__((noinline, used)) void tern_bench_step(const float* s, void* out) {
@@ -189,6 +226,13 @@ __attribute__((noinline, used)) void tern_bench_acrobot_vote(const float* s, voi
 __attribute__((noinline, used)) void tern_bench_acrobot_compiled(const float* s, void* out) {
   *static_cast<tern::Action*>(out) = tern::lookup<synthetic::kView>(s, tern::LookupMode::nearest);
 }
+__attribute__((noinline, used)) void tern_bench_acrobot_compiled_vote(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) = tern::lookup<synthetic::kView>(s, tern::LookupMode::vote);
+}
+__attribute__((noinline, used)) void tern_bench_acrobot_fixed(const float* s, void* out) {
+  *static_cast<tern::Action*>(out) =
+      tern::fixed::lookup<synthetic::kView, kCounts, kFracBits>(reinterpret_cast<const int32_t*>(s));
+}
 }
 #endif
 
@@ -197,7 +241,13 @@ namespace {
 constexpr StateSet kPolicyStates = make_states(policy::kGrid, 0x7E57AB1Eull);
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
 constexpr StateSet kAcrobotStates = make_states(synthetic::kGrid, 0x7E57AB1Eull);
+constexpr IntStateSet kAcrobotInts = to_ints(synthetic::kGrid, kAcrobotStates);
 #endif
+constexpr IntStateSet kPolicyInts = to_ints(policy::kGrid, kPolicyStates);
+
+// A state set's i-th state as BenchFn's argument.
+inline const float* arg_of(const StateSet& s, uint32_t i) { return s.v[i]; }
+inline const float* arg_of(const IntStateSet& s, uint32_t i) { return reinterpret_cast<const float*>(s.v[i]); }
 
 // SysTick counts for K calls of fn on one state. noipa: one body for every fn (no
 // clones specialised per function), so the loop's own instructions are the same.
@@ -221,26 +271,28 @@ uint32_t instructions(BenchFn fn, const float* state) {
 }
 
 // Bytes of stack fn uses below this frame, over every state.
-__attribute__((noinline)) uint32_t stack_use(BenchFn fn, const StateSet& states, uint32_t dims) {
+template <typename States>
+__attribute__((noinline)) uint32_t stack_use(BenchFn fn, const States& states, uint32_t dims) {
   constexpr uint32_t kWords = 512;  // 2 KiB probed below the stack pointer
   constexpr uint32_t kPaint = 0xDEC0ADDEu;
   alignas(8) uint8_t out[16];
   volatile uint32_t* sp = stack_pointer();
   volatile uint32_t* lo = sp - kWords;
   for (volatile uint32_t* p = lo; p < sp - 8; ++p) *p = kPaint;  // below the frame, above what painting uses
-  for (uint32_t i = 0; i < kStates; ++i) fn(states.v[i], out);
+  for (uint32_t i = 0; i < kStates; ++i) fn(arg_of(states, i), out);
   volatile uint32_t* p = lo;
   while (p < sp && *p == kPaint) ++p;
   (void)dims;
   return static_cast<uint32_t>(reinterpret_cast<uintptr_t>(sp) - reinterpret_cast<uintptr_t>(p));
 }
 
+template <typename States>
 void report(const char* record, const char* pname, const tern::PolicyView& view, const char* mode, BenchFn fn,
-            const StateSet& states) {
+            const States& states) {
   uint32_t lo = 0xFFFFFFFFu, hi = 0, sum = 0;
   uint32_t first[kTraceStates] = {0, 0, 0, 0};
   for (uint32_t i = 0; i < kStates; ++i) {
-    const uint32_t n = instructions(fn, states.v[i]);
+    const uint32_t n = instructions(fn, arg_of(states, i));
     if (i < kTraceStates) first[i] = n;
     lo = n < lo ? n : lo;
     hi = n > hi ? n : hi;
@@ -345,6 +397,53 @@ uint32_t compiled_mismatches(const StateSet& states, uint32_t* compared) {
   return bad;
 }
 
+// The fixed-point lookup against the float one of the state's float twin, on the target
+// (its float arithmetic: the FPU, or soft-float on the M0+): sign, torque bits, status.
+template <const tern::PolicyView& V>
+void fixed_same(const int32_t* s, uint32_t* bad, uint32_t* compared) {
+  const tern::GridSpec& g = *V.grid;
+  float x[4] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < g.dims; ++d)
+    x[d] = g.axis[d].kind == tern::AxisKind::bounded ? tern::fixed::rate_of_q(s[d], kFracBits)
+                                                     : tern::fixed::angle_of_counts(s[d], kCounts);
+  const tern::Action a = tern::fixed::lookup<V, kCounts, kFracBits>(s), b = tern::lookup<V>(x);
+  uint32_t ab = 0, bb = 0;
+  __builtin_memcpy(&ab, &a.torque, 4);
+  __builtin_memcpy(&bb, &b.torque, 4);
+  if (a.sign != b.sign || ab != bb || a.status != b.status) ++*bad;
+  ++*compared;
+}
+
+// Both sides of every step of axis D's staircase (every rounding edge in integer units),
+// the other axes from base.
+template <const tern::PolicyView& V, uint32_t D>
+void fixed_edges(const int32_t* base, uint32_t* bad, uint32_t* compared) {
+  constexpr const tern::GridSpec& g = *V.grid;
+  if constexpr (D < g.dims && D < 4u) {
+    using T = tern::fixed::detail::AxisTable<*V.grid, D, kCounts, kFracBits>;
+    constexpr tern::fixed::FixedAxis f = T::kData.f;
+    auto at = [&](int64_t v) {
+      if (v < -2147483647 - 1 || v > 2147483647) return;
+      int32_t s[4] = {base[0], base[1], base[2], base[3]};
+      s[D] = static_cast<int32_t>(v);
+      fixed_same<V>(s, bad, compared);
+    };
+    const int64_t origin = f.kind == tern::AxisKind::bounded ? f.first : 0;
+    for (uint32_t k = 0; k < f.m; ++k) at(origin + T::kData.b[k] - 1), at(origin + T::kData.b[k]);
+    const int64_t ends[] = {f.lo_clamp, f.first, f.last, f.hi_clamp, 0, -1, kCounts, -2147483647 - 1, 2147483647};
+    for (int64_t e : ends) at(e - 1), at(e);
+    fixed_edges<V, D + 1u>(base, bad, compared);
+  }
+}
+
+template <const tern::PolicyView& V>
+uint32_t fixed_mismatches(const IntStateSet& states, uint32_t* compared) {
+  uint32_t bad = 0;
+  for (uint32_t i = 0; i < kStates; ++i) fixed_same<V>(states.v[i], &bad, compared);
+  for (uint32_t i = 0; i < 2u; ++i) fixed_edges<V, 0u>(states.v[i], &bad, compared);
+  return bad;
+}
+
 bool trace_mode() {
   char cmd[64];
   if (sh_cmdline(cmd, sizeof cmd) < 0) return false;
@@ -378,6 +477,20 @@ int main() {
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   mismatches += compiled_mismatches<synthetic::kView>(kAcrobotStates, &compared);
 #endif
+  uint32_t fixed_compared = 0;
+  uint32_t fixed_bad = fixed_mismatches<policy::kView>(kPolicyInts, &fixed_compared);
+#ifdef TERN_BENCH_SYNTHETIC_ACROBOT
+  fixed_bad += fixed_mismatches<synthetic::kView>(kAcrobotInts, &fixed_compared);
+#endif
+  sh_puts("@check fixed_vs_float lookups=");
+  sh_putu(fixed_compared);
+  sh_puts(" mismatches=");
+  sh_putu(fixed_bad);
+  sh_puts("\n");
+  if (fixed_bad != 0) {
+    sh_puts("@fault the fixed-point lookup differs from the float one\n");
+    return 5;
+  }
   sh_puts("@check compiled_vs_generic lookups=");
   sh_putu(compared);
   sh_puts(" mismatches=");
@@ -394,11 +507,15 @@ int main() {
   report("lookup", policy::kName, policy::kView, "vote_inlined", tern_bench_vote_inlined, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "compiled", tern_bench_compiled, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kPolicyStates);
+  report("lookup", policy::kName, policy::kView, "fixed", tern_bench_fixed, kPolicyInts);
   report("step", policy::kName, policy::kView, "nearest", tern_bench_step, kPolicyStates);
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "nearest", tern_bench_acrobot_nearest, kAcrobotStates);
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "vote", tern_bench_acrobot_vote, kAcrobotStates);
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "compiled", tern_bench_acrobot_compiled, kAcrobotStates);
+  report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "compiled_vote", tern_bench_acrobot_compiled_vote,
+         kAcrobotStates);
+  report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "fixed", tern_bench_acrobot_fixed, kAcrobotInts);
 #endif
   sh_puts("@done bench\n");
   return 0;

@@ -3,7 +3,9 @@
 // tern_runtime_lookup() is tern::lookup over one compiled-in policy (the generated
 // header TERN_POLICY_HEADER), in the lookup mode TERN_RUNTIME_MODE fixes at compile
 // time (0 nearest, 1 vote) or chosen at run time (2: both modes linked), or the
-// compiled lookup tern::lookup<kView> in nearest mode (3, what firmware calls); with
+// compiled lookup tern::lookup<kView> in nearest mode (3, what firmware calls), or the
+// fixed-point tern::fixed::lookup<kView, 4096, 16> over an integer state (4: no float
+// operation, so no soft-float helper may link: tools/embedded.sh checks with nm); with
 // TERN_RUNTIME_INLINE=1 all of it is inlined into tern_runtime_lookup (flatten). With
 // TERN_RUNTIME_BASELINE the program is the same without the lookup: the difference
 // of the two images, symbol by symbol (tools/embedded.sh, arm-none-eabi-nm), is what
@@ -11,6 +13,7 @@
 // the table. Built -ffreestanding, -nostdlib, --gc-sections.
 #include <stdint.h>
 
+#include "tern/fixed.hpp"
 #include "tern/tern.hpp"
 #ifndef TERN_RUNTIME_BASELINE
 #include TERN_POLICY_HEADER
@@ -18,6 +21,7 @@ namespace policy = TERN_POLICY_NS;
 #endif
 
 volatile float g_state[4];
+volatile int32_t g_istate[4];
 volatile uint8_t g_mode;
 volatile int8_t g_sign;
 volatile float g_torque;
@@ -40,6 +44,12 @@ extern "C" __attribute__((TERN_RUNTIME_ATTRS)) void tern_runtime_lookup(const fl
 #elif TERN_RUNTIME_MODE == 3
   (void)mode;
   *out = tern::lookup<policy::kView>(s, tern::LookupMode::nearest);
+#elif TERN_RUNTIME_MODE == 4
+  (void)mode;
+  (void)s;
+  int32_t q[4];
+  for (int d = 0; d < 4; ++d) q[d] = g_istate[d];
+  *out = tern::fixed::lookup<policy::kView, 4096u, 16u>(q);
 #else
   *out = tern::lookup(policy::kView, s, static_cast<tern::LookupMode>(mode));
 #endif

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <vector>
 
+#include "tern/fixed.hpp"
 #include "tern/policy.hpp"
 
 namespace {
@@ -48,6 +49,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (auto mode : {tern::LookupMode::nearest, tern::LookupMode::vote, static_cast<tern::LookupMode>(7)}) {
     const tern::Action a = tern::lookup(v, state, mode);
     if (a.sign < -1 || a.sign > 1) __builtin_trap();
+  }
+  // The fixed-point lookup over the same grid, fuzzed units and an integer state (the
+  // state's bytes), when its tables stay small enough to build per input.
+  const tern::fixed::Units u{static_cast<uint32_t>(data[0]) << (size > 1 ? data[1] % 16u : 0u),
+                             size > 2 ? data[2] % 26u : 16u};
+  uint32_t need = 0;
+  for (uint32_t d = 0; d < g.dims; ++d) need += g.axis[d].count + 2u;
+  if (tern::detail::view_usable(v) && need <= 20000u) {
+    std::vector<uint32_t> storage(2u * need + 8u);
+    tern::fixed::FixedGrid fg{};
+    int32_t q[4];
+    std::memcpy(q, state, sizeof q);
+    if (tern::fixed::build_fixed_grid(g, u, &fg, storage.data(), static_cast<uint32_t>(storage.size()))) {
+      const tern::Action a = tern::fixed::lookup(v, fg, q);
+      if (a.sign < -1 || a.sign > 1) __builtin_trap();
+    }
+    (void)tern::fixed::lookup(v, fg, q);  // built or not: defined
   }
   return 0;
 }

@@ -46,6 +46,30 @@ constexpr bool every_node_matches(const tern::PolicyView& v) {
 }
 
 static_assert(every_node_matches(tern_policy_tiny::kView), "lookup disagrees with the table at a node");
+
+// The fixed-point lookup (tern/fixed.hpp) at every node's integer state, both halves, at
+// compile time: the same Action as the float lookup of the state's float twin.
+constexpr bool fixed_matches_float(uint32_t counts, uint32_t bits) {
+  const tern::GridSpec& g = tern_policy_tiny::kGrid;
+  for (uint32_t i = 0; i < tern::grid_size(g); ++i)
+    for (int half = 0; half < 2; ++half) {
+      int32_t s[2] = {0, 0};
+      float x[2] = {0.0f, 0.0f};
+      const uint32_t idx[2] = {i / g.axis[1].count, i % g.axis[1].count};
+      for (uint32_t d = 0; d < 2; ++d) {
+        const double v = static_cast<double>(g.axis[d].min + g.axis[d].step * static_cast<float>(idx[d])) * (half ? -1.0 : 1.0);
+        const bool bounded = g.axis[d].kind == tern::AxisKind::bounded;
+        const double u = bounded ? v * static_cast<double>(1u << bits) : v * counts / 6.283185307179586;
+        s[d] = static_cast<int32_t>(u < 0.0 ? u - 0.5 : u + 0.5);
+        x[d] = bounded ? tern::fixed::rate_of_q(s[d], bits) : tern::fixed::angle_of_counts(s[d], counts);
+      }
+      const tern::Action a = tern::fixed::lookup<tern_policy_tiny::kView, 4096u, 16u>(s);
+      const tern::Action b = tern::lookup<tern_policy_tiny::kView>(x);
+      if (a.sign != b.sign || a.status != b.status || !(a.torque == b.torque)) return false;
+    }
+  return true;
+}
+static_assert(fixed_matches_float(4096u, 16u), "the fixed-point lookup disagrees with the float one at a node");
 static_assert(every_node_matches(tern_policy_tiny_string::kView), "lookup disagrees with the table at a node");
 static_assert(tern::check_view(tern_policy_tiny_incbin::kView) == tern::Status::ok, "incbin view unusable");
 
