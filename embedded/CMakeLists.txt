@@ -24,7 +24,7 @@
 #   tern_fw_<C>_<N>.elf        the firmware image: Controller + FixedRateScheduler on SysTick,
 #                              plant model, seeded trials, semihosting (src/firmware_main.cpp)
 #   tern_bench_<C>_<N>.elf     instructions per lookup and stack use (src/bench_main.cpp)
-#   tern_rt_<C>_<N>_<M>_<O>.elf  the runtime alone: lookup mode M in {nearest, vote, both,
+#   tern_rt_<C>_<N>_<M>_<O>.elf  the runtime alone: lookup mode M in {nearest, vote, both, compiled, fixed,
 #                              nearest_inlined, vote_inlined (flattened into the caller)},
 #                              optimisation O in {O2, Os}; tern_rt_<C>_base_<O>.elf without it
 #                              (src/runtime_size.cpp): their difference is the runtime's flash
@@ -67,7 +67,7 @@ set(TERN_LDSCRIPT_m0plus ${CMAKE_CURRENT_SOURCE_DIR}/ld/${TERN_LDSCRIPT_NAME_m0p
 include(${TERN_ROOT}/cmake/TernFirmwareFlags.cmake)
 set(TERN_STRICT_FLAGS -ffreestanding ${TERN_FIRMWARE_WARNINGS} -Wdouble-promotion -fstack-usage)
 
-set(TERN_MODES nearest vote both compiled)  # TERN_RUNTIME_MODE 0, 1, 2, 3 of src/runtime_size.cpp
+set(TERN_MODES nearest vote both compiled fixed)  # TERN_RUNTIME_MODE 0 .. 4 of src/runtime_size.cpp
 set(TERN_INCLUDES ${TERN_ROOT}/runtime/include ${TERN_ROOT}/firmware_sim/firmware/include ${TERN_ROOT}/generator/plants/include
   ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
@@ -87,6 +87,18 @@ foreach(core ${TERN_EMBEDDED_CORES})
   target_link_options(tern_emb_${core} PUBLIC ${TERN_CPU_${core}} -nostdlib -T${TERN_LDSCRIPT_${core}}
                       -L${CMAKE_CURRENT_SOURCE_DIR}/ld -L${CMAKE_CURRENT_BINARY_DIR} -Wl,--print-memory-usage)
 endforeach()
+
+# An STM32F405's memory map (ld/stm32f405.ld) for the M4F's images: startup and libraries
+# as the M4F's, only the linker script differs (its core peripherals are the same).
+if("m4f" IN_LIST TERN_EMBEDDED_CORES)
+  set(TERN_LDSCRIPT_stm32f4 ${CMAKE_CURRENT_SOURCE_DIR}/ld/stm32f405.ld)
+  add_library(tern_emb_stm32f4 STATIC src/startup.c src/semihost.c src/mem.c)
+  target_include_directories(tern_emb_stm32f4 PUBLIC ${TERN_INCLUDES})
+  target_compile_options(tern_emb_stm32f4 PUBLIC ${TERN_CPU_m4f} PRIVATE -ffreestanding -Wall -Wextra -Werror)
+  target_compile_definitions(tern_emb_stm32f4 PUBLIC ${TERN_BOARD_m4f})
+  target_link_options(tern_emb_stm32f4 PUBLIC ${TERN_CPU_m4f} -nostdlib -T${TERN_LDSCRIPT_stm32f4}
+                      -L${CMAKE_CURRENT_SOURCE_DIR}/ld -L${CMAKE_CURRENT_BINARY_DIR} -Wl,--print-memory-usage)
+endif()
 
 # An image of one core: sources, the policy header's folder, the libraries.
 function(tern_embedded_image target core)
@@ -134,9 +146,19 @@ foreach(name ${TERN_EMBEDDED_POLICIES})
       message(STATUS "${name}: the ${table_bytes}-byte table does not fit the Cortex-M0+ target's 256 KiB flash (skipped)")
       continue()
     endif()
+    # The fixed-point firmware image (tools/embedded.sh: pendfix_*) only: its table is the
+    # pendulum's, whose runtime images and bench are built already.
+    if(name MATCHES "^pendfix")
+      set(pendfix ON)
+    else()
+      set(pendfix OFF)
+    endif()
     # The runtime alone, per lookup mode and optimisation level.
     foreach(opt O2 Os)
-      foreach(mode nearest vote both compiled nearest_inlined vote_inlined)
+      if(pendfix)
+        break()
+      endif()
+      foreach(mode nearest vote both compiled fixed nearest_inlined vote_inlined)
         string(REGEX REPLACE "_inlined$" "" m "${mode}")
         list(FIND TERN_MODES ${m} mi)
         set(inl 0)
@@ -152,8 +174,18 @@ foreach(name ${TERN_EMBEDDED_POLICIES})
     if(core STREQUAL "m4f" AND TERN_BENCH_SYNTHETIC_ACROBOT)
       list(APPEND bench_defs TERN_BENCH_SYNTHETIC_ACROBOT)
     endif()
-    tern_embedded_image(tern_bench_${core}_${name} ${core} SOURCES src/bench_main.cpp ${extra}
-      DEFINES ${bench_defs} OPTIONS ${TERN_STRICT_FLAGS})
+    if(NOT pendfix)
+      tern_embedded_image(tern_bench_${core}_${name} ${core} SOURCES src/bench_main.cpp ${extra}
+        DEFINES ${bench_defs} OPTIONS ${TERN_STRICT_FLAGS})
+    endif()
+    # The same firmware image linked for an STM32F405's memory map (1 MB / 128 KB, the
+    # M4F's code): built and size-checked, not run (ld/stm32f405.ld). The pendulum's packed2
+    # table and the acrobot's blocks table, the ones meant for such a part.
+    if(core STREQUAL "m4f" AND EXISTS ${config} AND name MATCHES "^(pendulum_packed2|acrobot_blocks)$")
+      tern_embedded_image(tern_fw_stm32f4_${name} stm32f4 SOURCES src/firmware_main.cpp ${extra}
+        DEFINES ${policy_defs} TERN_IMAGE_CONFIG="image_${plant}.hpp" TERN_IMAGE_HOST_FMA=$<BOOL:${TERN_IMAGE_HOST_FMA}>
+        OPTIONS -Wall -Wextra -Werror -fno-math-errno LIBS m)
+    endif()
     # The firmware image (plant model with newlib's libm: sin, cos, floor).
     if(EXISTS ${config})
       tern_embedded_image(tern_fw_${core}_${name} ${core} SOURCES src/firmware_main.cpp ${extra}

@@ -125,6 +125,15 @@ add_test(NAME closed_loop_firmware_symbols
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_symbols.cmake)
 # ---- end of the firmware_sim block ----
 
+# The fixed-point lookup in the closed loop: `tern sim --fixed-point` commands through
+# tern::fixed::lookup and compares it with the float lookup of the state's float twin at
+# every control step; it exits non-zero on a single difference. A power-of-two encoder with
+# Q16 rates, and 3,600 counts per turn (counts on cell edges) with Q8, with noise.
+add_test(NAME sim_fixed_point_equals_float
+  COMMAND sh -c "$<TARGET_FILE:tern> sim ${TERN_PENDULUM_TERN} --trials 100 --encoder-counts 4096 --fixed-point 16 -q && \
+                 $<TARGET_FILE:tern> sim ${TERN_PENDULUM_TERN} --trials 100 --encoder-counts 3600 --fixed-point 8 \
+                   --noise-angle 1 --noise-velocity 5 --rate 50 -q")
+
 # ---- solver robustness ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)

@@ -130,6 +130,10 @@ std::string image_config(const gen::Artifact& a, const std::string& artifact_pat
   h += "// " + settings + "\n";
   h += "#pragma once\n\n#include <stdint.h>\n\n#include \"tern/emb/plants.hpp\"\n#include \"tern/policy.hpp\"\n#include \"" +
        info->header + "\"\n\n";
+  if (s.rate_frac_bits >= 0)
+    h += "// The fixed-point lookup (tern/fixed.hpp): angles as kEncoderCounts counts per turn, rates as\n"
+         "// rad/s * 2^" + std::to_string(s.rate_frac_bits) + " (int32).\n#include \"tern/fixed.hpp\"\n#define TERN_IMAGE_FIXED_POINT " +
+         std::to_string(s.rate_frac_bits) + "\n\n";
   h += "namespace tern_image {\n\n";
   h += "inline constexpr char kSpecName[] = \"" + spec.name + "\";\n";
   h += "inline constexpr uint64_t kSpecHash = " + std::string(hash) + ";\n";

@@ -120,7 +120,11 @@ void run(const SimArgs& args) {
   const sim::Simulator sim(a.spec);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<sim::RunResult> results;
-  for (const sim::SimSettings& s : configs) results.push_back(sim.run(view, s));
+  try {
+    for (const sim::SimSettings& s : configs) results.push_back(sim.run(view, s));
+  } catch (const std::invalid_argument& e) {
+    throw CommandError{kUsage, e.what()};
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<const sim::RunResult*> runs;
   for (const auto& r : results) runs.push_back(&r);
@@ -161,6 +165,16 @@ void run(const SimArgs& args) {
       if (t.success) std::printf(" at %.3f s", t.t_goal);
       std::printf(", %zu samples -> %s\n", samples.size(), args.trajectory_csv.c_str());
     }
+  }
+  if (base.rate_frac_bits >= 0) {  // the fixed-point path against the float one, every control step
+    uint64_t steps = 0, bad = 0;
+    for (const sim::RunResult& r : results)
+      for (const sim::TrialResult& t : r.trials) steps += t.ticks, bad += t.fixed_mismatches;
+    std::printf("fixed-point lookup (tern/fixed.hpp, %u counts/rev, Q%d rates): %llu steps, %llu differ from the float "
+                "lookup of the state's float twin\n",
+                base.encoder_counts, base.rate_frac_bits, static_cast<unsigned long long>(steps),
+                static_cast<unsigned long long>(bad));
+    if (bad != 0) throw CommandError{kFailure, "the fixed-point lookup differs from the float lookup"};
   }
   if (args.require_success && results[0].summary.success_rate() < *args.require_success) {
     char msg[160];

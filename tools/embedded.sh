@@ -135,6 +135,17 @@ case " $formats " in
 esac
 "$tern" embedded config "$pol/pendulum.tern" -o "$pol/image_pendulum.hpp" --trials "$trials" --seed "$seed" \
   --lookup "$lookup"
+# The fixed-point path (tern/fixed.hpp): the pendulum's packed2 table read through encoder
+# counts (4096 per turn) and Q16 rates; its firmware image (both cores) runs the integer
+# lookup and compares it with the float one every step, the host its trials likewise.
+declare -A sim_args_of  # policy name -> extra `tern embedded check` options
+case " $formats " in
+  *" packed2 "*)
+    compile "$pol/pendulum.tern" pendfix_packed2 packed2 array
+    sim_args_of[pendfix_packed2]="--encoder-counts 4096 --fixed-point 16"  # nearest: the default
+    "$tern" embedded config "$pol/pendulum.tern" -o "$pol/image_pendfix.hpp" --trials "$trials" --seed "$seed" \
+      ${sim_args_of[pendfix_packed2]} ;;
+esac
 psram=()
 if [ -n "$acrobot" ]; then
   cmp -s "$acrobot" "$pol/acrobot.tern" || cp -f "$acrobot" "$pol/acrobot.tern"
@@ -191,6 +202,10 @@ heap_symbols() {  # ELF -> names of heap/exception/guard symbols, if any
   arm-none-eabi-nm "$1" | awk '{ print $NF }' |
     grep -E '^(malloc|free|calloc|realloc|_sbrk|_sbrk_r|_malloc_r|_free_r|_Znwj|_Znaj|_ZdlPv|__cxa_throw|__cxa_guard_acquire|__cxa_atexit|atexit)$' || true
 }
+float_helpers() {  # ELF -> names of libgcc's float/double helpers, if any (soft-float arithmetic)
+  arm-none-eabi-nm "$1" | awk '{ print $NF }' |
+    grep -E '^__(aeabi_(f|d|[iu]i?2[fd]|[iu]?l2[fd])|[a-z]+[sd]f[0-9]|[a-z]+[sd]f[0-9]?i[0-9])' || true
+}
 code_of() {  # ELF BASE -> "runtime_code helper_code rodata" of a runtime-size image vs the baseline
   # (readelf; symbols not in the baseline only: FUNC symbols are code, those with "tern"
   # in the name the runtime's, the others library helpers; OBJECT symbols in flash are data).
@@ -220,9 +235,13 @@ for core in $cores; do
   for opt in O2 Os; do
     base="$cross/tern_rt_${core}_base_${opt}.elf"
     for n in "${names[@]}"; do
-      for mode in nearest vote both compiled nearest_inlined vote_inlined; do
+      for mode in nearest vote both compiled fixed nearest_inlined vote_inlined; do
         elf="$cross/tern_rt_${core}_${n}_${mode}_${opt}.elf"
         [ -f "$elf" ] || continue
+        if [ "$mode" = fixed ]; then  # the integer lookup: no float helper may link (beyond the baseline's)
+          sf="$(comm -23 <(float_helpers "$elf" | sort) <(float_helpers "$base" | sort) | tr '\n' ' ')"
+          [ -z "$sf" ] || fail "$elf (fixed-point lookup) links soft-float helpers: $sf"
+        fi
         read -r code helpers ro <<< "$(code_of "$elf" "$base")"
         stack="$(su_of "tern_rt_${core}_${n}_${mode}_${opt}" 'tern_runtime_lookup')"
         rec "runtime cpu=$(cpu_of "$core") policy=$n format=${fmt_of[$n]} mode=$mode opt=-$opt code=$code" \
@@ -243,6 +262,19 @@ for core in $cores; do
           "psram=$i_psram stack_reserved=$(stack_size "$elf") heap=0"
     done
   done
+done
+
+# An STM32F405's memory map (1 MB flash, 128 KB SRAM; ld/stm32f405.ld): built and size-checked.
+for n in "${names[@]}"; do
+  elf="$cross/tern_fw_stm32f4_${n}.elf"
+  [ -f "$elf" ] || continue
+  read -r i_flash i_ram _ <<< "$(sizes "$elf")"
+  [ "$i_flash" -le 1048576 ] && [ "$i_ram" -le 131072 ] || fail "$elf does not fit an STM32F405 (flash $i_flash, RAM $i_ram)"
+  bad="$(heap_symbols "$elf" | tr '\n' ' ')"
+  [ -z "$bad" ] || fail "$elf links $bad"
+  rec "image name=tern_fw_stm32f4_${n} cpu=cortex-m4f part=stm32f405 format=${fmt_of[$n]} flash=$i_flash ram=$i_ram" \
+      "flash_size=1048576 ram_size=131072 run=no"
+  echo "   tern_fw_stm32f4_${n}.elf: flash $i_flash of 1048576 B, RAM $i_ram of 131072 B (STM32F405; built, not run)"
 done
 
 # ---- 3b. Firmware images under QEMU, against the host ----
@@ -271,8 +303,16 @@ for core in $cores; do
     ntrials=$trials; [[ "$n" == acrobot* ]] && ntrials=$acrobot_trials
     chk="$logs/check_${core}_${n}.txt"
     table=(); [ -f "$pol/policy_$n.bin" ] && table=(--table "$pol/policy_$n.bin")
+    if [[ "$n" == pendfix* ]]; then  # the fixed-point image: every step against the float lookup
+      fx="$(grep '^@fixed' "$log" || true)"
+      [ -n "$fx" ] && [[ "$fx" == *" mismatches=0"* ]] || fail "$elf: the fixed-point lookup differs from the float one ($fx)"
+      rec "fixed cpu=$(cpu_of "$core") policy=$n ${fx#@fixed }"
+      echo "   ${fx#@}"
+    fi
+    lk="$lookup"; [[ "$n" == pendfix* ]] && lk=nearest  # the fixed-point lookup is a nearest one
+    # shellcheck disable=SC2086  # sim_args_of holds several options
     if "$tern" embedded check "$art" "$log" --format "${fmt_of[$n]}" "${table[@]}" --trials "$ntrials" \
-         --seed "$seed" --lookup "$lookup" > "$chk" 2>&1; then
+         --seed "$seed" --lookup "$lk" ${sim_args_of[$n]:-} > "$chk" 2>&1; then
       line="$(grep '^@result trials' "$chk")"
       rec "trials ${line#@result trials } stack_peak=$peak step_max_instr=$((maxc * 1000000000 / hz)) qemu_s=$secs"
       echo "   $(grep '^outcome' "$chk")"

@@ -64,6 +64,13 @@ static_assert(kReload64 >= 2 && kReload64 - 1 <= tern::emb::kSysTickMax, "contro
 constexpr uint32_t kReload = static_cast<uint32_t>(kReload64 - 1);
 constexpr uint64_t kBudgetCounts = static_cast<uint64_t>(cfg::kBudgetS * TERN_SYSTICK_HZ + 0.5);
 constexpr double kEncoderRes = cfg::kEncoderCounts ? kTwoPi / static_cast<double>(cfg::kEncoderCounts) : 0.0;
+#ifdef TERN_IMAGE_FIXED_POINT
+// The fixed-point path (`tern embedded config --fixed-point BITS`): the control task reads
+// encoder counts and Q-format rates and its command is tern::fixed::lookup's; the float
+// lookup of the state's float twin runs beside it and every step is compared.
+constexpr uint32_t kFixedBits = TERN_IMAGE_FIXED_POINT;
+static_assert(cfg::kEncoderCounts >= tern::fixed::kMinCounts, "the fixed-point path needs --encoder-counts");
+#endif
 
 struct LibM {
   static double sqrt(double x) { return ::sqrt(x); }
@@ -93,6 +100,11 @@ float g_u = 0.0f;                    // torque the actuator applies now
 float g_line[cfg::kMaxDelayTicks + 1];  // commands in flight (actuation delay)
 uint32_t g_tick = 0;                 // control steps taken
 tern::fw::Rng* g_noise = nullptr;
+#ifdef TERN_IMAGE_FIXED_POINT
+int32_t g_counts[4];                 // the reading in integer units
+uint32_t g_fixed_mismatches = 0;     // steps where fixed and float lookups differed
+tern::fw::Controller* g_controller = nullptr;
+#endif
 
 inline void barrier() { __asm__ volatile("" ::: "memory"); }
 
@@ -105,11 +117,27 @@ void read_sensors(float* y) {
     if (cfg::kAngle[d]) {
       v = tern::emb::wrap_two_pi(v);
       if constexpr (cfg::kNoiseAngle > 0) v = tern::emb::wrap_two_pi(v + cfg::kNoiseAngle * g_noise->normal<LibM>());
+#ifdef TERN_IMAGE_FIXED_POINT
+      {  // as firmware_sim/host/src/sim.cpp: the count of the reading, and its float twin
+        const double c = floor(v / kEncoderRes), top = static_cast<double>(cfg::kEncoderCounts - 1u);
+        g_counts[d] = static_cast<int32_t>(c < top ? c : top);
+      }
+#endif
       if constexpr (kEncoderRes > 0) v = tern::emb::wrap_two_pi(floor(v / kEncoderRes) * kEncoderRes);
     } else if constexpr (cfg::kNoiseVelocity > 0) {
       v += cfg::kNoiseVelocity * g_noise->normal<LibM>();
     }
     y[d] = static_cast<float>(v);
+#ifdef TERN_IMAGE_FIXED_POINT
+    if (cfg::kAngle[d]) {
+      y[d] = tern::fixed::angle_of_counts(g_counts[d], cfg::kEncoderCounts);
+    } else {
+      double q = round(v * static_cast<double>(1u << kFixedBits));
+      q = q < -2147483648.0 ? -2147483648.0 : (q > 2147483647.0 ? 2147483647.0 : q);
+      g_counts[d] = static_cast<int32_t>(q);
+      y[d] = tern::fixed::rate_of_q(g_counts[d], kFixedBits);
+    }
+#endif
   }
 }
 
@@ -136,6 +164,17 @@ extern "C" void SysTick_Handler(void) {
   read_sensors(g_y);
   float command = 0.0f;
   s->poll(now_ns, g_y, &command);
+#ifdef TERN_IMAGE_FIXED_POINT
+  {
+    const tern::Action a = tern::fixed::lookup<policy::kView, cfg::kEncoderCounts, kFixedBits>(g_counts);
+    const tern::Action b = g_controller->last_action();
+    uint32_t ab = 0, bb = 0;
+    __builtin_memcpy(&ab, &a.torque, 4);
+    __builtin_memcpy(&bb, &b.torque, 4);
+    if (a.sign != b.sign || ab != bb || a.status != b.status) g_fixed_mismatches = g_fixed_mismatches + 1;
+    command = a.torque;
+  }
+#endif
   write_torque(command);
   barrier();
   g_plant_ready = false;
@@ -199,6 +238,9 @@ TrialResult run_trial(uint32_t index) {
 
   tern::fw::Controller controller = tern::fw::Controller::compiled<policy::kView, cfg::kLookup>();
   Scheduler scheduler(controller, cfg::kPeriodNs, kBudgetCounts, SysTickClock{});
+#ifdef TERN_IMAGE_FIXED_POINT
+  g_controller = &controller;
+#endif
   for (float& c : g_line) c = 0.0f;
   g_u = 0.0f;
   g_tick = 0;
@@ -354,6 +396,17 @@ int main() {
     if (r.max_step > max_step) max_step = r.max_step;
   }
   const uint32_t late = g_plant_late;
+#ifdef TERN_IMAGE_FIXED_POINT
+  sh_puts("@fixed counts_per_rev=");
+  sh_putu(cfg::kEncoderCounts);
+  sh_puts(" rate_frac_bits=");
+  sh_putu(kFixedBits);
+  sh_puts(" steps=");
+  sh_putu64(ticks);
+  sh_puts(" mismatches=");
+  sh_putu(g_fixed_mismatches);
+  sh_puts("\n");
+#endif
   sh_puts("@summary trials=");
   sh_putu(cfg::kTrials);
   sh_puts(" successes=");

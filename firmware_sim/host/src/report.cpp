@@ -188,6 +188,7 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
   else
     out += "no noise";
   out += s.encoder_counts ? ", encoder " + std::to_string(s.encoder_counts) + " counts/rev" : ", ideal angles";
+  if (s.rate_frac_bits >= 0) out += ", fixed-point lookup (rates Q" + std::to_string(s.rate_frac_bits) + ")";
   out += "; actuation delay " + std::to_string(s.delay_ticks) + " tick(s); step budget " + fmt("%g", s.budget * 1e6) +
          " us\n";
   if (s.disturbance_rate > 0 && s.disturbance_torque != 0)

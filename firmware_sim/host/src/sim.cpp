@@ -1,11 +1,13 @@
 // Host side of the software-in-the-loop simulation: plant, sensors, actuator and
 // the Monte Carlo loop around the firmware's fw::Controller and fw::FixedRateScheduler.
 #include "tern/sim/sim.hpp"
+#include "tern/fixed.hpp"
 
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "tern/fw/rng.hpp"
@@ -112,6 +114,12 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
   if (!(s.noise_angle >= 0) || !(s.noise_velocity >= 0) || !std::isfinite(s.noise_angle) ||
       !std::isfinite(s.noise_velocity))
     bad("noise levels must be finite and >= 0");
+  if (s.rate_frac_bits >= 0) {
+    if (s.rate_frac_bits > static_cast<int32_t>(fixed::kMaxFracBits)) bad("--fixed-point takes 0..24 fraction bits");
+    if (s.encoder_counts < fixed::kMinCounts || s.encoder_counts > fixed::kMaxCounts)
+      bad("--fixed-point needs --encoder-counts in 4..4194304 (angles are counts)");
+    if (s.lookup != LookupMode::nearest) bad("--fixed-point is a nearest-node lookup: use --lookup nearest");
+  }
   if (s.delay_ticks > kMaxDelayTicks) bad("--delay-ticks must be at most " + std::to_string(kMaxDelayTicks));
   if (!(s.budget > 0)) bad("the step budget must be > 0");
   if (!(s.disturbance_rate >= 0) || !std::isfinite(s.disturbance_rate) || s.disturbance_rate > 1e3)
@@ -239,6 +247,20 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   const double res = s.encoder_counts ? kTwoPiD / static_cast<double>(s.encoder_counts) : 0.0;
 
   fw::Controller controller(policy, s.lookup);
+  // The fixed-point path's tables (a few hundred thresholds: built per trial).
+  const bool fixed_path = s.rate_frac_bits >= 0;
+  fixed::FixedGrid fixed_grid{};
+  std::vector<uint32_t> fixed_storage;
+  if (fixed_path) {
+    const fixed::Units units{s.encoder_counts, static_cast<uint32_t>(s.rate_frac_bits)};
+    uint32_t need = 0;
+    for (uint32_t d = 0; d < dims; ++d) need += fixed::axis_capacity(policy.grid->axis[d]);
+    fixed_storage.resize(need);
+    if (!fixed::build_fixed_grid(*policy.grid, units, &fixed_grid, fixed_storage.data(), need))
+      throw std::invalid_argument("--fixed-point: Q" + std::to_string(s.rate_frac_bits) +
+                                  " rates cannot hold this grid's velocity range and a step beyond it; use fewer bits");
+  }
+  int32_t counts[kMaxAxes] = {0, 0, 0, 0};
   fw::FixedRateScheduler<HostClock> scheduler(controller, period_ns,
                                           static_cast<uint64_t>(std::llround(s.budget * 1e9)), HostClock{});
   std::array<float, kMaxDelayTicks + 1> line{};  // commands in flight; line[k % size] = command of tick k
@@ -264,14 +286,32 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         if (angle[d]) {
           v = wrap_two_pi(v);
           if (s.noise_angle > 0) v = wrap_two_pi(v + s.noise_angle * noise.normal<HostMath>());
+          if (fixed_path) counts[d] = static_cast<int32_t>(std::min(std::floor(v / res), static_cast<double>(s.encoder_counts - 1)));
           if (res > 0) v = wrap_two_pi(std::floor(v / res) * res);
         } else if (s.noise_velocity > 0) {
           v += s.noise_velocity * noise.normal<HostMath>();
         }
         y[d] = static_cast<float>(v);
+        if (fixed_path) {  // the integers a firmware reads, and their float twin
+          if (angle[d]) {  // the count of the reading above (v in [0, 2 pi): count in [0, counts))
+            y[d] = fixed::angle_of_counts(counts[d], s.encoder_counts);
+          } else {
+            const double q = std::round(v * std::ldexp(1.0, s.rate_frac_bits));
+            counts[d] = static_cast<int32_t>(std::max(-2147483648.0, std::min(2147483647.0, q)));  // NaN: no noise is NaN
+            y[d] = fixed::rate_of_q(counts[d], static_cast<uint32_t>(s.rate_frac_bits));
+          }
+        }
       }
       float command = 0.0f;
       scheduler.poll(now_ns, y, &command);
+      if (fixed_path) {
+        const Action a = fixed::lookup(policy, fixed_grid, counts), b = controller.last_action();
+        uint32_t ab = 0, bb = 0;
+        std::memcpy(&ab, &a.torque, 4);
+        std::memcpy(&bb, &b.torque, 4);
+        if (a.sign != b.sign || ab != bb || a.status != b.status) ++r.fixed_mismatches;
+        command = a.torque;
+      }
       const size_t n = line.size();
       line[tick % n] = command;
       u = tick >= s.delay_ticks ? line[(tick - s.delay_ticks) % n] : 0.0f;
@@ -325,6 +365,14 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
 
 RunResult Simulator::run(const PolicyView& policy, const SimSettings& s) const {
   check_settings(s, spec_);
+  if (s.rate_frac_bits >= 0) {  // refused here, before the parallel loop (trial() would throw in it)
+    std::vector<uint32_t> storage(4u * 1024u * 1024u);
+    fixed::FixedGrid fg{};
+    if (!fixed::build_fixed_grid(*policy.grid, fixed::Units{s.encoder_counts, static_cast<uint32_t>(s.rate_frac_bits)}, &fg,
+                                 storage.data(), static_cast<uint32_t>(storage.size())))
+      throw std::invalid_argument("--fixed-point: Q" + std::to_string(s.rate_frac_bits) +
+                                  " rates cannot hold this grid's velocity range and a step beyond it; use fewer bits");
+  }
   RunResult out;
   out.settings = s;
   out.plant_step_used = plant_step_for(s);

@@ -45,6 +45,10 @@ struct SimSettings {
   double noise_angle = 0.0;       // measurement noise, standard deviation [rad]
   double noise_velocity = 0.0;    // [rad/s]
   uint32_t encoder_counts = 0;    // angle quantisation, counts per revolution (0: ideal)
+  // >= 0: the firmware's integer path, tern/fixed.hpp: angles as encoder counts
+  // (encoder_counts), rates as rad/s * 2^rate_frac_bits; the command is the fixed-point
+  // lookup's, and the float lookup of the state's float twin is compared with it every step.
+  int32_t rate_frac_bits = -1;
   uint32_t delay_ticks = 0;       // actuation delay [control ticks]
   double budget = 100.0e-6;       // deadline for one control step's wall time [s]
   double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
@@ -100,6 +104,9 @@ struct TrialResult {
   bool left_limits = false;
   // fw::Controller counters (deterministic).
   uint32_t ticks = 0, invalid = 0, clamped = 0, reserved = 0;
+  // With rate_frac_bits >= 0: steps where the fixed-point lookup's Action differed from the
+  // float lookup's of the twin (0 by construction: tern/fixed.hpp).
+  uint32_t fixed_mismatches = 0;
   // Scheduler timing (wall clock: varies from run to run).
   uint32_t missed_releases = 0, overruns = 0;
   double max_step_s = 0, total_step_s = 0;

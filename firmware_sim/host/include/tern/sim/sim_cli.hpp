@@ -25,6 +25,7 @@ struct SimCliOptions {
   std::string lookup = "nearest";
   double noise_angle_deg = 0, noise_velocity_degps = 0;
   uint32_t encoder_counts = 0, delay_ticks = 0;
+  std::optional<uint32_t> fixed_point;  // rate fraction bits of the fixed-point lookup
   int threads = 0;
   std::optional<double> plant_step_ms;  // default: 1 ms; a discrete plant: one hold
   double budget_us = 100.0;
@@ -58,6 +59,9 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
       ->capture_default_str();
   c->add_option("--encoder-counts", o.encoder_counts, "Angle encoder counts per revolution (0: ideal)")
       ->capture_default_str();
+  c->add_option("--fixed-point", o.fixed_point,
+                 "Look up through the integer path (tern/fixed.hpp): angles as --encoder-counts counts, rates in "
+                 "Q-format with this many fraction bits (0..24)");
   c->add_option("--delay-ticks", o.delay_ticks, "Actuation delay in control ticks (0..64)")->capture_default_str();
   c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
   c->add_option("--plant-step-ms", o.plant_step_ms,
@@ -89,6 +93,7 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   s.noise_angle = o.noise_angle_deg * kRad;
   s.noise_velocity = o.noise_velocity_degps * kRad;
   s.encoder_counts = o.encoder_counts;
+  s.rate_frac_bits = o.fixed_point ? static_cast<int32_t>(*o.fixed_point) : -1;
   s.delay_ticks = o.delay_ticks;
   s.threads = o.threads;
   if (o.plant_step_ms) s.plant_step = *o.plant_step_ms * 1e-3;
