@@ -190,6 +190,7 @@ std::string settings_line(const gen::ProblemSpec& spec, const SimSettings& s, do
   else
     out += "no noise";
   out += s.encoder_counts ? ", encoder " + std::to_string(s.encoder_counts) + " counts/rev" : ", ideal angles";
+  if (s.rate_frac_bits >= 0) out += ", fixed-point lookup (rates Q" + std::to_string(s.rate_frac_bits) + ")";
   out += "; actuation delay " + std::to_string(s.delay_ticks) + " tick(s)";
   if (s.delay > 0) out += " + " + fmt("%g", s.delay * 1e3) + " ms";
   if (s.predict > 0) out += ", predicted over " + fmt("%g", s.predict * 1e3) + " ms";
