@@ -44,6 +44,8 @@ void check_equal(const ProblemSpec& a, const ProblemSpec& b) {
   CHECK(a.samples_per_cell == b.samples_per_cell);
   CHECK(a.value == b.value);
   CHECK(a.horizon == b.horizon);
+  CHECK(a.admissible_delta == b.admissible_delta);
+  CHECK(a.admissible_holds == b.admissible_holds);
 }
 
 std::string parse_error(const std::string& text) {
@@ -317,6 +319,8 @@ TEST_CASE("a minimal file takes every default and equals the preset") {
   CHECK(pend.admissible_delta == ProblemSpec{}.admissible_delta);
   acro.admissible_delta = preset("acrobot").admissible_delta;
   pend.admissible_delta = preset("pendulum").admissible_delta;
+  acro.admissible_holds = preset("acrobot").admissible_holds;
+  pend.admissible_holds = preset("pendulum").admissible_holds;
   check_equal(acro, preset("acrobot"));
   check_equal(pend, preset("pendulum"));
 }
@@ -621,4 +625,38 @@ TEST_CASE("steps mode: bad value, gamma, horizon and rewards name the key and th
   CHECK_THROWS_WITH_AS(validate(bad), doctest::Contains("<spec>: solver.gamma: must be 1"), SpecError);
   bad.gamma = 1.0;
   CHECK_NOTHROW(validate(bad));
+}
+
+TEST_CASE("admissible_holds: parses, round-trips, is written only when set, and bad values name the key") {
+  // The pendulum file with lines added to its [solver] table.
+  auto with = [](const std::string& lines) {
+    std::string t = kPendulum;
+    const std::string key = "samples_per_cell = 16\n";
+    return t.insert(t.find(key) + key.size(), lines);
+  };
+  const ProblemSpec s = parse_spec(with("admissible_holds = 0.5\n"), "h.toml");
+  REQUIRE(s.admissible_holds);
+  CHECK(*s.admissible_holds == 0.5);
+  const std::string text = to_toml(s);
+  CHECK(text.find("admissible_holds = 0.5") != std::string::npos);
+  CHECK(text.find("admissible_delta") == std::string::npos);  // one margin, not two
+  const ProblemSpec back = parse_spec(text, "back.toml");
+  check_equal(s, back);
+  CHECK(to_toml(back) == text);
+  ProblemSpec unset = s;
+  unset.admissible_holds.reset();
+  CHECK(spec_hash(unset) != spec_hash(s));
+  CHECK(to_toml(unset).find("admissible_holds") == std::string::npos);  // existing specs keep their text and hash
+  CHECK(parse_spec(with("admissible_holds = 2\n"), "i.toml").admissible_holds == 2.0);  // an integer is fine
+
+  CHECK(parse_error(with("admissible_holds = -1\n")).find("solver.admissible_holds: must be between 0 and 1000") !=
+        std::string::npos);
+  CHECK(parse_error(with("admissible_holds = nan\n")).find("solver.admissible_holds:") != std::string::npos);
+  CHECK(parse_error(with("admissible_holds = \"1\"\n")).find("solver.admissible_holds: expected a number") !=
+        std::string::npos);
+  CHECK(parse_error(with("admissible_holds = 1\nadmissible_delta = 1\n")).find("keep one") != std::string::npos);
+  ProblemSpec both = s;
+  both.admissible_delta = 50;
+  CHECK_THROWS_WITH_AS(validate(both), doctest::Contains("<spec>: solver.admissible_holds: is set together with"),
+                       SpecError);
 }

@@ -189,8 +189,11 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   if (c.format != TableFormat::packed2) {
     h += "// Encoding: " + comment_safe(c.layout) + " (see tern/formats.hpp).\n";
     h += c.exact ? "// Every node decodes to the artifact's own action.\n"
-                 : "// Every node decodes to one of its admissible actions (Q within admissible_delta of the best),\n"
-                   "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n";
+         : a.spec.admissible_holds
+             ? "// Every node decodes to one of its admissible actions (at most admissible_holds slower than the best),\n"
+               "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n"
+             : "// Every node decodes to one of its admissible actions (Q within admissible_delta of the best),\n"
+               "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n";
   }
   h += "//\n";
   h += "// Use:  const tern::Action a = " + ns + "::lookup(state);  // = tern::lookup<" + ns + "::kView>(state)\n";

@@ -282,12 +282,16 @@ uint64_t tagged_desc_bytes(uint32_t fan) {
   return fmt::kBlocksLevelBytes + fmt::kBlocksTaggedBytes + uint64_t{fmt::kBlocksClassBytes} * (fan + 1);
 }
 
+uint32_t stored_records(const Dictionary& D) { return std::max<uint32_t>(D.records, 1); }
+
 LevelPlan plan_level(const Dictionary& D, uint64_t child_records, bool leaf, bool root) {
   LevelPlan p;
   const uint32_t fan = D.fan;
   p.width = leaf ? 2 : std::max<uint32_t>(2, bits_for(child_records + 2));
-  p.bytes = fmt::kBlocksLevelBytes + (uint64_t{D.records} * fan * p.width + 7) / 8;
-  if (leaf || root || fan > (1u << fmt::kBlocksMaxTaggedFanoutBits) || child_records == 0) return p;
+  // A level with no records (every box above it uniform) still stores one, all zeros:
+  // the format (fmt::detail::read_level) wants at least one record per level.
+  p.bytes = fmt::kBlocksLevelBytes + (uint64_t{stored_records(D)} * fan * p.width + 7) / 8;
+  if (leaf || root || fan > (1u << fmt::kBlocksMaxTaggedFanoutBits) || child_records == 0 || D.records == 0) return p;
   const uint32_t tw = std::max<uint32_t>(1, bits_for(child_records - 1));
   std::vector<uint32_t> refs(D.records, 0);
   uint64_t bits = 0;
@@ -378,7 +382,7 @@ std::vector<uint8_t> serialize(const Built& B) {
     d[1] = static_cast<uint8_t>(sh >> 8);
     d[2] = static_cast<uint8_t>(P.width);
     d[3] = P.tagged ? fmt::kBlocksTagged : fmt::kBlocksPlain;
-    put24(d + 4, D.records);
+    put24(d + 4, stored_records(D));
     desc += fmt::kBlocksLevelBytes;
     auto child_id = [&](uint32_t e) {  // entry (3 + record of the next level) -> stored number
       const uint32_t r = e - 3;
@@ -537,7 +541,8 @@ std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uin
         const uint64_t bytes = fmt::kBlocksHeader + fmt::kBlocksLevelBytes + bytes_below +
                                ((uint64_t{1} << root_bits) * root_width + 7) / 8;
         candidates.push_back({bytes, make_shape(D, total, leaf, k, step)});
-        if (below.records == 0) break;  // everything above is uniform
+        // Everything above may be uniform (no records): inner levels still pay, as they
+        // shrink the root to a dummy record each.
       }
       // The whole grid as one leaf record (tiny grids).
       if (all <= 8 && step == 1) {

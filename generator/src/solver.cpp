@@ -157,10 +157,37 @@ inline int8_t greedy(const float* q) {
   else return greedy_action(q);
 }
 
-inline uint8_t admissible_bits(const float* q, float delta) {
+// Which Q-values are admissible (ProblemSpec::admissible_delta, admissible_holds).
+struct AdmissibleRule {
+  enum Kind : uint8_t { q_margin, holds_steps, holds_discounted } kind = q_margin;
+  float delta = 0;   // q_margin: admissible_delta; holds_steps: the margin in holds
+  float factor = 1;  // holds_discounted: gamma^m, computed once in double
+};
+AdmissibleRule admissible_rule(const ProblemSpec& spec) {
+  AdmissibleRule r;
+  if (!spec.admissible_holds) {
+    r.delta = static_cast<float>(spec.admissible_delta);
+  } else if (spec.value == ValueKind::steps) {
+    r.kind = AdmissibleRule::holds_steps;
+    r.delta = static_cast<float>(*spec.admissible_holds);
+  } else {
+    r.kind = AdmissibleRule::holds_discounted;
+    r.factor = static_cast<float>(std::pow(spec.gamma, *spec.admissible_holds));
+  }
+  return r;
+}
+
+inline uint8_t admissible_bits(const float* q, const AdmissibleRule& rule) {
   const float best = std::max(q[0], std::max(q[1], q[2]));
-  return static_cast<uint8_t>((q[0] >= best - delta ? kAdmitNeg : 0) | (q[1] >= best - delta ? kAdmitZero : 0) |
-                              (q[2] >= best - delta ? kAdmitPos : 0));
+  float floor = best - rule.delta;
+  if (rule.kind == AdmissibleRule::holds_discounted) {
+    // best > 0: reward_goal * gamma^(k-1), so m holds later is best * gamma^m; best < 0:
+    // leaving the grid later is worth more, and m holds sooner is best / gamma^m. The
+    // greedy action always passes (factor <= 1).
+    floor = best > 0 ? best * rule.factor : best < 0 ? best / rule.factor : 0.0f;
+  }
+  return static_cast<uint8_t>((q[0] >= floor ? kAdmitNeg : 0) | (q[1] >= floor ? kAdmitZero : 0) |
+                              (q[2] >= floor ? kAdmitPos : 0));
 }
 
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
@@ -244,12 +271,12 @@ template <int D, bool Steps>
 void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                       const Successor* succ, const float* v, uint8_t* adm) {
   const Backup bk = backup_of(spec);
-  const float delta = static_cast<float>(spec.admissible_delta);
+  const AdmissibleRule rule = admissible_rule(spec);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
     q_dense<D, Steps>(succ + k * kActions, e, v, bk, q);
-    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, rule);
   }
 }
 
@@ -257,12 +284,12 @@ template <bool Steps>
 void sparse_admissible(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
                        const float* v, uint8_t* adm) {
   const Backup bk = backup_of(spec);
-  const float delta = static_cast<float>(spec.admissible_delta);
+  const AdmissibleRule rule = admissible_rule(spec);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
     q_sparse<Steps>(t, nodes[static_cast<size_t>(k)], v, bk, q);
-    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, delta);
+    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, rule);
   }
 }
 
@@ -630,6 +657,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   v_old.fill(steps ? bk.floor : 0.0f);
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);
+  const AdmissibleRule rule = admissible_rule(spec);
   std::vector<uint32_t> nodes, ext_of;
   for (uint32_t i = 0; i < n; ++i) {
     bool dynamic = false;
@@ -654,7 +682,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     } else {
       v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
       r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
-      r.admissible[i] = admissible_bits(q, static_cast<float>(spec.admissible_delta));
+      r.admissible[i] = admissible_bits(q, rule);
     }
   }
   const auto ghosts = ghost_map(g, e);

@@ -27,6 +27,7 @@ constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
 constexpr uint32_t kMaxSubsteps = 100000;
 constexpr uint32_t kMaxSamplesPerCell = 4096;
 constexpr uint32_t kMaxHorizon = 1000000;
+constexpr double kMaxAdmissibleHolds = 1000;  // beyond it gamma^m underflows float: every action would pass
 // The defaults that steps mode leaves unused (and discounted mode the horizon): a spec
 // that changes them in the wrong mode is refused, so that to_toml, which does not
 // write them there, still round-trips.
@@ -392,6 +393,16 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   if (!(s.admissible_delta >= 0))
     r.fail("solver.admissible_delta", "must be >= 0 (got " + shortest(s.admissible_delta) +
                                           "); actions whose Q is within this of the best are admissible");
+  if (s.admissible_holds) {
+    const double m = *s.admissible_holds;
+    if (!std::isfinite(m) || m < 0 || m > kMaxAdmissibleHolds)
+      r.fail("solver.admissible_holds", "must be between 0 and " + shortest(kMaxAdmissibleHolds) + " (got " +
+                                            shortest(m) +
+                                            "); actions at most this many holds slower than the best are admissible");
+    if (s.admissible_delta != ProblemSpec{}.admissible_delta)
+      r.fail("solver.admissible_holds", "is set together with admissible_delta = " + shortest(s.admissible_delta) +
+                                            "; they are two ways of saying the same margin: keep one");
+  }
   if (steps) {
     // Unused: the goal is worth 0 holds and leaving the grid -horizon.
     if (s.reward_goal != kDefaultRewardGoal)
@@ -583,7 +594,8 @@ class Parser {
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
-                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta"},
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta",
+                  "admissible_holds"},
                  "keys");
       if (t->get("value")) {
         const std::string v = string(*t, "value", "solver.value", false, "");
@@ -604,6 +616,14 @@ class Parser {
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
       number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
+      if (t->get("admissible_holds")) {
+        if (t->get("admissible_delta"))
+          r_.fail("solver.admissible_holds", "is given together with admissible_delta; they are two ways of saying "
+                                             "the same margin (Q-value or holds): keep one");
+        double m = 0;
+        number(*t, "admissible_holds", "solver.admissible_holds", m);
+        s.admissible_holds = m;
+      }
     }
     if (const toml::table* t = table(root, "rewards", "rewards")) {
       check_keys(*t, "rewards", {"goal", "out"}, "keys");
@@ -923,8 +943,12 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "epsilon = " + toml_float(s.epsilon));
   line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
-  line(out, "admissible_delta = " + toml_float(s.admissible_delta),
-       steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
+  if (s.admissible_holds)  // only when set: every spec without it keeps its text and hash
+    line(out, "admissible_holds = " + toml_float(*s.admissible_holds),
+         "[holds] at most this much slower than the best: admissible");
+  else
+    line(out, "admissible_delta = " + toml_float(s.admissible_delta),
+         steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
   if (steps) return out;  // no rewards: the goal is worth 0 holds, leaving the grid -horizon
   out += '\n';
   line(out, "[rewards]");

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -84,6 +85,13 @@ struct ProblemSpec {
   // compiler may pick any of them (e.g. the one that compresses best). In steps mode
   // it is in holds; below 1, every admissible action makes progress towards the goal.
   double admissible_delta = 1.0;
+  // A margin in holds instead (`[solver] admissible_holds`): an action is admissible
+  // when its Q-value implies at most this many holds more to the goal than the best:
+  // steps mode Q >= best - m; discounted Q >= best * gamma^m for best > 0 (the goal
+  // reached at most m holds later), Q >= best / gamma^m for best < 0 (the grid left at
+  // most m holds sooner), Q >= 0 for best = 0. Unset: admissible_delta decides; set,
+  // admissible_delta must stay at its default (one margin, not two).
+  std::optional<double> admissible_holds;
 
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
   double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)
