@@ -81,6 +81,8 @@ bench::Report fixed_report() {
   p.success_rate = 1.0;
   p.successes = 40;
   p.trials = 40;
+  p.t_goal_median = 2.0;
+  p.t_goal_p90 = 4.0;
   r.rows.push_back(p);
   bench::PolicyRow b = p;  // a determinised table, no sizes or timings measured
   b.format = "blocks";
@@ -95,6 +97,8 @@ bench::Report fixed_report() {
   b.instructions_per_lookup_vote.reset();
   b.success_rate = 0.975;
   b.successes = 39;
+  b.t_goal_median = 2.5;
+  b.t_goal_p90 = 6.0;
   r.rows.push_back(b);
   r.objects.push_back({"pendulum", "packed2", "array",
                        {{".text", 0}, {".text.tern_bench_lookup", 300}, {".rodata._ZN4tern_policy6kTableE", 324},
@@ -243,8 +247,10 @@ TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   CHECK(contains(md, "**quick**"));
   CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 12.3 MB |"));
   CHECK(contains(md, "| seed report's code, -O3, 1 core (acrobot) | 30,233,088 | | 1 | | 68 | 45.0 s | ~50.0 min | | |"));
-  CHECK(contains(md, "| pendulum | packed2 | 324 | 410 | 734 | 9.9 | 31.2 | 61.5 | 222.2 | 700 | 40/40 (100.0%) |"));
-  CHECK(contains(md, "| pendulum | blocks* | 120 | – | – | – | – | – | – | – | 39/40 (97.5%) |"));
+  CHECK(contains(md, "| pendulum | packed2 | 324 | 410 | 734 | 9.9 | 31.2 | 61.5 | 222.2 | 700 | 40/40 (100.0%) | "
+                     "2.00 / 4.00 s | 1.00x / 1.00x |"));
+  CHECK(contains(md, "| pendulum | blocks* | 120 | – | – | – | – | – | – | – | 39/40 (97.5%) | 2.50 / 6.00 s | "
+                     "1.25x / 1.50x |"));
   CHECK(contains(md, "\\* the table stores"));
   CHECK(contains(md, "- pendulum: blocks: 2 levels"));
   CHECK(contains(md, "| pendulum | packed2 | array | 300 | 332 | 0 | 0 | 40 | 632 |"));
@@ -274,6 +280,11 @@ TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   CHECK(rows[1].at("decoder_bytes").is_null());
   CHECK(rows[1].at("total_bytes").is_null());
   CHECK(rows[1].at("success_rate").get<double>() == 0.975);
+  CHECK(rows[1].at("t_goal_median_s").get<double>() == 2.5);
+  CHECK(rows[1].at("t_goal_p90_s").get<double>() == 6.0);
+  CHECK(rows[1].at("t_goal_median_vs_packed2").get<double>() == 1.25);
+  CHECK(rows[1].at("t_goal_p90_vs_packed2").get<double>() == 1.5);
+  CHECK(rows[0].at("t_goal_p90_vs_packed2").get<double>() == 1.0);
   CHECK(j.at("objects").at(0).at("sections").at(".text.tern_bench_lookup").get<double>() == 300);
   CHECK(j.at("objects").at(0).at("loaded_bytes").get<double>() == 632);
   CHECK(items(j.at("runtime").at(0).at("symbols")).size() == 2);
@@ -386,6 +397,8 @@ TEST_CASE("a quick bench of the pendulum runs through every stage") {
     CHECK(p.successes <= p.trials);
     CHECK(*p.success_rate >= 0.0);
     CHECK(*p.success_rate <= 1.0);
+    CHECK(p.t_goal_median.has_value() == (p.successes > 0));  // tern sim's summary, over the successes
+    if (p.t_goal_median) CHECK(*p.t_goal_median <= *p.t_goal_p90);
     CHECK(p.decoder_bytes.has_value());
     CHECK(p.vote_code_bytes.has_value());
 #ifdef TERN_BENCH_TEST_LOOKUP_BENCH

@@ -12,6 +12,16 @@ std::optional<uint64_t> PolicyRow::total_bytes() const {
   return data_bytes + *decoder_bytes;
 }
 
+std::optional<TimeRatio> time_vs_packed2(const Report& r, const PolicyRow& row) {
+  for (const PolicyRow& ref : r.rows)
+    if (ref.plant == row.plant && ref.format == "packed2") {
+      if (!row.t_goal_median || !row.t_goal_p90 || !ref.t_goal_median || !ref.t_goal_p90) return std::nullopt;
+      if (!(*ref.t_goal_median > 0) || !(*ref.t_goal_p90 > 0)) return std::nullopt;
+      return TimeRatio{*row.t_goal_median / *ref.t_goal_median, *row.t_goal_p90 / *ref.t_goal_p90};
+    }
+  return std::nullopt;
+}
+
 namespace {
 template <class T>
 Json opt_json(const std::optional<T>& v) {
@@ -83,6 +93,11 @@ std::string to_json(const Report& r) {
     o["success_rate"] = opt_json(p.success_rate);
     o["successes"] = p.successes;
     o["trials"] = p.trials;
+    o["t_goal_median_s"] = opt_json(p.t_goal_median);
+    o["t_goal_p90_s"] = opt_json(p.t_goal_p90);
+    const std::optional<TimeRatio> tr = time_vs_packed2(r, p);
+    o["t_goal_median_vs_packed2"] = tr ? Json(tr->median) : Json();
+    o["t_goal_p90_vs_packed2"] = tr ? Json(tr->p90) : Json();
     o["layout"] = p.layout;
     rows.push_back(std::move(o));
   }
@@ -167,8 +182,8 @@ std::string to_markdown(const Report& r) {
   // Policies
   md += "### Policies: size, lookup, closed loop\n\n";
   md += "| plant | format | data bytes | decoder bytes | total bytes | ns/lookup | ns/lookup (vote) | instr/lookup | "
-        "instr/lookup (vote) | decoder bytes (vote) | success |\n";
-  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "instr/lookup (vote) | decoder bytes (vote) | success | time to goal, median / p90 | vs packed2 |\n";
+  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   bool any_inexact = false;
   for (const PolicyRow& p : r.rows) {
     any_inexact |= !p.exact;
@@ -179,16 +194,22 @@ std::string to_markdown(const Report& r) {
         p.success_rate ? std::to_string(p.successes) + "/" + std::to_string(p.trials) + " (" +
                              fixed(100.0 * *p.success_rate, 1) + "%)"
                        : std::string("–");
+    const std::string t_goal = p.t_goal_median && p.t_goal_p90
+                                   ? fixed(*p.t_goal_median, 2) + " / " + fixed(*p.t_goal_p90, 2) + " s"
+                                   : std::string("–");
+    const std::optional<TimeRatio> tr = time_vs_packed2(r, p);
+    const std::string vs = tr ? fixed(tr->median, 2) + "x / " + fixed(tr->p90, 2) + "x" : std::string("–");
     md += "| " + markdown_cell(p.plant) + " | " + markdown_cell(p.format) + (p.exact ? "" : "*") + " | " +
           with_commas(p.data_bytes) + " | " + opt_text(p.decoder_bytes, bytes) + " | " +
           opt_text(p.total_bytes(), bytes) + " | " + opt_text(p.ns_per_lookup, ns) + " | " +
           opt_text(p.ns_per_lookup_vote, ns) + " | " + opt_text(p.instructions_per_lookup, ins) + " | " +
           opt_text(p.instructions_per_lookup_vote, ins) + " | " + opt_text(p.vote_code_bytes, bytes) + " | " +
-          success + " |\n";
+          success + " | " + t_goal + " | " + vs + " |\n";
   }
   md += "\n";
   if (any_inexact)
-    md += "\\* the table stores, at some nodes, another admissible action (Q within admissible_delta of the best) "
+    md += "\\* the table stores, at some nodes, another admissible action (within the spec's admissible_delta or "
+          "admissible_holds of the best) "
           "than the artifact's, chosen to compress.\n";
   md += "Data: the encoded table. Decoder: everything `tern::lookup(kView, state)` links in (index math, decoder, "
         "constants), compiled " +
@@ -196,7 +217,8 @@ std::string to_markdown(const Report& r) {
         " from the header `tern compile` writes, with the table outside the object; nearest, vote in its own column. "
         "Total = data + decoder. ns/lookup: Google Benchmark, CPU time, median of repetitions, one dependent lookup "
         "at a time on random states, view at run time. instr/lookup: callgrind, exact. Success: `tern sim`'s protocol at the "
-        "policy's rate, nearest lookup.\n";
+        "policy's rate, nearest lookup; time to goal: median and p90 over the successful trials, and their ratios to "
+        "the packed2 table's (the policy itself).\n";
   bool any_layout = false;
   for (const PolicyRow& p : r.rows)
     if (!p.layout.empty() && p.format != "packed2" && p.format != "base3") {

@@ -25,8 +25,19 @@ struct PolicyRow {
   std::optional<double> instructions_per_lookup, instructions_per_lookup_vote;
   std::optional<double> success_rate;
   uint32_t successes = 0, trials = 0;
+  // Time to goal over the successful trials [s] (tern sim's summary): median, p90.
+  std::optional<double> t_goal_median, t_goal_p90;
   std::optional<uint64_t> total_bytes() const;  // data + decoder
 };
+
+// A row's time to goal over the packed2 row's of the same plant (median, p90); none
+// when either lacks a time. The policy is minimum-time: a table that is smaller but
+// slower to the goal has given away what the solve bought.
+struct TimeRatio {
+  double median = 0, p90 = 0;
+};
+struct Report;
+std::optional<TimeRatio> time_vs_packed2(const Report& r, const PolicyRow& row);
 
 struct ObjectSizes {        // a compiled generated header (size -A)
   std::string plant, format, form;

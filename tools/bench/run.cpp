@@ -308,6 +308,10 @@ Report run(const Options& in) {
         row.successes = res.summary.successes;
         row.trials = res.summary.trials;
         row.success_rate = res.summary.success_rate();
+        if (res.summary.successes > 0) {
+          row.t_goal_median = res.summary.t_goal_median;
+          row.t_goal_p90 = res.summary.t_goal_p90;
+        }
       } else {
         r.notes.push_back(preset + "/" + row.format + ": check_view refused the table; no closed loop");
       }
