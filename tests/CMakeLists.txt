@@ -216,3 +216,9 @@ add_test(NAME plant_library_refused
 add_test(NAME sim_sweep_matches_separate_runs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim_sweep_matches_separate_runs.sh $<TARGET_FILE:tern>
           ${CMAKE_CURRENT_BINARY_DIR}/sim_sweep)
+
+# tools/tradeoff.py (issue #20's bytes against time-to-goal curve): its margin reaches the table.
+add_test(NAME tradeoff_margin_reaches_the_table
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_margin_reaches_the_table.sh $<TARGET_FILE:tern>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tradeoff)
+set_tests_properties(tradeoff_margin_reaches_the_table PROPERTIES SKIP_RETURN_CODE 77)

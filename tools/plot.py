@@ -17,6 +17,9 @@ Run with Debian's Python, which has matplotlib (python3-matplotlib):
   trajectory    one trial of `tern sim --trajectory N --trajectory-csv FILE` (Fig. 9-17):
                 angles, velocities, torque (and the acrobot's tip height); cyan markers
                 where the true state is in the goal set.
+  sweep         success against a parameter's scale (`tern sim --sweep --sweep-csv`).
+  tradeoff      table bytes against time to goal (median, p90) per admissible margin,
+                one panel per preset and rate, from `tools/tradeoff.py`'s tradeoff.csv.
 """
 
 import argparse
@@ -329,6 +332,56 @@ def cmd_sweep(a):
     save(fig, a.output)
 
 
+# ---------------------------------------------------------------------------- tradeoff
+
+
+def cmd_tradeoff(a):
+    rows = [r for path in a.csv for r in read_csv(path)]  # one CSV per tools/tradeoff.py run
+    for k in ("preset", "margin", "format", "data_bytes", "rate_hz", "successes", "trials", "t_goal_median_s",
+              "t_goal_p90_s"):
+        if k not in rows[0]:
+            fail("%s has no %s column (expected tools/tradeoff.py's tradeoff.csv)" % (", ".join(a.csv), k))
+    presets = list(dict.fromkeys(r["preset"] for r in rows))
+    rates = sorted(set(as_float(r["rate_hz"]) for r in rows))
+    fig, axs = plt.subplots(len(presets), len(rates), figsize=(5.2 * len(rates), 3.6 * len(presets)), squeeze=False)
+    for i, preset in enumerate(presets):
+        for j, rate in enumerate(rates):
+            ax = axs[i][j]
+            sel = [r for r in rows if r["preset"] == preset and as_float(r["rate_hz"]) == rate]
+            ref = [r for r in sel if r["format"] == "packed2"]
+            sel = [r for r in sel if r["format"] == a.format]  # one compressed format per figure
+            for key, marker, label in (("t_goal_median_s", "o", "median"), ("t_goal_p90_s", "^", "p90")):
+                for kind, colour in (("holds", "#1f77b4"), ("delta", "#d62728")):
+                    pts = sorted((as_float(r["data_bytes"]), as_float(r[key]), r) for r in sel
+                                 if r["margin"].startswith(kind + ":"))
+                    if not pts:
+                        continue
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=marker, color=colour,
+                            linestyle="-" if kind == "holds" else "none", markersize=5,
+                            label="%s, %s" % (label, "admissible_holds" if kind == "holds" else "admissible_delta"))
+                    if key == "t_goal_median_s":
+                        for x, y, r in pts:
+                            note = ("δ " if kind == "delta" else "") + r["margin"].split(":")[1]
+                            if r["successes"] != r["trials"]:
+                                note += " (%s/%s)" % (r["successes"], r["trials"])
+                            ax.annotate(note, (x, y), textcoords="offset points", xytext=(4, -10), fontsize=7)
+                for r in ref:
+                    ax.plot([as_float(r["data_bytes"])], [as_float(r[key])], marker=marker, color="black",
+                            linestyle="none", label="%s, packed2" % label)
+                    ax.axhline(1.05 * as_float(r[key]), color="grey", linestyle=":", linewidth=0.8)
+            ax.set_xscale("log")
+            ax.set_xlabel("table data [bytes]")
+            ax.set_ylabel("time to goal [s]")
+            ax.set_title("%s, %s, %g Hz (dotted: packed2 + 5%%)" % (preset, a.format, rate), fontsize=9, loc="left")
+            ax.grid(True, alpha=0.3, which="both")
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7)
+    if a.title:
+        fig.suptitle(a.title)
+    fig.tight_layout()
+    save(fig, a.output)
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -351,12 +404,16 @@ def main(argv):
     c = sub.add_parser("sweep", help="success against parameter scale (`tern sim --sweep --sweep-csv`)")
     c.add_argument("sweeps", nargs="+", metavar="SWEEP.csv")
     c.add_argument("--label", action="append", help="legend entry per CSV, in order")
+    c = sub.add_parser("tradeoff", help="table bytes against time to goal (tools/tradeoff.py)")
+    c.add_argument("csv", nargs="+", metavar="TRADEOFF.csv")
+    c.add_argument("--format", default="blocks", help="the compressed format to draw (default blocks)")
     for s in sub.choices.values():
         s.add_argument("-o", "--output", required=True, help="PNG to write")
         s.add_argument("--title", help="override the title")
     a = p.parse_args(argv)
     {"convergence": cmd_convergence, "policy": cmd_policy, "success-map": cmd_success_map,
-     "trajectory": cmd_trajectory, "sweep": cmd_sweep}[a.cmd](a)
+     "trajectory": cmd_trajectory, "sweep": cmd_sweep,
+     "tradeoff": cmd_tradeoff}[a.cmd](a)
 
 
 if __name__ == "__main__":
