@@ -679,7 +679,10 @@ ProblemSpec make_preset(std::string_view name) {
     // K = 1 and 16 reach 400/400 at 5 and 50 Hz, but K = 16 stays near upright far more
     // often (reach and hold at 5 Hz: 136/400 against 1/400). The solve is well under 0.1 s.
     s.samples_per_cell = 16;
-    s.admissible_delta = 20.0;  // blocks: 156 bytes of table, still 400/400 (docs/COMPRESSION.md)
+    // Chosen by time to goal (tools/tradeoff.py, docs/COMPRESSION.md): the smallest blocks
+    // table (211 B) whose median and p90 stay within 5% of packed2's at 5 and 50 Hz;
+    // delta 20 (156 B) was 6% slower at 50 Hz.
+    s.admissible_delta = 10.0;
   } else if (name == "pendulum-4d") {  // seed report Table 1; x2 and x4 are passive
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
@@ -705,7 +708,10 @@ ProblemSpec make_preset(std::string_view name) {
     // 50 Hz under noise, delay, pulses and model error. K = 16 scores the same as K = 1
     // there; its smoother policy is the one the compression study measured.
     s.samples_per_cell = 16;
-    s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
+    // Chosen by time to goal (tools/tradeoff.py, docs/COMPRESSION.md): the smallest blocks
+    // table measured (64,379 B) whose median and p90 stay within 5% of packed2's at 5 and
+    // 50 Hz; delta 10 (32,083 B) was 9% / 23% slower at 5 Hz.
+    s.admissible_holds = 0.1;
   } else if (name == "cartpole") {
     // Cart-pole swing-up, the classic benchmark's numbers (Barto, Sutton & Anderson 1983:
     // cart 1 kg, pole 0.1 kg, half-length 0.5 m, g 9.8, +-10 N, track +-2.4 m; the
