@@ -27,6 +27,7 @@ constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
 constexpr uint32_t kMaxSubsteps = 100000;
 constexpr uint32_t kMaxSamplesPerCell = 4096;
 constexpr uint32_t kMaxHorizon = 1000000;
+constexpr double kMaxAdmissibleHolds = 1000;  // beyond it gamma^m underflows float: every action would pass
 // The defaults that steps mode leaves unused (and discounted mode the horizon): a spec
 // that changes them in the wrong mode is refused, so that to_toml, which does not
 // write them there, still round-trips.
@@ -429,6 +430,16 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   if (!(s.admissible_delta >= 0))
     r.fail("solver.admissible_delta", "must be >= 0 (got " + shortest(s.admissible_delta) +
                                           "); actions whose Q is within this of the best are admissible");
+  if (s.admissible_holds) {
+    const double m = *s.admissible_holds;
+    if (!std::isfinite(m) || m < 0 || m > kMaxAdmissibleHolds)
+      r.fail("solver.admissible_holds", "must be between 0 and " + shortest(kMaxAdmissibleHolds) + " (got " +
+                                            shortest(m) +
+                                            "); actions at most this many holds slower than the best are admissible");
+    if (s.admissible_delta != ProblemSpec{}.admissible_delta)
+      r.fail("solver.admissible_holds", "is set together with admissible_delta = " + shortest(s.admissible_delta) +
+                                            "; they are two ways of saying the same margin: keep one");
+  }
   if (steps) {
     // Unused: the goal is worth 0 holds and leaving the grid -horizon.
     if (s.reward_goal != kDefaultRewardGoal)
@@ -622,7 +633,8 @@ class Parser {
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
-                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta"},
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta",
+                  "admissible_holds"},
                  "keys");
       if (t->get("value")) {
         const std::string v = string(*t, "value", "solver.value", false, "");
@@ -643,6 +655,14 @@ class Parser {
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
       number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
+      if (t->get("admissible_holds")) {
+        if (t->get("admissible_delta"))
+          r_.fail("solver.admissible_holds", "is given together with admissible_delta; they are two ways of saying "
+                                             "the same margin (Q-value or holds): keep one");
+        double m = 0;
+        number(*t, "admissible_holds", "solver.admissible_holds", m);
+        s.admissible_holds = m;
+      }
     }
     if (const toml::table* t = table(root, "rewards", "rewards")) {
       check_keys(*t, "rewards", {"goal", "out"}, "keys");
@@ -738,7 +758,10 @@ ProblemSpec make_preset(std::string_view name) {
     // K = 1 and 16 reach 400/400 at 5 and 50 Hz, but K = 16 stays near upright far more
     // often (reach and hold at 5 Hz: 136/400 against 1/400). The solve is well under 0.1 s.
     s.samples_per_cell = 16;
-    s.admissible_delta = 20.0;  // blocks: 156 bytes of table, still 400/400 (docs/COMPRESSION.md)
+    // Chosen by time to goal (tools/tradeoff.py, docs/COMPRESSION.md): the smallest blocks
+    // table (211 B) whose median and p90 stay within 5% of packed2's at 5 and 50 Hz;
+    // delta 20 (156 B) was 6% slower at 50 Hz.
+    s.admissible_delta = 10.0;
   } else if (name == "pendulum-4d") {  // seed report Table 1; x2 and x4 are passive
     s.plant = "pendulum";
     s.axes = {deg_axis("theta", AxisKind::mirror, 5, 175, 10), deg_axis("x2", AxisKind::periodic, 5, 355, 10),
@@ -764,7 +787,10 @@ ProblemSpec make_preset(std::string_view name) {
     // 50 Hz under noise, delay, pulses and model error. K = 16 scores the same as K = 1
     // there; its smoother policy is the one the compression study measured.
     s.samples_per_cell = 16;
-    s.admissible_delta = 10.0;  // blocks: 32,097 bytes with the decoder, 400/400
+    // Chosen by time to goal (tools/tradeoff.py, docs/COMPRESSION.md): the smallest blocks
+    // table measured (64,379 B) whose median and p90 stay within 5% of packed2's at 5 and
+    // 50 Hz; delta 10 (32,083 B) was 9% / 23% slower at 5 Hz.
+    s.admissible_holds = 0.1;
   } else if (name == "acrobot-robust") {
     // acrobot-small's grid planned for a model known to +-10%: every mass, length and
     // centre of mass ranges over +-10% of the nominal, 16 parameter sets (the nominal
@@ -1020,8 +1046,12 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "epsilon = " + toml_float(s.epsilon));
   line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
-  line(out, "admissible_delta = " + toml_float(s.admissible_delta),
-       steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
+  if (s.admissible_holds)  // only when set: every spec without it keeps its text and hash
+    line(out, "admissible_holds = " + toml_float(*s.admissible_holds),
+         "[holds] at most this much slower than the best: admissible");
+  else
+    line(out, "admissible_delta = " + toml_float(s.admissible_delta),
+         steps ? "[holds] Q within this of the best: admissible" : "Q within this of the best: admissible");
   if (!steps) {  // no rewards in steps mode: the goal is worth 0 holds, leaving the grid -horizon
     out += '\n';
     line(out, "[rewards]");
