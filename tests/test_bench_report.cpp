@@ -83,6 +83,8 @@ bench::Report fixed_report() {
   p.trials = 40;
   p.t_goal_median = 2.0;
   p.t_goal_p90 = 4.0;
+  p.successes_model_error = 37;
+  p.t_goal_median_model_error = 2.25;
   r.rows.push_back(p);
   bench::PolicyRow b = p;  // a determinised table, no sizes or timings measured
   b.format = "blocks";
@@ -99,6 +101,8 @@ bench::Report fixed_report() {
   b.successes = 39;
   b.t_goal_median = 2.5;
   b.t_goal_p90 = 6.0;
+  b.successes_model_error.reset();  // a plant without masses and lengths
+  b.t_goal_median_model_error.reset();
   r.rows.push_back(b);
   r.objects.push_back({"pendulum", "packed2", "array",
                        {{".text", 0}, {".text.tern_bench_lookup", 300}, {".rodata._ZN4tern_policy6kTableE", 324},
@@ -248,9 +252,9 @@ TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 12.3 MB |"));
   CHECK(contains(md, "| seed report's code, -O3, 1 core (acrobot) | 30,233,088 | | 1 | | 68 | 45.0 s | ~50.0 min | | |"));
   CHECK(contains(md, "| pendulum | packed2 | 324 | 410 | 734 | 9.9 | 31.2 | 61.5 | 222.2 | 700 | 40/40 (100.0%) | "
-                     "2.00 / 4.00 s | 1.00x / 1.00x |"));
+                     "2.00 / 4.00 s | 1.00x / 1.00x | 37/40, 2.25 s |"));
   CHECK(contains(md, "| pendulum | blocks* | 120 | – | – | – | – | – | – | – | 39/40 (97.5%) | 2.50 / 6.00 s | "
-                     "1.25x / 1.50x |"));
+                     "1.25x / 1.50x | – |"));
   CHECK(contains(md, "\\* the table stores"));
   CHECK(contains(md, "- pendulum: blocks: 2 levels"));
   CHECK(contains(md, "| pendulum | packed2 | array | 300 | 332 | 0 | 0 | 40 | 632 |"));
@@ -285,6 +289,9 @@ TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   CHECK(rows[1].at("t_goal_median_vs_packed2").get<double>() == 1.25);
   CHECK(rows[1].at("t_goal_p90_vs_packed2").get<double>() == 1.5);
   CHECK(rows[0].at("t_goal_p90_vs_packed2").get<double>() == 1.0);
+  CHECK(rows[0].at("successes_param_error_10_at_50hz").get<double>() == 37);
+  CHECK(rows[0].at("t_goal_median_param_error_10_at_50hz_s").get<double>() == 2.25);
+  CHECK(rows[1].at("successes_param_error_10_at_50hz").is_null());
   CHECK(j.at("objects").at(0).at("sections").at(".text.tern_bench_lookup").get<double>() == 300);
   CHECK(j.at("objects").at(0).at("loaded_bytes").get<double>() == 632);
   CHECK(items(j.at("runtime").at(0).at("symbols")).size() == 2);

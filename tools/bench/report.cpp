@@ -95,6 +95,8 @@ std::string to_json(const Report& r) {
     o["trials"] = p.trials;
     o["t_goal_median_s"] = opt_json(p.t_goal_median);
     o["t_goal_p90_s"] = opt_json(p.t_goal_p90);
+    o["successes_param_error_10_at_50hz"] = opt_json(p.successes_model_error);
+    o["t_goal_median_param_error_10_at_50hz_s"] = opt_json(p.t_goal_median_model_error);
     const std::optional<TimeRatio> tr = time_vs_packed2(r, p);
     o["t_goal_median_vs_packed2"] = tr ? Json(tr->median) : Json();
     o["t_goal_p90_vs_packed2"] = tr ? Json(tr->p90) : Json();
@@ -182,8 +184,9 @@ std::string to_markdown(const Report& r) {
   // Policies
   md += "### Policies: size, lookup, closed loop\n\n";
   md += "| plant | format | data bytes | decoder bytes | total bytes | ns/lookup | ns/lookup (vote) | instr/lookup | "
-        "instr/lookup (vote) | decoder bytes (vote) | success | time to goal, median / p90 | vs packed2 |\n";
-  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "instr/lookup (vote) | decoder bytes (vote) | success | time to goal, median / p90 | vs packed2 | "
+        "model off by 10%, 50 Hz |\n";
+  md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   bool any_inexact = false;
   for (const PolicyRow& p : r.rows) {
     any_inexact |= !p.exact;
@@ -199,12 +202,16 @@ std::string to_markdown(const Report& r) {
                                    : std::string("–");
     const std::optional<TimeRatio> tr = time_vs_packed2(r, p);
     const std::string vs = tr ? fixed(tr->median, 2) + "x / " + fixed(tr->p90, 2) + "x" : std::string("–");
+    std::string off = "–";
+    if (p.successes_model_error)
+      off = std::to_string(*p.successes_model_error) + "/" + std::to_string(p.trials) +
+            (p.t_goal_median_model_error ? ", " + fixed(*p.t_goal_median_model_error, 2) + " s" : std::string());
     md += "| " + markdown_cell(p.plant) + " | " + markdown_cell(p.format) + (p.exact ? "" : "*") + " | " +
           with_commas(p.data_bytes) + " | " + opt_text(p.decoder_bytes, bytes) + " | " +
           opt_text(p.total_bytes(), bytes) + " | " + opt_text(p.ns_per_lookup, ns) + " | " +
           opt_text(p.ns_per_lookup_vote, ns) + " | " + opt_text(p.instructions_per_lookup, ins) + " | " +
           opt_text(p.instructions_per_lookup_vote, ins) + " | " + opt_text(p.vote_code_bytes, bytes) + " | " +
-          success + " | " + t_goal + " | " + vs + " |\n";
+          success + " | " + t_goal + " | " + vs + " | " + off + " |\n";
   }
   md += "\n";
   if (any_inexact)

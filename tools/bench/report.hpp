@@ -27,6 +27,11 @@ struct PolicyRow {
   uint32_t successes = 0, trials = 0;
   // Time to goal over the successful trials [s] (tern sim's summary): median, p90.
   std::optional<double> t_goal_median, t_goal_p90;
+  // The same table against a plant whose masses, lengths and centres of mass are each
+  // off by up to 10%, drawn per trial, at 50 Hz (tern sim --param-error 10 --rate 50):
+  // what a model known to 10% costs; none for a plant without such parameters.
+  std::optional<uint32_t> successes_model_error;
+  std::optional<double> t_goal_median_model_error;
   std::optional<uint64_t> total_bytes() const;  // data + decoder
 };
 

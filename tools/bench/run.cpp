@@ -237,6 +237,17 @@ Report run(const Options& in) {
     const sim::Simulator sim(a.spec);
     sim::SimSettings settings = sim::default_settings(a.spec);
     settings.trials = o.trials;
+    // The robustness column: masses, lengths, centres of mass off by up to 10% at 50 Hz,
+    // for plants that have such parameters (the ones --param-error draws).
+    std::optional<sim::SimSettings> model_error;
+    bool has_physical = false;
+    if (const gen::PlantInfo* info = gen::find_plant(a.spec.plant))
+      for (const gen::ParamInfo& q : info->params) has_physical |= q.unit == "kg" || q.unit == "m";
+    if (has_physical) {
+      model_error = settings;
+      model_error->param_error = 0.1;
+      model_error->rate_hz = 50;
+    }
     for (const gen::TableFormat format : formats) {
       const std::string fname = gen::table_format_name(format);
       const std::string name = "bench_" + ident(preset + "_" + fname);
@@ -311,6 +322,11 @@ Report run(const Options& in) {
         if (res.summary.successes > 0) {
           row.t_goal_median = res.summary.t_goal_median;
           row.t_goal_p90 = res.summary.t_goal_p90;
+        }
+        if (model_error) {
+          const sim::RunResult off = sim.run(view, *model_error);
+          row.successes_model_error = off.summary.successes;
+          if (off.summary.successes > 0) row.t_goal_median_model_error = off.summary.t_goal_median;
         }
       } else {
         r.notes.push_back(preset + "/" + row.format + ": check_view refused the table; no closed loop");
