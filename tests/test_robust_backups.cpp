@@ -137,18 +137,29 @@ TEST_CASE("robust parameter sets: the nominal model first, then every level of e
   CHECK(robust_param_sets(nominal).size() == 1);
 }
 
-TEST_CASE("the mean backup equals the average of the per-set backups (brute force, tiny grid)") {
-  ProblemSpec s = robust_pendulum(5, RobustBackup::mean);
+namespace {
+// max |V_tern - V_bruteforce| after 30 sweeps of a 5-set robust pendulum, and that solve.
+double off_brute_force(RobustBackup backup, SolveResult* solved, std::vector<double>* brute) {
+  ProblemSpec s = robust_pendulum(5, backup);
   s.max_sweeps = 30;
   s.epsilon = 1e-9;
-  const SolveResult r = solve(s);
-  const std::vector<double> v = brute_force(s, s.max_sweeps);
+  *solved = solve(s);
+  *brute = brute_force(s, s.max_sweeps);
   double worst = 0;
-  for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::fabs(v[i] - r.values[i]));
-  MESSAGE("mean of 5 sets: max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
-  CHECK(worst < 0.05);  // float values and 16-bit fractions against double
+  for (size_t i = 0; i < brute->size(); ++i) worst = std::max(worst, std::fabs((*brute)[i] - solved->values[i]));
+  MESSAGE(robust_backup_name(backup) << " of 5 sets: max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
+  return worst;
+}
+}  // namespace
+
+TEST_CASE("the mean backup equals the average of the per-set backups (brute force, tiny grid)") {
+  SolveResult r;
+  std::vector<double> v;
+  CHECK(off_brute_force(RobustBackup::mean, &r, &v) < 0.05);  // float values and 16-bit fractions against double
   // A wrong combination is far off: the nominal model alone.
-  ProblemSpec one = s;
+  ProblemSpec one = robust_pendulum(5, RobustBackup::mean);
+  one.max_sweeps = 30;
+  one.epsilon = 1e-9;
   one.robust = RobustSpec{};
   const SolveResult r1 = solve(one);
   double off = 0;
@@ -157,15 +168,9 @@ TEST_CASE("the mean backup equals the average of the per-set backups (brute forc
 }
 
 TEST_CASE("the worst-case backup equals the minimum over the per-set backups (brute force, tiny grid)") {
-  ProblemSpec s = robust_pendulum(5, RobustBackup::worst);
-  s.max_sweeps = 30;
-  s.epsilon = 1e-9;
-  const SolveResult r = solve(s);
-  const std::vector<double> v = brute_force(s, s.max_sweeps);
-  double worst = 0;
-  for (size_t i = 0; i < v.size(); ++i) worst = std::max(worst, std::fabs(v[i] - r.values[i]));
-  MESSAGE("worst of 5 sets: max |V_tern - V_bruteforce| after 30 sweeps: " << worst);
-  CHECK(worst < 0.05);
+  SolveResult r;
+  std::vector<double> v;
+  CHECK(off_brute_force(RobustBackup::worst, &r, &v) < 0.05);
   const SolveResult mean = solve(robust_pendulum(5, RobustBackup::mean));
   uint32_t lower = 0;
   for (size_t i = 0; i < v.size(); ++i) lower += r.values[i] < mean.values[i] - 1e-3f;

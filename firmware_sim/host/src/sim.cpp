@@ -164,19 +164,28 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
   }
 }
 
+namespace {
+// N settings, `base` with NAME set to N evenly spaced points from lo to hi (both ends),
+// into the list `member` names: factors (param_scale) or values (param_value).
+std::vector<SimSettings> evenly(const SimSettings& base, const std::string& name, double lo, double hi, uint32_t steps,
+                                std::vector<std::pair<std::string, double>> SimSettings::*member) {
+  std::vector<SimSettings> out;
+  for (uint32_t k = 0; k < steps; ++k) {
+    SimSettings s = base;
+    const double x = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
+    (s.*member).emplace_back(name, x);
+    out.push_back(s);
+  }
+  return out;
+}
+}  // namespace
+
 std::vector<SimSettings> sweep_settings(const SimSettings& base, const std::string& name, double lo, double hi,
                                         uint32_t steps) {
   if (steps < 1) throw std::invalid_argument("--sweep needs at least 1 step");
   if (!(lo > 0) || !(hi >= lo) || !std::isfinite(hi))
     throw std::invalid_argument("--sweep factors must be finite, > 0, and LO <= HI");
-  std::vector<SimSettings> out;
-  for (uint32_t k = 0; k < steps; ++k) {
-    SimSettings s = base;
-    const double f = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
-    s.param_scale.emplace_back(name, f);
-    out.push_back(s);
-  }
-  return out;
+  return evenly(base, name, lo, hi, steps, &SimSettings::param_scale);
 }
 
 std::vector<SimSettings> sweep_value_settings(const SimSettings& base, const std::string& name, double lo, double hi,
@@ -184,14 +193,7 @@ std::vector<SimSettings> sweep_value_settings(const SimSettings& base, const std
   if (steps < 1) throw std::invalid_argument("--sweep-values needs at least 1 step");
   if (!std::isfinite(lo) || !std::isfinite(hi) || !(hi >= lo))
     throw std::invalid_argument("--sweep-values: the values must be finite, LO <= HI");
-  std::vector<SimSettings> out;
-  for (uint32_t k = 0; k < steps; ++k) {
-    SimSettings s = base;
-    const double v = steps == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps - 1);
-    s.param_value.emplace_back(name, v);
-    out.push_back(s);
-  }
-  return out;
+  return evenly(base, name, lo, hi, steps, &SimSettings::param_value);
 }
 
 bool same_outcome(const TrialResult& a, const TrialResult& b) {
