@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "tern/gen/artifact.hpp"
+#include "tern/gen/compile.hpp"
 #include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
@@ -273,4 +275,15 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   four.robust.params = {{"m2", 0.9, 1.1}};
   const uint64_t n = node_count(one);
   CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) == 3 * n * 3 * sizeof(Successor));
+}
+
+TEST_CASE("a policy made for an actuation delay states it in its header; others do not change") {
+  ProblemSpec s = preset("pendulum");
+  CompileOptions o;
+  o.name = "p";
+  const std::string plain = compile_policy(make_artifact(s, solve(s)), o).header;
+  CHECK(plain.find("kActuationDelayNs") == std::string::npos);
+  s.robust.delay = 0.05;
+  const std::string delayed = compile_policy(make_artifact(s, solve(s)), o).header;
+  CHECK(delayed.find("inline constexpr uint64_t kActuationDelayNs = 50000000u;") != std::string::npos);
 }

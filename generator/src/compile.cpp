@@ -258,7 +258,13 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
        num(a.spec.torque) + "\n";
   h += std::string("inline constexpr tern::Encoding kEncoding = tern::Encoding::") + encoding_enumerator(c.encoding) + ";\n";
   h += "inline constexpr uint32_t kNodes = " + dec(c.nodes) + "u;\n";
-  h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n\n";
+  h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n";
+  if (a.spec.robust.delay > 0)  // only then: headers of specs without [robust] delay stay byte-identical
+    h += "// The actuation delay this policy was made for ([robust] delay): look the action up at the state\n"
+         "// predicted over it (tern::fw::DelayPredictor, tern/fw/predictor.hpp).\n"
+         "inline constexpr uint64_t kActuationDelayNs = " +
+         std::to_string(static_cast<uint64_t>(std::llround(a.spec.robust.delay * 1e9))) + "u;\n";
+  h += "\n";
 
   const std::vector<uint8_t>& t = c.table;
   switch (c.storage) {
