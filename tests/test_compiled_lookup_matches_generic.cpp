@@ -20,31 +20,15 @@
 #include "policy_pendulum.hpp"
 #include "tern/tern.hpp"
 
+#include "random_packed2.hpp"
+
 using namespace tern;
 
 namespace {
 
 constexpr float kDeg = kPi / 180.0f;
 
-// A constexpr packed2 table of pseudo-random codes; every 97th node holds the
-// reserved code 11 so that Status::reserved_code is exercised too.
-template <uint32_t Nodes>
-struct RandomPacked2 {
-  uint8_t bytes[(Nodes + 3u) / 4u];
-};
-
-template <uint32_t Nodes>
-constexpr RandomPacked2<Nodes> random_packed2(uint32_t seed) {
-  RandomPacked2<Nodes> t{};
-  uint32_t x = seed;
-  for (uint32_t i = 0; i < Nodes; ++i) {
-    x = x * 1664525u + 1013904223u;
-    uint32_t code = (x >> 16) % 3u;
-    if (i % 97u == 96u) code = kCodeReserved;
-    t.bytes[packed2_byte(i)] = static_cast<uint8_t>(t.bytes[packed2_byte(i)] | (code << packed2_shift(i)));
-  }
-  return t;
-}
+using test::random_packed2;
 
 // Acrobot-like: mirror, periodic, two velocities (coarse, to keep the test quick).
 constexpr GridSpec kAcroGrid = {4u, {{15 * kDeg, 30 * kDeg, 6u, AxisKind::mirror},

@@ -18,6 +18,8 @@
 #include "tern/fixed.hpp"
 #include "tern/tern.hpp"
 
+#include "random_packed2.hpp"
+
 using namespace tern;
 
 namespace {
@@ -40,22 +42,7 @@ constexpr float kDg = kPi / 180.0f;
 constexpr GridSpec kEdge = {3u, {{0.0f, 30 * kDg, 7u, AxisKind::mirror}, {-157.5f * kDg, 45 * kDg, 8u, AxisKind::periodic},
                                  {-3.0f, 1.0f, 7u, AxisKind::bounded}}};
 
-template <uint32_t Nodes>
-struct Table {
-  uint8_t bytes[(Nodes + 3u) / 4u];
-};
-template <uint32_t Nodes>
-constexpr Table<Nodes> random_packed2(uint32_t seed) {
-  Table<Nodes> t{};
-  uint32_t x = seed;
-  for (uint32_t i = 0; i < Nodes; ++i) {
-    x = x * 1664525u + 1013904223u;
-    uint32_t code = (x >> 16) % 3u;
-    if (i % 97u == 96u) code = kCodeReserved;
-    t.bytes[packed2_byte(i)] = static_cast<uint8_t>(t.bytes[packed2_byte(i)] | (code << packed2_shift(i)));
-  }
-  return t;
-}
+using test::random_packed2;
 constexpr auto kPendulumTable = random_packed2<18u * 72u>(3u);
 constexpr PolicyView kPendulumView = {&kPendulum, 5.0f, Encoding::packed2, kPendulumTable.bytes, sizeof kPendulumTable.bytes};
 constexpr auto kEdgeTable = random_packed2<7u * 8u * 7u>(13u);

@@ -17,6 +17,8 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
+#include "interpolate_2d.hpp"
+
 using namespace tern;
 using namespace tern::gen;
 
@@ -69,19 +71,6 @@ std::vector<End> ends_of(const ProblemSpec& s, const Plant& plant) {
   return next;
 }
 
-// Interpolated value of an end state through the runtime's fold and locate (2-D).
-double interpolate(const GridSpec& g, const std::vector<double>& v, const float* x) {
-  const Folded f = fold(g, x);
-  bool out = false;
-  const AxisCell c0 = locate(g.axis[0], f.x[0], &out), c1 = locate(g.axis[1], f.x[1], &out);
-  double acc = 0;
-  for (int corner = 0; corner < 4; ++corner) {
-    const int32_t idx[4] = {c0.cell + (corner >> 1), c1.cell + (corner & 1), 0, 0};
-    const double w = ((corner >> 1) ? c0.frac : 1 - c0.frac) * ((corner & 1) ? c1.frac : 1 - c1.frac);
-    acc += w * v[corner_node(g, idx).index];
-  }
-  return acc;
-}
 
 // Brute-force value iteration in double: Q of each set from its own transitions,
 // combined by the mean or the minimum, then the max over actions.
@@ -103,7 +92,7 @@ std::vector<double> brute_force(const ProblemSpec& s, uint32_t sweeps) {
         double q = s.robust.backup == RobustBackup::worst ? 1e300 : 0.0;
         for (const std::vector<End>& e : ends) {
           const End& t = e[i * 3 + static_cast<uint32_t>(a)];
-          const double qp = t.kind == 1 ? s.reward_goal : t.kind == 2 ? s.reward_out : s.gamma * interpolate(g, v, t.x);
+          const double qp = t.kind == 1 ? s.reward_goal : t.kind == 2 ? s.reward_out : s.gamma * test::interpolate_2d(g, v, t.x);
           q = s.robust.backup == RobustBackup::worst ? std::min(q, qp) : q + qp / static_cast<double>(ends.size());
         }
         best = std::max(best, q);

@@ -13,6 +13,8 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
+#include "interpolate_2d.hpp"
+
 using namespace tern;
 using namespace tern::gen;
 
@@ -108,16 +110,7 @@ TEST_CASE("sweeps agree with a brute-force Bellman iteration using the runtime's
         if (t.kind == 1) q = s.reward_goal;
         else if (t.kind == 2) q = s.reward_out;
         else {
-          const Folded f = fold(g, t.x);
-          bool out = false;
-          const AxisCell c0 = locate(g.axis[0], f.x[0], &out), c1 = locate(g.axis[1], f.x[1], &out);
-          double acc = 0;
-          for (int corner = 0; corner < 4; ++corner) {
-            const int32_t idx[4] = {c0.cell + (corner >> 1), c1.cell + (corner & 1), 0, 0};
-            const double wgt = ((corner >> 1) ? c0.frac : 1 - c0.frac) * ((corner & 1) ? c1.frac : 1 - c1.frac);
-            acc += wgt * v[corner_node(g, idx).index];
-          }
-          q = s.gamma * acc;
+          q = s.gamma * test::interpolate_2d(g, v, t.x);
         }
         best = std::max(best, q);
       }
