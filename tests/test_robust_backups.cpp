@@ -17,7 +17,7 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
-#include "interpolate_2d.hpp"
+#include "brute_force_2d.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -42,34 +42,8 @@ double param_of(const NamedValues& v, const char* name) {
   return NAN;
 }
 
-// Where one hold from every node ends, per parameter set (the solver's batches).
-struct End {
-  int kind;
-  float x[4];
-};
-std::vector<End> ends_of(const ProblemSpec& s, const Plant& plant) {
-  const GridSpec g = grid_of(s);
-  const uint32_t n = grid_size(g);
-  std::vector<End> next(static_cast<size_t>(n) * 3);
-  for (uint32_t first = 0; first < n; first += kLanes)
-    for (int a = 0; a < 3; ++a) {
-      const int lanes = static_cast<int>(std::min<uint32_t>(kLanes, n - first));
-      Batch b{};
-      for (int l = 0; l < lanes; ++l) {
-        float x[4] = {0, 0, 0, 0};
-        node_state(g, first + static_cast<uint32_t>(l), x);
-        for (uint32_t d = 0; d < g.dims; ++d) b.x[d][l] = x[d];
-      }
-      HoldEnd end[kLanes];
-      plant.hold(b, lanes, static_cast<float>(s.torque) * static_cast<float>(a - 1), end);
-      for (int l = 0; l < lanes; ++l) {
-        End& e = next[(first + static_cast<uint32_t>(l)) * 3 + static_cast<uint32_t>(a)];
-        e.kind = static_cast<int>(end[l]);
-        for (uint32_t d = 0; d < g.dims; ++d) e.x[d] = b.x[d][l];
-      }
-    }
-  return next;
-}
+using test::End;
+using test::ends_of;
 
 
 // Brute-force value iteration in double: Q of each set from its own transitions,

@@ -13,7 +13,7 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
-#include "interpolate_2d.hpp"
+#include "brute_force_2d.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -79,33 +79,13 @@ TEST_CASE("sweeps agree with a brute-force Bellman iteration using the runtime's
   const GridSpec g = grid_of(s);
   const uint32_t n = grid_size(g);
   const auto plant = make_plant(s);
-  struct T { int kind; float x[4]; };
-  std::vector<T> next(n * 3);
-  // Same batches of kLanes consecutive nodes as the solver: the sub-step count is
-  // chosen per batch, and this test is about the sweeps, not the integrator.
-  for (uint32_t first = 0; first < n; first += kLanes)
-    for (int a = 0; a < 3; ++a) {
-      const int lanes = static_cast<int>(std::min<uint32_t>(kLanes, n - first));
-      Batch b{};
-      for (int l = 0; l < lanes; ++l) {
-        float x[4] = {0, 0, 0, 0};
-        node_state(g, first + l, x);
-        for (int d = 0; d < 2; ++d) b.x[d][l] = x[d];
-      }
-      HoldEnd end[kLanes];
-      plant->hold(b, lanes, static_cast<float>(s.torque) * (a - 1), end);
-      for (int l = 0; l < lanes; ++l) {
-        T& t = next[(first + l) * 3 + a];
-        t.kind = static_cast<int>(end[l]);
-        for (int d = 0; d < 2; ++d) t.x[d] = b.x[d][l];
-      }
-    }
+  const std::vector<test::End> next = test::ends_of(s, *plant);
   std::vector<double> v(n, 0.0), w(n);
   for (uint32_t k = 0; k < s.max_sweeps; ++k) {
     for (uint32_t i = 0; i < n; ++i) {
       double best = -1e300;
       for (int a = 0; a < 3; ++a) {
-        const T& t = next[i * 3 + a];
+        const test::End& t = next[i * 3 + a];
         double q;
         if (t.kind == 1) q = s.reward_goal;
         else if (t.kind == 2) q = s.reward_out;
