@@ -65,7 +65,11 @@ bench::Report fixed_report() {
   s.total_seconds = 0.0183;
   s.updates_per_second = 2.5e8;
   s.peak_rss_bytes = 12300000;
+  s.sweep_state_actions = 3600;
+  s.sweep_streamed_bytes = 2000000;
+  s.sweep_gathered_bytes = 8000000;
   r.solves.push_back(s);
+  r.stream_bytes_per_second = 1e10;
   bench::PolicyRow p;
   p.plant = "pendulum";
   p.format = "packed2";
@@ -171,6 +175,9 @@ TEST_CASE("tern solve --json is read") {
   "total_seconds": 0.022,
   "last_max_delta": 0.0009,
   "peak_rss_bytes": 10485760,
+  "sweep_state_actions": 3750,
+  "sweep_streamed_bytes": 123456,
+  "sweep_gathered_bytes": 654321,
   "sweep_seconds": [0.004, 0.001, 0.002, 0.003]
 })";
   const bench::SolveFigures f = bench::parse_solve_json(text);
@@ -182,6 +189,9 @@ TEST_CASE("tern solve --json is read") {
   CHECK(f.sweeps == 4);
   CHECK(f.converged);
   CHECK(f.peak_rss_bytes == 10485760);
+  CHECK(f.sweep_state_actions == 3750);
+  CHECK(f.sweep_streamed_bytes == 123456);
+  CHECK(f.sweep_gathered_bytes == 654321);
   REQUIRE(f.sweep_seconds.size() == 4);
   CHECK(f.median_sweep_seconds() == doctest::Approx(0.0025));  // median of four: the mean of the middle two
   CHECK_THROWS_AS(bench::parse_solve_json("{\"spec\": \"x\"}"), std::runtime_error);
@@ -244,12 +254,38 @@ TEST_CASE("size -A, nm -S, callgrind and Google Benchmark outputs are read") {
   CHECK(wall.at("p/base3/vote") == doctest::Approx(30.0));
 }
 
+TEST_CASE("the bench report states the solver's targets against a full run's figures") {
+  bench::Report r = fixed_report();
+  r.quick = false;
+  bench::SolveFigures s = r.solves.at(0);
+  s.preset = s.spec = "pendulum-4d";
+  s.total_seconds = 0.9;
+  r.solves = {s};
+  s.preset = s.spec = "acrobot-small";
+  s.total_seconds = 25;
+  s.peak_rss_bytes = 900000000;
+  r.solves.push_back(s);
+  const std::string md = bench::to_markdown(r);
+  CHECK(contains(md, "| pendulum-4d | whole solve | 2.81 s | <= 1.00 s | 0.90 s | met |"));
+  CHECK(contains(md, "| acrobot-small | whole solve | 48.00 s | <= 20.00 s | 25.00 s | not met |"));
+  CHECK(contains(md, "| acrobot-small | peak memory | 1.88 GB | <= 1.00 GB | 0.90 GB | met |"));
+  CHECK(!contains(md, "| acrobot | whole solve"));  // not solved in this run
+  const bench::Json j = bench::parse_json(bench::to_json(r));
+  REQUIRE(j.at("solver_targets").size() == 3);
+  CHECK(j.at("solver_targets")[0].at("met").get<bool>());
+  CHECK(!j.at("solver_targets")[1].at("met").get<bool>());
+}
+
 TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   const bench::Report r = fixed_report();
   const std::string md = bench::to_markdown(r);
   CHECK(contains(md, "Produced by `build/tools/tern bench --quick`"));
   CHECK(contains(md, "**quick**"));
-  CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 12.3 MB |"));
+  // Streamed per sweep over the median sweep (2 ms): 1 GB/s, 10% of the STREAM triad's 10 GB/s.
+  CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 2.0 MB | 1.00 | 10% | "
+                     "8.0 MB | 12.3 MB |"));
+  CHECK(contains(md, "STREAM triad with the solves' threads: 10.00 GB/s"));
+  CHECK(!contains(md, "Solver targets"));  // a quick run's coarsened grids are not the targets' grids
   CHECK(contains(md, "| seed report's code, -O3, 1 core (acrobot) | 30,233,088 | | 1 | | 68 | 45.0 s | ~50.0 min | | |"));
   CHECK(contains(md, "| pendulum | packed2 | 324 | 410 | 734 | 9.9 | 31.2 | 61.5 | 222.2 | 700 | 40/40 (100.0%) | "
                      "2.00 / 4.00 s | 1.00x / 1.00x | 37/40, 2.25 s |"));

@@ -23,10 +23,10 @@ string(TOUPPER "${CMAKE_BUILD_TYPE}" TERN_BENCH_BUILD_TYPE)
 string(STRIP "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${TERN_BENCH_BUILD_TYPE}}" TERN_BENCH_FLAGS_TEXT)
 string(REGEX REPLACE "  +" " " TERN_BENCH_FLAGS_TEXT "${TERN_BENCH_FLAGS_TEXT}")
 add_library(tern_bench STATIC
-  bench/embedded.cpp bench/format.cpp bench/json.cpp bench/machine.cpp bench/objects.cpp bench/process.cpp
+  bench/bandwidth.cpp bench/embedded.cpp bench/format.cpp bench/json.cpp bench/machine.cpp bench/objects.cpp bench/process.cpp
   bench/plant_library.cpp bench/report.cpp bench/run.cpp bench/tool_output.cpp)
 target_include_directories(tern_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tern_bench PUBLIC tern::generator tern::sim nlohmann_json::nlohmann_json)
+target_link_libraries(tern_bench PUBLIC tern::generator tern::sim nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_options(tern_bench PRIVATE -Wall -Wextra)
 target_compile_definitions(tern_bench PRIVATE
   TERN_BENCH_CXX="${CMAKE_CXX_COMPILER}" TERN_BENCH_SIZE="${TERN_BENCH_SIZE_TOOL}" TERN_BENCH_NM="${CMAKE_NM}"

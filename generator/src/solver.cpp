@@ -344,6 +344,33 @@ void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const Extended
   });
 }
 
+// The sweep's traffic (SweepTraffic) from the tables it reads: per swept node, its
+// rows, its entries in `nodes` and `ext_of`, its policy byte and its value read and
+// written; per non-terminal successor (dense) or row entry (sparse), the corners.
+SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, const DenseTables* dense,
+                           const SparseTransitions* sparse) {
+  SweepTraffic t;
+  const uint64_t swept = nodes.size();
+  t.streamed_bytes = swept * (2 * sizeof(uint32_t) + sizeof(int8_t) + 2 * sizeof(float));
+  t.state_actions = swept * kActions * (dense ? dense->succ.size() : 1);
+  if (dense) {
+    for (const Successor* s : dense->succ) {
+      uint64_t live = 0;
+      for (uint64_t j = 0; j < swept * kActions; ++j) live += s[j].base < kSuccGoal;
+      t.streamed_bytes += swept * kActions * sizeof(Successor);
+      t.gathered_bytes += live * (uint64_t{1} << dims) * sizeof(float);
+    }
+  } else if (sparse) {
+    for (const uint32_t node : nodes)
+      for (int a = 0; a < kActions; ++a) {
+        const uint64_t entries = sparse->row(node, a).size;
+        t.streamed_bytes += sizeof(uint32_t) + sizeof(float) + entries * (sizeof(uint32_t) + sizeof(float));
+        t.gathered_bytes += entries * sizeof(float);
+      }
+  }
+  return t;
+}
+
 }  // namespace
 
 ExtendedLayout extended_layout(const GridSpec& g) {
@@ -869,6 +896,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     return r;
   }
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
+  r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
   for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[extended_index(g, e, i)];
   r.total_seconds = since(t0);

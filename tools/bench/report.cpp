@@ -22,6 +22,24 @@ std::optional<TimeRatio> time_vs_packed2(const Report& r, const PolicyRow& row) 
   return std::nullopt;
 }
 
+const std::vector<SolverTarget>& solver_targets() {
+  static const std::vector<SolverTarget> t = {
+      {"acrobot", "whole solve", "s", 60.1, 15},      {"acrobot", "peak memory", "GB", 1.64, 1.2},
+      {"acrobot", "sweeps to epsilon", "sweeps", 90, 30}, {"acrobot", "transitions", "s", 17.3, 6},
+      {"pendulum-4d", "whole solve", "s", 2.81, 1},   {"acrobot-small", "whole solve", "s", 48, 20},
+      {"acrobot-small", "peak memory", "GB", 1.88, 1},
+  };
+  return t;
+}
+
+double target_figure(const SolverTarget& t, const SolveFigures& s) {
+  const std::string what = t.what;
+  if (what == "peak memory") return static_cast<double>(s.peak_rss_bytes) / 1e9;
+  if (what == "sweeps to epsilon") return s.sweeps;
+  if (what == "transitions") return s.transitions_seconds;
+  return s.total_seconds;
+}
+
 namespace {
 template <class T>
 Json opt_json(const std::optional<T>& v) {
@@ -65,9 +83,26 @@ std::string to_json(const Report& r) {
     o["peak_rss_bytes"] = s.peak_rss_bytes;
     o["wall_seconds"] = s.wall_seconds;
     o["sweep_seconds"] = s.sweep_seconds;
+    o["sweep_state_actions"] = s.sweep_state_actions;
+    o["sweep_streamed_bytes"] = s.sweep_streamed_bytes;
+    o["sweep_gathered_bytes"] = s.sweep_gathered_bytes;
+    o["streamed_bytes_per_second"] = s.streamed_bytes_per_second();
     solver.push_back(std::move(o));
   }
   j["solver"] = std::move(solver);
+  j["stream_triad_bytes_per_second"] = opt_json(r.stream_bytes_per_second);
+  Json targets = Json::array();
+  for (const SolverTarget& t : solver_targets())
+    for (const SolveFigures& s : r.solves)
+      if (s.preset == t.preset && !r.quick)
+        targets.push_back(Json::object({{"preset", t.preset},
+                                        {"what", t.what},
+                                        {"unit", t.unit},
+                                        {"before", t.before},
+                                        {"target", t.target},
+                                        {"measured", target_figure(t, s)},
+                                        {"met", target_figure(t, s) <= t.target}}));
+  j["solver_targets"] = std::move(targets);
   const ReferenceFigures ref;
   j["reference"] = Json::object({{"what", ref.what},
                                  {"nodes", ref.nodes},
@@ -167,19 +202,45 @@ std::string to_markdown(const Report& r) {
   // Solver
   md += "### Solver\n\n";
   md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
-        "updates/s | peak memory |\n";
-  md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        "updates/s | streamed / sweep | streamed GB/s | of STREAM | gathered / sweep | peak memory |\n";
+  md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const SolveFigures& s : r.solves) {
     const std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    const double bw = s.streamed_bytes_per_second();
+    const std::string share =
+        r.stream_bytes_per_second && *r.stream_bytes_per_second > 0 && bw > 0
+            ? fixed(100.0 * bw / *r.stream_bytes_per_second, 0) + "%"
+            : std::string("–");
     md += "| " + markdown_cell(name) + " | " + with_commas(s.nodes) + " | " + with_commas(s.dynamic_nodes) + " | " +
           std::to_string(s.threads) + " | " + seconds_text(s.transitions_seconds) + " | " + std::to_string(s.sweeps) +
           (s.converged ? "" : " (not converged)") + " | " + seconds_text(s.median_sweep_seconds()) + " | " +
           seconds_text(s.total_seconds) + " | " + rate_text(s.updates_per_second) + " | " +
+          (s.sweep_streamed_bytes ? bytes_text(s.sweep_streamed_bytes) : std::string("–")) + " | " +
+          (bw > 0 ? fixed(bw / 1e9, 2) : std::string("–")) + " | " + share + " | " +
+          (s.sweep_gathered_bytes ? bytes_text(s.sweep_gathered_bytes) : std::string("–")) + " | " +
           (s.peak_rss_bytes ? bytes_text(s.peak_rss_bytes) : std::string("–")) + " |\n";
   }
   const ReferenceFigures ref;
   md += std::string("| ") + ref.what + " | " + with_commas(ref.nodes) + " | | 1 | | " + std::to_string(ref.sweeps) +
         " | " + seconds_text(ref.seconds_per_sweep) + " | ~" + seconds_text(ref.total_seconds) + " | | |\n\n";
+
+  if (r.stream_bytes_per_second)
+    md += "Memory bandwidth, STREAM triad with the solves' threads: " + fixed(*r.stream_bytes_per_second / 1e9, 2) +
+          " GB/s. Streamed: the successor rows, node maps, policy and each node's value per sweep; gathered: the "
+          "interpolations' corner reads (mostly served by the caches).\n\n";
+  std::string targets;
+  for (const SolverTarget& t : solver_targets())
+    for (const SolveFigures& s : r.solves)
+      if (s.preset == t.preset && !r.quick) {
+        const double m = target_figure(t, s);
+        const int digits = std::string(t.unit) == "sweeps" ? 0 : 2;
+        targets += std::string("| ") + t.preset + " | " + t.what + " | " + fixed(t.before, digits) + " " + t.unit +
+                   " | <= " + fixed(t.target, digits) + " " + t.unit + " | " + fixed(m, digits) + " " + t.unit + " | " +
+                   (m <= t.target ? "met" : "not met") + " |\n";
+      }
+  if (!targets.empty())
+    md += "Solver targets (before: measured 2026-12 on this machine kind, run alone):\n\n| preset | figure | before | "
+          "target | this run | |\n|---|---|---:|---:|---:|---|\n" + targets + "\n";
 
   // Policies
   md += "### Policies: size, lookup, closed loop\n\n";

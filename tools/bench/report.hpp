@@ -71,6 +71,8 @@ struct Report {
   bool quick = false;
   uint32_t trials = 0;
   std::vector<SolveFigures> solves;
+  // STREAM triad with the solves' thread count (bench/bandwidth.hpp); none when skipped.
+  std::optional<double> stream_bytes_per_second;
   std::vector<PolicyRow> rows;
   std::vector<ObjectSizes> objects;
   std::vector<RuntimeCode> runtime;
@@ -89,6 +91,19 @@ struct ReferenceFigures {
   double seconds_per_sweep = 45;
   double total_seconds = 50 * 60;  // ~50 min
 };
+
+// The solver's targets (issue #17) against the figures measured before that work
+// (2026-12, this machine kind, run alone) and a run's: one row per target whose
+// preset the run solved.
+struct SolverTarget {
+  const char* preset;
+  const char* what;     // "whole solve", "peak memory", ...
+  const char* unit;     // "s", "GB", "sweeps"
+  double before, target;
+};
+const std::vector<SolverTarget>& solver_targets();
+// The figure a target names, from a solve ("whole solve" seconds, "peak memory" GB, ...).
+double target_figure(const SolverTarget& t, const SolveFigures& s);
 
 std::string to_json(const Report& r);
 std::string to_markdown(const Report& r);

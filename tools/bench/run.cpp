@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "bench/bandwidth.hpp"
 #include "bench/bench_table.hpp"
 #include "bench/embedded.hpp"
 #include "bench/format.hpp"
@@ -181,6 +182,9 @@ Report run(const Options& in) {
   r.flags = TERN_BENCH_FLAGS;
   r.quick = o.quick;
   r.trials = o.trials;
+  // The memory the sweeps stream against: measured first, while nothing else of ours runs.
+  say("memory bandwidth (STREAM triad)");
+  r.stream_bytes_per_second = stream_triad_bytes_per_second(o.threads, o.quick ? size_t{64} << 20 : size_t{256} << 20);
 
   const Tools tools{find_program(o.cxx), find_program(o.size), find_program(o.nm), o.runtime_include};
   const std::string valgrind = find_program(o.valgrind);

@@ -13,6 +13,10 @@
 namespace tern::bench {
 
 double SolveFigures::median_sweep_seconds() const { return median(sweep_seconds); }
+double SolveFigures::streamed_bytes_per_second() const {
+  const double t = median_sweep_seconds();
+  return t > 0 ? static_cast<double>(sweep_streamed_bytes) / t : 0.0;
+}
 
 namespace {
 
@@ -47,6 +51,9 @@ SolveFigures parse_solve_json(std::string_view text) {
     f.total_seconds = j.at("total_seconds").get<double>();
     f.last_max_delta = num_or(j, "last_max_delta", 0);
     f.peak_rss_bytes = static_cast<uint64_t>(num_or(j, "peak_rss_bytes", 0));
+    f.sweep_state_actions = static_cast<uint64_t>(num_or(j, "sweep_state_actions", 0));
+    f.sweep_streamed_bytes = static_cast<uint64_t>(num_or(j, "sweep_streamed_bytes", 0));
+    f.sweep_gathered_bytes = static_cast<uint64_t>(num_or(j, "sweep_gathered_bytes", 0));
     for (const Json& s : array_at(j, "sweep_seconds")) f.sweep_seconds.push_back(s.get<double>());
     return f;
   } catch (const nlohmann::json::exception& e) {

@@ -25,7 +25,10 @@ struct SolveFigures {
   std::vector<double> sweep_seconds;
   uint64_t peak_rss_bytes = 0;   // the child's ru_maxrss (from wait4 when run by the bench)
   double wall_seconds = 0;       // the child process, start to exit (0 when not run here)
+  // Per sweep (the solver's SweepTraffic): backups, bytes streamed, corner bytes gathered.
+  uint64_t sweep_state_actions = 0, sweep_streamed_bytes = 0, sweep_gathered_bytes = 0;
   double median_sweep_seconds() const;
+  double streamed_bytes_per_second() const;  // streamed bytes over the median sweep
 };
 SolveFigures parse_solve_json(std::string_view text);
 

@@ -27,6 +27,15 @@ struct TransitionStats {
   double seconds = 0;
 };
 
+// What one sweep moves through memory, counted from the tables it reads (a model of
+// the traffic, not a hardware counter): the arrays it streams in order, and the corner
+// values its interpolations gather (most of which the caches serve).
+struct SweepTraffic {
+  uint64_t state_actions = 0;   // (node, action) backups per sweep, over every parameter set
+  uint64_t streamed_bytes = 0;  // successor rows, node and index maps, policy, each node's value read and written
+  uint64_t gathered_bytes = 0;  // corner values read by the interpolations (2^D per non-terminal successor)
+};
+
 struct SolveResult {
   std::vector<float> values;     // per node
   std::vector<int8_t> policy;    // per node: -1, 0, +1
@@ -35,6 +44,7 @@ struct SolveResult {
   std::vector<double> sweep_seconds;
   TransitionStats transition_stats;
   uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
+  SweepTraffic traffic;        // per sweep
   uint32_t sweeps = 0;
   bool converged = false;
   bool interrupted = false;  // stop_requested() ended the solve early; values are partial
