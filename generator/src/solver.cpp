@@ -470,17 +470,20 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec) {
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
   const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
+  // What the solve returns: a value, a policy byte and an admissible byte per node.
+  const uint64_t result = n * (sizeof(float) + 2);
   if (spec.samples_per_cell > 1) {
     // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
     // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
     // robust parameter set (the sets land apart).
     const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
-    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8;
+    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8 + result;
   }
   return sets * n * kActions * sizeof(Successor)  // transitions, one table per parameter set
          + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
          + n * (sizeof(uint32_t) + 1)      // extended index map, policy
-         + (e.size - n) * 8;               // ghost map
+         + (e.size - n) * 8                // ghost map
+         + result;
 }
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {

@@ -81,6 +81,7 @@ std::string to_json(const Report& r) {
     o["total_seconds"] = s.total_seconds;
     o["updates_per_second"] = s.updates_per_second;
     o["peak_rss_bytes"] = s.peak_rss_bytes;
+    o["memory_estimate_bytes"] = s.estimate_bytes;
     o["wall_seconds"] = s.wall_seconds;
     o["sweep_seconds"] = s.sweep_seconds;
     o["sweep_state_actions"] = s.sweep_state_actions;
@@ -202,7 +203,7 @@ std::string to_markdown(const Report& r) {
   // Solver
   md += "### Solver\n\n";
   md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
-        "updates/s | streamed / sweep | streamed GB/s | of STREAM | gathered / sweep | peak memory |\n";
+        "updates/s | streamed / sweep | streamed GB/s | of STREAM | gathered / sweep | peak memory (estimate) |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const SolveFigures& s : r.solves) {
     const std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
@@ -218,7 +219,8 @@ std::string to_markdown(const Report& r) {
           (s.sweep_streamed_bytes ? bytes_text(s.sweep_streamed_bytes) : std::string("–")) + " | " +
           (bw > 0 ? fixed(bw / 1e9, 2) : std::string("–")) + " | " + share + " | " +
           (s.sweep_gathered_bytes ? bytes_text(s.sweep_gathered_bytes) : std::string("–")) + " | " +
-          (s.peak_rss_bytes ? bytes_text(s.peak_rss_bytes) : std::string("–")) + " |\n";
+          (s.peak_rss_bytes ? bytes_text(s.peak_rss_bytes) : std::string("–")) +
+          (s.estimate_bytes ? " (est. " + bytes_text(s.estimate_bytes) + ")" : std::string()) + " |\n";
   }
   const ReferenceFigures ref;
   md += std::string("| ") + ref.what + " | " + with_commas(ref.nodes) + " | | 1 | | " + std::to_string(ref.sweeps) +

@@ -25,6 +25,7 @@
 #include "tern/gen/compile.hpp"
 #include "tern/gen/encode.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
 // Where the build put things; CMake defines them (tools/CMakeLists.txt).
@@ -230,6 +231,7 @@ Report run(const Options& in) {
     SolveFigures f = parse_solve_json(read_file(json));
     f.preset = preset;
     f.peak_rss_bytes = p.max_rss_bytes;
+    f.estimate_bytes = gen::solve_memory_bytes(spec);
     f.wall_seconds = p.wall_seconds;
     r.solves.push_back(f);
     say("  " + seconds_text(f.total_seconds) + ", " + std::to_string(f.sweeps) + " sweeps, peak " +

@@ -24,6 +24,7 @@ struct SolveFigures {
   double last_max_delta = 0;
   std::vector<double> sweep_seconds;
   uint64_t peak_rss_bytes = 0;   // the child's ru_maxrss (from wait4 when run by the bench)
+  uint64_t estimate_bytes = 0;   // gen::solve_memory_bytes: what tern solve checks --max-memory against
   double wall_seconds = 0;       // the child process, start to exit (0 when not run here)
   // Per sweep (the solver's SweepTraffic): backups, bytes streamed, corner bytes gathered.
   uint64_t sweep_state_actions = 0, sweep_streamed_bytes = 0, sweep_gathered_bytes = 0;

@@ -1,0 +1,61 @@
+// The memory estimate that `tern solve` checks --max-memory against, against what a
+// solve actually holds at its peak (Linux: the resident high-water mark, reset
+// before the solve so that only the solve's own memory counts).
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <string>
+
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+
+namespace {
+
+// A field of /proc/self/status in bytes ("VmHWM:   1234 kB"); 0 when missing.
+uint64_t status_bytes(const std::string& key) {
+  std::ifstream f("/proc/self/status");
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind(key + ":", 0) == 0) return std::stoull(line.substr(key.size() + 1)) * 1024;
+  return 0;
+}
+
+// The solve's peak resident memory above what the process held before it.
+uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
+  {
+    std::ofstream clear("/proc/self/clear_refs");
+    clear << "5";  // resets VmHWM to the current resident size
+  }
+  const uint64_t before = status_bytes("VmRSS");
+  tern::gen::SolveOptions opt;
+  opt.threads = 2;
+  const tern::gen::SolveResult r = tern::gen::solve(spec, opt);
+  REQUIRE(r.converged);
+  const uint64_t peak = status_bytes("VmHWM");
+  REQUIRE(peak > before);
+  return peak - before;
+}
+
+}  // namespace
+
+TEST_CASE("the memory estimate is within 10% of a dense solve's measured peak") {
+  const tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
+  const uint64_t peak = measured_peak(spec);
+  if (peak == 0) return;  // no /proc (not Linux): nothing to compare
+  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+  MESSAGE("pendulum-4d: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6 << " MB");
+  CHECK(estimate >= 0.9 * static_cast<double>(peak));
+  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
+
+TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak") {
+  // Four parameter sets: four transition tables, the largest part of the estimate.
+  tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
+  spec.robust.sets = 4;
+  spec.robust.params.push_back({"m", 0.9, 1.1});
+  const uint64_t peak = measured_peak(spec);
+  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+  MESSAGE("pendulum-4d, 4 sets: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
+                                           << " MB");
+  CHECK(estimate >= 0.9 * static_cast<double>(peak));
+  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
