@@ -158,10 +158,13 @@ void run(const SolveArgs& args) {
   const double sweep_total = r.total_seconds - st.seconds;
   // Backups of the swept (node, action) pairs only: nodes whose successors are all
   // terminal are set once and never swept.
+  // A held sweep backs up one action of every swept node.
   const double updates_per_second =
-      sweep_total > 0 ? static_cast<double>(r.traffic.state_actions) * r.sweeps / sweep_total : 0.0;
+      sweep_total > 0 ? static_cast<double>(r.traffic.state_actions) * (r.sweeps + r.evaluation_sweeps / 3.0) / sweep_total
+                      : 0.0;
+  const double full_seconds = sweep_total - r.evaluation_seconds;  // what the full sweeps took
   const double streamed_per_second =
-      sweep_total > 0 ? static_cast<double>(r.traffic.streamed_bytes) * r.sweeps / sweep_total : 0.0;
+      full_seconds > 0 ? static_cast<double>(r.traffic.streamed_bytes) * r.sweeps / full_seconds : 0.0;
   if (!args.json.empty()) {  // the summary, machine-readable (read by `tern bench`)
     struct rusage ru {};
     getrusage(RUSAGE_SELF, &ru);
@@ -174,13 +177,15 @@ void run(const SolveArgs& args) {
     char buf[1024];
     std::snprintf(buf, sizeof buf,
                   "  \"nodes\": %zu,\n  \"dynamic_nodes\": %u,\n  \"threads\": %d,\n"
-                  "  \"transitions\": %llu,\n  \"transitions_seconds\": %.6f,\n  \"sweeps\": %u,\n  \"converged\": %s,\n"
+                  "  \"transitions\": %llu,\n  \"transitions_seconds\": %.6f,\n  \"sweeps\": %u,\n"
+                  "  \"evaluation_sweeps\": %u,\n  \"converged\": %s,\n"
                   "  \"sweeps_seconds\": %.6f,\n  \"updates_per_second\": %.6g,\n  \"total_seconds\": %.6f,\n"
                   "  \"last_max_delta\": %.9g,\n  \"peak_rss_bytes\": %lld,\n"
                   "  \"sweep_state_actions\": %llu,\n  \"sweep_streamed_bytes\": %llu,\n  \"sweep_gathered_bytes\": %llu,\n"
                   "  \"sweep_seconds\": [",
                   a.values.size(), r.dynamic_nodes, args.threads > 0 ? args.threads : omp_get_max_threads(),
-                  static_cast<unsigned long long>(st.transitions), st.seconds, r.sweeps, r.converged ? "true" : "false",
+                  static_cast<unsigned long long>(st.transitions), st.seconds, r.sweeps, r.evaluation_sweeps,
+                  r.converged ? "true" : "false",
                   sweep_total, updates_per_second, r.total_seconds,
                   a.log.empty() ? 0.0 : static_cast<double>(a.log.back().max_delta),
                   static_cast<long long>(ru.ru_maxrss) * 1024, static_cast<unsigned long long>(r.traffic.state_actions),
@@ -198,16 +203,18 @@ void run(const SolveArgs& args) {
       throw CommandError{kIoError, e.what()};
     }
   }
+  const std::string held_text =
+      r.evaluation_sweeps ? " + " + std::to_string(r.evaluation_sweeps) + " with actions held" : std::string();
   std::fprintf(stderr,
-               "%s: %s %u nodes (%u swept), %u sweeps (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal, "
+               "%s: %s %u nodes (%u swept), %u sweeps%s (%s, last max|dV| %.3g), transitions %.2f s (%.1f%% out, %.2f%% goal, "
                "%.1f sub-steps per hold), "
                "sweeps %.2f s (%.3f s each, %.3g state-action updates/s, %.2f GB/s streamed), total %.2f s\n",
                args.output.c_str(), spec.name.c_str(), static_cast<unsigned>(a.values.size()), r.dynamic_nodes, r.sweeps,
-               r.converged ? "converged" : "NOT converged", a.log.empty() ? 0.0 : static_cast<double>(a.log.back().max_delta),
+               held_text.c_str(), r.converged ? "converged" : "NOT converged", a.log.empty() ? 0.0 : static_cast<double>(a.log.back().max_delta),
                st.seconds, 100.0 * static_cast<double>(st.out) / static_cast<double>(st.transitions),
                100.0 * static_cast<double>(st.goal) / static_cast<double>(st.transitions),
                static_cast<double>(st.substeps_total) * gen::kLanes / static_cast<double>(st.transitions), sweep_total,
-               r.sweeps ? sweep_total / r.sweeps : 0.0,
+               r.sweeps ? full_seconds / r.sweeps : 0.0,
                updates_per_second, streamed_per_second / 1e9, r.total_seconds);
   if (!r.converged) throw CommandError{kFailure, "value iteration did not converge within max_sweeps; artifact written anyway"};
 }

@@ -136,6 +136,20 @@ inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v,
   }
 }
 
+// The Q-value of one successor (q_dense's, for one action).
+template <int D, bool Steps>
+inline float q_one(const Successor& s, const ExtendedLayout& e, const float* v, const Backup& b) {
+  if constexpr (Steps)
+    return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : std::max(b.floor, -1.0f + interpolate<D>(v, e, s));
+  else
+    return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D>(v, e, s);
+}
+
+// An action whose Q-value is the best, for the held sweeps. Not the greedy policy's
+// tie rule: that gives 0 for a tie of -torque and +torque even when 0 is worse, and
+// holding 0 there would evaluate a worse action than the node's value.
+inline uint8_t best_index(const float* q, float best) { return q[1] == best ? 1 : q[2] == best ? 2 : 0; }
+
 // Q-values of one node from the sparse (stochastic) table. A row's terminal part is
 // the samples' mean terminal reward: in steps mode 0 for the goal and -horizon for
 // leaving, so a row that only leaves is floored to -horizon like a dense one.
@@ -249,7 +263,7 @@ int set_mode(const DenseTables& t) {
 template <int D, bool Steps, int Mode>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
-               int8_t* policy) {
+               int8_t* policy, uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
@@ -266,6 +280,7 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
     const int8_t act = greedy<Steps>(q);
+    if (best_action) best_action[k] = best_index(q, best);
     int8_t& p = policy[nodes[static_cast<size_t>(k)]];
     if (act != p) {
       ++changed;
@@ -277,17 +292,51 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                    const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
-                   int8_t* policy) {
+                   int8_t* policy, uint8_t* best_action) {
   return dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
     return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, v_old, v_new,
-                                                                               policy);
+                                                                               policy, best_action);
+  });
+}
+
+// A sweep of modified policy iteration: every swept node backs up only the action
+// the last full sweep found best (best_action, per swept position), over every
+// parameter set as a full sweep would. Its max |dV| is not a convergence test: only a
+// full sweep's is.
+template <int D, bool Steps, int Mode>
+void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
+                const DenseTables& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+  const Backup bk = backup_of(spec);
+  const int64_t count = static_cast<int64_t>(ext_of.size());
+#pragma omp parallel for schedule(dynamic, 4096) if (count > 50000)
+  for (int64_t k = 0; k < count; ++k) {
+    const size_t row = static_cast<size_t>(k) * kActions + best_action[k];
+    float q = q_one<D, Steps>(t.succ[0][row], e, v_old, bk);
+    if constexpr (Mode != kOneSet) {
+      const size_t n = t.succ.size();
+      for (size_t p = 1; p < n; ++p) {
+        const float qp = q_one<D, Steps>(t.succ[p][row], e, v_old, bk);
+        q = Mode == kMeanOfSets ? q + qp : std::min(q, qp);
+      }
+      if constexpr (Mode == kMeanOfSets) q /= static_cast<float>(n);
+    }
+    v_new[ext_of[static_cast<size_t>(k)]] = q;
+  }
+}
+
+void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
+                    const DenseTables& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+  dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
+    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, v_old, v_new,
+                                                                             best_action);
   });
 }
 
 // One Jacobi sweep with sparse rows (stochastic backups).
 template <bool Steps>
 SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
-                      const SparseTransitions& t, const float* v_old, float* v_new, int8_t* policy) {
+                      const SparseTransitions& t, const float* v_old, float* v_new, int8_t* policy,
+                      uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
@@ -302,12 +351,30 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
     const int8_t act = greedy<Steps>(q);
+    if (best_action) best_action[k] = best_index(q, best);
     if (act != policy[node]) {
       ++changed;
       policy[node] = act;
     }
   }
   return SweepOut{max_delta, static_cast<uint32_t>(changed)};
+}
+
+template <bool Steps>
+void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
+                       const SparseTransitions& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+  const Backup bk = backup_of(spec);
+  const int64_t count = static_cast<int64_t>(nodes.size());
+#pragma omp parallel for schedule(dynamic, 1024) if (count > 20000)
+  for (int64_t k = 0; k < count; ++k) {
+    const SparseTransitions::Row r = t.row(nodes[static_cast<size_t>(k)], best_action[k]);
+    float acc = 0.0f;
+    for (uint32_t j = 0; j < r.size; ++j) acc += r.weight[j] * v_old[r.corner[j]];
+    float q;
+    if constexpr (Steps) q = std::max(bk.floor, -1.0f + r.terminal + acc);
+    else q = r.terminal + bk.gamma * acc;
+    v_new[ext_of[static_cast<size_t>(k)]] = q;
+  }
 }
 
 // Admissible actions of the swept nodes under the final values.
@@ -470,8 +537,9 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec) {
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
   const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
-  // What the solve returns: a value, a policy byte and an admissible byte per node.
-  const uint64_t result = n * (sizeof(float) + 2);
+  // What the solve returns: a value, a policy byte and an admissible byte per node;
+  // with held sweeps, a best action per swept node.
+  const uint64_t result = n * (sizeof(float) + 2) + (spec.evaluation_sweeps > 0 ? n : 0);
   if (spec.samples_per_cell > 1) {
     // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
     // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
@@ -816,6 +884,8 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     r.log = rs.log;
     r.sweep_seconds.assign(rs.sweeps, 0.0);
     r.sweeps = rs.sweeps;
+    // A checkpoint follows a full sweep that did not converge and its held sweeps.
+    r.evaluation_sweeps = rs.sweeps * spec.evaluation_sweeps;
     first_sweep = rs.sweeps + 1;
     r.converged = !r.log.empty() && r.log.back().max_delta < static_cast<float>(spec.epsilon);
   }
@@ -830,22 +900,41 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     opt.on_checkpoint(cs);
   };
   auto last_checkpoint = Clock::now();
-  auto backup = [&](const float* from, float* to) {
-    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, from, to, r.policy.data());
-    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, from, to, r.policy.data())
-                 : sparse_sweep<false>(spec, nodes, ext_of, st, from, to, r.policy.data());
+  // Modified policy iteration: the best action of each swept node, from the last full sweep.
+  const uint32_t held = spec.evaluation_sweeps;
+  std::vector<uint8_t> best_action(held > 0 ? nodes.size() : 0, 1);
+  uint8_t* const best = held > 0 ? best_action.data() : nullptr;
+  auto backup = [&](const float* from, float* to, uint8_t* best_out) {
+    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, from, to, r.policy.data(), best_out);
+    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, from, to, r.policy.data(), best_out)
+                 : sparse_sweep<false>(spec, nodes, ext_of, st, from, to, r.policy.data(), best_out);
+  };
+  auto held_backup = [&](const float* from, float* to) {
+    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, from, to, best);
+    if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, from, to, best);
+    else sparse_held_sweep<false>(spec, nodes, ext_of, st, from, to, best);
   };
 
   const int saved_threads = omp_get_max_threads();
   omp_set_num_threads(threads);
   for (uint32_t k = first_sweep; k <= spec.max_sweeps && !r.converged; ++k) {
     const auto ts = Clock::now();
-    const SweepOut out = backup(v_old.data(), v_new.data());
+    const SweepOut out = backup(v_old.data(), v_new.data(), best);
     for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
     std::swap(v_old, v_new);
+    const double full_seconds = since(ts);
+    const auto th = Clock::now();
+    if (out.max_delta >= static_cast<float>(spec.epsilon))
+      for (uint32_t h = 0; h < held; ++h) {
+        held_backup(v_old.data(), v_new.data());
+        for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
+        std::swap(v_old, v_new);
+        ++r.evaluation_sweeps;
+      }
+    if (held > 0) r.evaluation_seconds += since(th);
     SweepProgress p;
     p.record = SweepRecord{k, out.max_delta, out.changed};
-    p.seconds = since(ts);
+    p.seconds = full_seconds;
     p.elapsed = since(t0);
     p.max_sweeps = spec.max_sweeps;
     r.log.push_back(p.record);
@@ -866,7 +955,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
-  if (!r.interrupted) backup(v_old.data(), v_new.data());
+  if (!r.interrupted) backup(v_old.data(), v_new.data(), nullptr);
   if (r.interrupted) {
   } else if (stochastic) {
     if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), r.admissible.data());

@@ -26,6 +26,7 @@ constexpr double kRadPerDeg = M_PI / 180.0;
 constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
 constexpr uint32_t kMaxSubsteps = 100000;
 constexpr uint32_t kMaxSamplesPerCell = 4096;
+constexpr uint32_t kMaxEvaluationSweeps = 1000;
 constexpr uint32_t kMaxHorizon = 1000000;
 constexpr double kMaxAdmissibleHolds = 1000;  // beyond it gamma^m underflows float: every action would pass
 // The defaults that steps mode leaves unused (and discounted mode the horizon): a spec
@@ -423,6 +424,10 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   }
   require_positive(r, "solver.epsilon", s.epsilon, "value iteration stops when max |V_{k+1} - V_k| < epsilon");
   if (s.max_sweeps < 1) r.fail("solver.max_sweeps", "must be at least 1 (got " + std::to_string(s.max_sweeps) + ")");
+  if (s.evaluation_sweeps > kMaxEvaluationSweeps)
+    r.fail("solver.evaluation_sweeps", "must be between 0 and " + std::to_string(kMaxEvaluationSweeps) + " (got " +
+                                           std::to_string(s.evaluation_sweeps) +
+                                           "); each full sweep is followed by this many with the actions held");
   if (s.samples_per_cell < 1 || s.samples_per_cell > kMaxSamplesPerCell)
     r.fail("solver.samples_per_cell", "must be between 1 and " + std::to_string(kMaxSamplesPerCell) + " (got " +
                                           std::to_string(s.samples_per_cell) + ")");
@@ -633,8 +638,8 @@ class Parser {
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
-                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "samples_per_cell", "admissible_delta",
-                  "admissible_holds"},
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "samples_per_cell",
+                  "admissible_delta", "admissible_holds"},
                  "keys");
       if (t->get("value")) {
         const std::string v = string(*t, "value", "solver.value", false, "");
@@ -653,6 +658,7 @@ class Parser {
       number(*t, "gamma", "solver.gamma", s.gamma);
       number(*t, "epsilon", "solver.epsilon", s.epsilon);
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
+      count(*t, "evaluation_sweeps", "solver.evaluation_sweeps", s.evaluation_sweeps);
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
       number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
       if (t->get("admissible_holds")) {
@@ -1045,6 +1051,9 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "gamma = " + toml_float(s.gamma));
   line(out, "epsilon = " + toml_float(s.epsilon));
   line(out, "max_sweeps = " + std::to_string(s.max_sweeps));
+  if (s.evaluation_sweeps > 0)  // only when set: every spec without it keeps its text and hash
+    line(out, "evaluation_sweeps = " + std::to_string(s.evaluation_sweeps),
+         "after each full sweep, this many with the best actions held");
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
   if (s.admissible_holds)  // only when set: every spec without it keeps its text and hash
     line(out, "admissible_holds = " + toml_float(*s.admissible_holds),

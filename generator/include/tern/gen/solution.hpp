@@ -41,11 +41,13 @@ struct SolveResult {
   std::vector<int8_t> policy;    // per node: -1, 0, +1
   std::vector<uint8_t> admissible;  // per node: kAdmit* bits (Q within admissible_delta of the best)
   std::vector<SweepRecord> log;
-  std::vector<double> sweep_seconds;
+  std::vector<double> sweep_seconds;  // full sweeps
+  double evaluation_seconds = 0;      // all held sweeps
   TransitionStats transition_stats;
   uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
   SweepTraffic traffic;        // per sweep
-  uint32_t sweeps = 0;
+  uint32_t sweeps = 0;             // full sweeps (the max over actions), the ones the log records
+  uint32_t evaluation_sweeps = 0;  // sweeps with the best actions held (spec.evaluation_sweeps after each full one)
   bool converged = false;
   bool interrupted = false;  // stop_requested() ended the solve early; values are partial
   double total_seconds = 0;

@@ -104,6 +104,10 @@ struct ProblemSpec {
   double gamma = 0.9;  // steps mode: must be 1 (a TOML spec with value = "steps" defaults it to 1)
   double epsilon = 0.001;     // stop when max |V_{k+1} - V_k| < epsilon
   uint32_t max_sweeps = 1000;
+  // Modified policy iteration: after each full sweep (the max over actions), this many
+  // cheaper sweeps that hold every node's best action and back up that one only. The
+  // same fixed point in fewer full sweeps; 0: value iteration (each sweep a full one).
+  uint32_t evaluation_sweeps = 0;
   // Discounted mode only (steps mode refuses them in a file, and requires the defaults in code).
   double reward_goal = 1000.0;
   double reward_out = -1000.0;  // leaving the velocity range: terminal
