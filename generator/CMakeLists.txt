@@ -36,3 +36,16 @@ if(TERN_NATIVE)
   target_compile_options(tern_generator PRIVATE -march=native)
 endif()
 target_compile_definitions(tern_generator PUBLIC TERN_VERSION="${PROJECT_VERSION}")
+
+# Distributed solves (docs/DISTRIBUTED.md): the MPI Exchange, in a library of its own
+# that only the tern tool links, so that tern builds and solves single-process without MPI.
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND)
+  add_library(tern_generator_mpi STATIC ${CMAKE_CURRENT_SOURCE_DIR}/mpi/exchange_mpi.cpp)
+  target_link_libraries(tern_generator_mpi PUBLIC tern_generator MPI::MPI_CXX)
+  target_compile_definitions(tern_generator_mpi PUBLIC TERN_HAVE_MPI=1)
+  target_compile_options(tern_generator_mpi PRIVATE -Wall -Wextra)
+  message(STATUS "tern: MPI found (${MPI_CXX_LIBRARIES}): tern solve runs distributed under mpirun/srun")
+else()
+  message(STATUS "tern: MPI not found: tern solve runs single-process only")
+endif()

@@ -2,6 +2,9 @@ file(GLOB TERN_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(tern ${TERN_TOOL_SOURCES})
 target_link_libraries(tern PRIVATE tern::generator tern::sim CLI11::CLI11)
 target_compile_options(tern PRIVATE -Wall -Wextra)
+if(TARGET tern_generator_mpi)
+  target_link_libraries(tern PRIVATE tern_generator_mpi)
+endif()
 
 # ---- `tern bench`: its library and its lookup executables ----
 # tools/bench/*.cpp: the bench report's parts, in a library that tern and

@@ -10,12 +10,14 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <string>
 
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/checkpoint.hpp"
+#include "tern/gen/exchange.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace tern::cli {
@@ -53,6 +55,27 @@ gen::ProblemSpec load_problem(const std::string& preset, const std::string& spec
   throw CommandError{kUsage, "give --preset NAME or --spec FILE (see `tern spec list`)"};
 }
 
+// A distributed rank whose error another rank reported: exits with the code, silently.
+struct QuietExit {
+  int code;
+};
+
+std::string bytes_text(uint64_t b) {
+  char buf[32];
+  if (b >= 1000000000ull) std::snprintf(buf, sizeof buf, "%.1f GB", static_cast<double>(b) / 1e9);
+  else std::snprintf(buf, sizeof buf, "%llu MB", static_cast<unsigned long long>((b + 999999) / 1000000));
+  return buf;
+}
+
+// Test hook (tests/CMakeLists.txt, the distributed tests): TERN_TEST_KILL_RANK=R and
+// TERN_TEST_KILL_AFTER_SWEEP=K make rank R kill itself (SIGKILL) after sweep K, as
+// a machine lost mid-solve would.
+void maybe_kill_for_test(int rank, uint32_t sweep) {
+  static const char* r = std::getenv("TERN_TEST_KILL_RANK");
+  static const char* k = std::getenv("TERN_TEST_KILL_AFTER_SWEEP");
+  if (r && k && std::atoi(r) == rank && static_cast<uint32_t>(std::atoi(k)) == sweep) raise(SIGKILL);
+}
+
 uint64_t available_memory() {
   const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGESIZE);
   return pages > 0 && size > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(size) : 0;
@@ -68,25 +91,89 @@ std::optional<double> eta_seconds(const std::vector<gen::SweepRecord>& log, doub
   return left > 0 ? left * per_sweep : 0.0;
 }
 
-void run(const SolveArgs& args) {
-  const gen::ProblemSpec spec = load_problem(args.preset, args.spec_file);
-  const uint64_t need = gen::solve_memory_bytes(spec);
-  const uint64_t limit = args.max_memory_gb > 0 ? static_cast<uint64_t>(args.max_memory_gb * 1e9) : available_memory();
-  if (limit > 0 && need > limit)
-    throw CommandError{kBadInput, "the grid of '" + spec.name + "' (" + std::to_string(gen::node_count(spec)) +
-                                      " nodes) needs " + std::to_string(need / 1000000) + " MB to solve, over the " +
-                                      std::to_string(limit / 1000000) +
-                                      " MB available; coarsen a grid step or raise --max-memory"};
-  const bool tty = isatty(fileno(stderr)) && !args.quiet;
+// Refuses a grid over the memory limit (per rank: --max-memory, or this host's RAM
+// shared by its ranks), naming a rank count whose ranks would fit.
+void check_memory(const gen::ProblemSpec& spec, const SolveArgs& args, const gen::Exchange& ex) {
+  const int ranks = ex.ranks();
+  const uint64_t need = gen::solve_memory_bytes(spec, ranks);
+  const uint64_t limit = args.max_memory_gb > 0 ? static_cast<uint64_t>(args.max_memory_gb * 1e9)
+                                                : available_memory() / static_cast<uint64_t>(ex.local_ranks());
+  if (limit == 0 || need <= limit) return;
+  std::string what = "the grid of '" + spec.name + "' (" + std::to_string(gen::node_count(spec)) + " nodes) needs " +
+                     bytes_text(need) + (ranks > 1 ? " per rank with " + std::to_string(ranks) + " ranks" : "") +
+                     " to solve, over the " + bytes_text(limit) +
+                     (args.max_memory_gb > 0 ? " of --max-memory" : " available") + (ranks > 1 ? " per rank" : "");
+  std::string plan;
+  for (int n = ranks + 1; n <= 4096 && plan.empty(); n = n < 64 ? n + 1 : n * 2) {
+    const uint64_t per = gen::solve_memory_bytes(spec, n);
+    if (per <= limit)
+      plan = "; e.g. " + std::to_string(n) + " ranks of " + bytes_text(per) + " (mpirun -np " + std::to_string(n) +
+             " tern solve ...; docs/DISTRIBUTED.md),";
+  }
+  throw CommandError{kBadInput, what + (plan.empty() ? ";" : plan) + " or coarsen a grid step or raise --max-memory"};
+}
+
+void run(const SolveArgs& args, gen::Exchange& ex) {
+  const int rank = ex.rank(), ranks = ex.ranks();
+  const bool root = rank == 0;
+  // Before the solve: every rank loads the spec and checks memory; rank 0 reads the
+  // checkpoint. An error on any rank is reported once, by rank 0, and all stop.
+  gen::ProblemSpec spec;
+  gen::SolveState resumed;
+  bool have_resume = false;
+  const std::string ckpt = args.output + ".ckpt";
+  auto prepare = [&] {
+    spec = load_problem(args.preset, args.spec_file);
+    check_memory(spec, args, ex);
+    if (!args.resume || !root) return;
+    if (access(ckpt.c_str(), F_OK) == 0) {
+      try {
+        resumed = gen::read_checkpoint(ckpt);
+      } catch (const gen::ArtifactError& e) {
+        throw CommandError{kBadInput, e.what()};
+      }
+      if (resumed.spec_hash != gen::spec_hash(spec))
+        throw CommandError{kBadInput, ckpt + " was written for another spec (hash differs); delete it or solve that spec"};
+      have_resume = true;
+      std::fprintf(stderr, "resuming from %s after sweep %u\n", ckpt.c_str(), resumed.sweeps);
+    } else {
+      std::fprintf(stderr, "no checkpoint at %s: solving from the start\n", ckpt.c_str());
+    }
+  };
+  if (ranks == 1) {
+    prepare();
+  } else {
+    bool failed = false;
+    int code = kFailure;
+    std::string message;
+    try {
+      prepare();
+    } catch (const CommandError& e) {
+      failed = true, code = e.code, message = e.message;
+    } catch (const gen::SpecError& e) {
+      failed = true, code = kBadInput, message = e.what();
+    } catch (const std::exception& e) {
+      failed = true, message = e.what();
+    }
+    const gen::Exchange::Failure f = ex.first_error(failed, code, message);
+    if (f.rank >= 0) {
+      if (!root) throw QuietExit{f.code};
+      throw CommandError{f.code, "rank " + std::to_string(f.rank) + " of " + std::to_string(ranks) + ": " + f.message};
+    }
+  }
+  const bool tty = isatty(fileno(stderr)) && !args.quiet && root;
   std::vector<gen::SweepRecord> seen;
   gen::SolveOptions opt;
   opt.threads = args.threads;
+  opt.exchange = &ex;
+  opt.on_sweep = [&](const gen::SweepProgress& p) { maybe_kill_for_test(rank, p.record.sweep); };
   if (tty) {
     opt.on_phase = [](const char* phase, double f) {
       std::fprintf(stderr, "\r%s %5.1f%%", phase, 100.0 * f);
       std::fflush(stderr);
     };
     opt.on_sweep = [&](const gen::SweepProgress& p) {
+      maybe_kill_for_test(rank, p.record.sweep);
       seen.push_back(p.record);
       const auto eta = eta_seconds(seen, spec.epsilon, p.seconds);
       char eta_text[32] = "?";
@@ -96,23 +183,7 @@ void run(const SolveArgs& args) {
                    eta_text);
     };
   }
-  const std::string ckpt = args.output + ".ckpt";
-  gen::SolveState resumed;
-  if (args.resume) {
-    if (access(ckpt.c_str(), F_OK) == 0) {
-      try {
-        resumed = gen::read_checkpoint(ckpt);
-      } catch (const gen::ArtifactError& e) {
-        throw CommandError{kBadInput, e.what()};
-      }
-      if (resumed.spec_hash != gen::spec_hash(spec))
-        throw CommandError{kBadInput, ckpt + " was written for another spec (hash differs); delete it or solve that spec"};
-      opt.resume = &resumed;
-      std::fprintf(stderr, "resuming from %s after sweep %u\n", ckpt.c_str(), resumed.sweeps);
-    } else {
-      std::fprintf(stderr, "no checkpoint at %s: solving from the start\n", ckpt.c_str());
-    }
-  }
+  if (have_resume) opt.resume = &resumed;
   opt.checkpoint_seconds = args.checkpoint_seconds;
   opt.on_checkpoint = [&](const gen::SolveState& st) {
     try {
@@ -127,10 +198,42 @@ void run(const SolveArgs& args) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  gen::SolveResult r = gen::solve(spec, opt);
+  gen::SolveResult r;
+  try {
+    r = gen::solve(spec, opt);
+  } catch (const gen::RankError& e) {  // every rank has it: rank 0 reports it
+    if (!root) throw QuietExit{e.code()};
+    throw CommandError{e.code(), e.what()};
+  } catch (const std::exception& e) {
+    if (ranks == 1) throw;
+    // This rank's alone (e.g. out of memory): the others would wait for it forever.
+    std::fprintf(stderr, "tern: rank %d of %d: %s\n", rank, ranks, e.what());
+    ex.abort(kFailure);
+  }
+  if (r.interrupted && !root) throw QuietExit{kInterrupted};
   if (r.interrupted)
     throw CommandError{kInterrupted, "interrupted after sweep " + std::to_string(r.sweeps) + "; checkpoint in " + ckpt +
                                          "; run the same command with --resume to continue"};
+
+  // Per rank: owned nodes, values received, bytes moved per sweep, and the exchange's
+  // share of the sweep time (waiting for slower ranks included), for the report.
+  const double sweeps_seconds_here = [&] {
+    double t = 0;
+    for (const double x : r.sweep_seconds) t += x;
+    return t;
+  }();
+  std::vector<double> rank_stats;
+  if (ranks > 1) {
+    const gen::ExchangeStats xs = ex.stats();
+    struct rusage ru {};
+    getrusage(RUSAGE_SELF, &ru);
+    rank_stats = ex.gather_doubles({static_cast<double>(gen::node_range(static_cast<uint32_t>(gen::node_count(spec)), ranks, rank).size()),
+                                    static_cast<double>(xs.ghost_values), static_cast<double>(xs.bytes_per_sweep),
+                                    static_cast<double>(xs.peers), xs.seconds, sweeps_seconds_here,
+                                    static_cast<double>(ru.ru_maxrss) * 1024.0});
+    if (!root) return;
+  }
+  constexpr size_t kRankStats = 7;
 
   // r keeps its timings and counts; its values, policy and log move into the artifact.
   const gen::Artifact a = gen::make_artifact(spec, std::move(r));
@@ -181,7 +284,21 @@ void run(const SolveArgs& args) {
       std::snprintf(buf, sizeof buf, "%s%.6f", i ? ", " : "", r.sweep_seconds[i]);
       json += buf;
     }
-    json += "]\n}\n";
+    // Distributed: one entry per rank (a single process: one entry, nothing exchanged).
+    std::snprintf(buf, sizeof buf, "],\n  \"ranks\": %d,\n  \"per_rank\": [", ranks);
+    json += buf;
+    for (int k = 0; k < ranks; ++k) {
+      const double* q = ranks > 1 ? &rank_stats[static_cast<size_t>(k) * kRankStats] : nullptr;
+      std::snprintf(buf, sizeof buf,
+                    "%s\n    {\"rank\": %d, \"owned_nodes\": %.0f, \"ghost_values\": %.0f, \"bytes_per_sweep\": %.0f, "
+                    "\"peers\": %.0f, \"exchange_seconds\": %.6f, \"sweeps_seconds\": %.6f, \"exchange_share\": %.6f, "
+                    "\"peak_rss_bytes\": %.0f}",
+                    k ? "," : "", k, q ? q[0] : static_cast<double>(a.values.size()), q ? q[1] : 0.0, q ? q[2] : 0.0,
+                    q ? q[3] : 0.0, q ? q[4] : 0.0, q ? q[5] : sweeps_seconds_here,
+                    q && q[5] > 0 ? q[4] / q[5] : 0.0, q ? q[6] : static_cast<double>(ru.ru_maxrss) * 1024.0);
+      json += buf;
+    }
+    json += "\n  ]\n}\n";
     try {
       gen::write_file_atomic(args.json, json.data(), json.size());
     } catch (const std::exception& e) {
@@ -199,6 +316,14 @@ void run(const SolveArgs& args) {
                static_cast<double>(st.substeps_total) * gen::kLanes / static_cast<double>(st.transitions), sweep_total,
                r.sweeps ? sweep_total / r.sweeps : 0.0,
                sweep_total > 0 ? static_cast<double>(st.transitions) * r.sweeps / sweep_total : 0.0, r.total_seconds);
+  for (int k = 0; k < ranks && ranks > 1; ++k) {
+    const double* q = &rank_stats[static_cast<size_t>(k) * kRankStats];
+    std::fprintf(stderr,
+                 "  rank %d of %d: %.0f nodes owned, %.0f ghost values from %.0f ranks, %.1f kB exchanged per sweep "
+                 "(%.1f%% of its sweep time), peak %s\n",
+                 k, ranks, q[0], q[1], q[3], q[2] / 1e3, q[5] > 0 ? 100.0 * q[4] / q[5] : 0.0,
+                 bytes_text(static_cast<uint64_t>(q[6])).c_str());
+  }
   if (!r.converged) throw CommandError{kFailure, "value iteration did not converge within max_sweeps; artifact written anyway"};
 }
 
@@ -220,7 +345,25 @@ void add_solve(CLI::App& app) {
   c->add_option("--json", args->json,
                  "Also write the summary as JSON (threads, transitions and per-sweep seconds, updates/s, peak memory)");
   c->add_flag("-q,--quiet", args->quiet, "No progress lines");
-  c->callback([args] { run(*args); });
+  c->callback([args] {
+    // One process, or one rank of a distributed solve (started by mpirun or srun).
+    std::unique_ptr<gen::Exchange> ex;
+#ifdef TERN_HAVE_MPI
+    if (gen::launched_ranks() > 1) ex = gen::make_mpi_exchange();
+#else
+    if (gen::launched_ranks() > 1)
+      throw CommandError{kUsage, "started as " + std::to_string(gen::launched_ranks()) +
+                                     " processes (mpirun or srun), but this tern was built without MPI, so each would "
+                                     "solve the whole grid; rebuild with MPI (libopenmpi-dev) or run one process"};
+#endif
+    if (!ex) ex = std::make_unique<gen::LocalExchange>();
+    try {
+      run(*args, *ex);
+    } catch (const QuietExit& q) {
+      ex.reset();  // MPI_Finalize
+      std::exit(q.code);
+    }
+  });
 }
 
 }  // namespace tern::cli

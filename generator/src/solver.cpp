@@ -2,6 +2,8 @@
 
 #include "tern/gen/grid_nodes.hpp"
 
+#include "distributed.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -438,11 +440,24 @@ std::vector<std::unique_ptr<Plant>> make_set_plants(const ProblemSpec& spec) {
   return plants;
 }
 
-uint64_t solve_memory_bytes(const ProblemSpec& spec) {
+uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
   const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
+  if (ranks > 1) {
+    // Each rank: its share of the transitions and of the swept-node map; full-size
+    // value arrays, policy, admissible bits and ghost map; the plan's mark array
+    // (transient, 1 byte per extended entry); rank 0 gathers values and checkpoints
+    // (2 x 4 bytes per extended entry).
+    uint64_t most = 0;
+    for (int r = 0; r < ranks; ++r) most = std::max<uint64_t>(most, node_range(static_cast<uint32_t>(n), ranks, r).size());
+    const uint64_t per_own = spec.samples_per_cell > 1
+                                 ? kActions * (std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims,
+                                                                  40 * sets) * 8 + 8)
+                                 : sets * kActions * sizeof(Successor);
+    return most * (per_own + 4) + 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + e.size * 9;
+  }
   if (spec.samples_per_cell > 1) {
     // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
     // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
@@ -461,9 +476,11 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
+  // This rank's nodes only (all when alone), in the same batches whatever the ranks.
+  const NodeRange own = detail::owned_range(n, opt);
   Transitions t;
-  t.succ = HugeBuffer<Successor>(static_cast<size_t>(n) * kActions);
-  const int64_t batches = (static_cast<int64_t>(n) + kLanes - 1) / kLanes;
+  t.succ = HugeBuffer<Successor>(static_cast<size_t>(own.size()) * kActions);
+  const int64_t first_batch = own.first / kLanes, batches = (static_cast<int64_t>(own.last) + kLanes - 1) / kLanes;
   const float torque = static_cast<float>(spec.torque);
   uint64_t goal = 0, out = 0, sub_total = 0;
   uint32_t sub_max = 0;
@@ -471,9 +488,9 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   BadHold bad;
 #pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, out, sub_total) reduction(max : sub_max)
-  for (int64_t b = 0; b < batches; ++b) {
+  for (int64_t b = first_batch; b < batches; ++b) {
     const uint32_t first = static_cast<uint32_t>(b * kLanes);
-    const int lanes = static_cast<int>(std::min<int64_t>(kLanes, static_cast<int64_t>(n) - first));
+    const int lanes = static_cast<int>(std::min<int64_t>(kLanes, static_cast<int64_t>(own.last) - first));
     Batch start{};
     for (int l = 0; l < lanes; ++l) {
       float x[kMaxAxes] = {0, 0, 0, 0};
@@ -487,7 +504,7 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
       sub_total += used;
       sub_max = std::max(sub_max, used);
       for (int l = 0; l < lanes; ++l) {
-        Successor& s = t.succ[(static_cast<size_t>(first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
+        Successor& s = t.succ[(static_cast<size_t>(first - own.first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
         if (end[l] == HoldEnd::bad) {
           float x0[kMaxAxes] = {0, 0, 0, 0};
           for (uint32_t d = 0; d < g.dims; ++d) x0[d] = start.x[d][l];
@@ -512,13 +529,14 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
       int64_t seen;
 #pragma omp atomic read
       seen = done_batches;
-      if ((b & 1023) == 0) opt.on_phase("transitions", static_cast<double>(seen) / static_cast<double>(batches));
+      if ((b & 1023) == 0)
+        opt.on_phase("transitions", static_cast<double>(seen) / static_cast<double>(batches - first_batch));
     }
 #pragma omp atomic
     ++done_batches;
   }
   bad.raise(spec, plant);
-  t.stats.transitions = static_cast<uint64_t>(n) * kActions;
+  t.stats.transitions = static_cast<uint64_t>(own.size()) * kActions;
   t.stats.goal = goal;
   t.stats.out = out;
   t.stats.substeps_total = sub_total;
@@ -571,6 +589,8 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
   const float r_out = steps ? -static_cast<float>(spec.horizon) : static_cast<float>(spec.reward_out);
   constexpr uint32_t kBlock = 64;  // nodes per work item; rows are stitched in block order
   const uint32_t blocks = (n + kBlock - 1) / kBlock;
+  // This rank's blocks only (all when alone); the others stay empty.
+  const NodeRange own = detail::owned_range(n, opt);
   SparseTransitions t;
   t.block_nodes = kBlock;
   t.blocks.resize(blocks);
@@ -579,7 +599,7 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
   BadHold bad;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
-  for (int64_t b = 0; b < static_cast<int64_t>(blocks); ++b) {
+  for (int64_t b = own.first / kBlock; b < (static_cast<int64_t>(own.last) + kBlock - 1) / kBlock; ++b) {
     const uint32_t first = static_cast<uint32_t>(b) * kBlock, last = std::min(n, first + kBlock);
     const size_t per_set = static_cast<size_t>(last - first) * K;  // start states, one parameter set
     const size_t items = per_set * sets;
@@ -683,7 +703,7 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
     br.weight.shrink_to_fit();
   }
   bad.raise(spec, *plants[0]);
-  t.stats.transitions = static_cast<uint64_t>(n) * kActions * K * sets;
+  t.stats.transitions = static_cast<uint64_t>(own.size()) * kActions * K * sets;
   t.stats.goal = goal;
   t.stats.out = outside;
   t.stats.substeps_total = sub_total;
@@ -702,12 +722,16 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const uint32_t n = grid_size(g);
   const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
   const bool stochastic = spec.samples_per_cell > 1;
+  // Distributed (ex non-null): this rank computes and sweeps its own nodes only.
+  Exchange* const ex = detail::distributed(opt);
+  const NodeRange own = detail::owned_range(n, opt);
 
   SolveResult r;
   if (opt.on_phase) opt.on_phase("transitions", 0.0);
   // Deterministic: one table per robust parameter set (one for a nominal spec).
   std::vector<Transitions> tables;
   SparseTransitions st;
+  detail::agreed(ex, [&] {
   if (stochastic) {
     std::vector<const Plant*> ptrs;
     for (const auto& p : plants) ptrs.push_back(p.get());
@@ -723,6 +747,8 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       sum.seconds += ts.seconds;
     }
   }
+  });
+  if (ex) detail::reduce_stats(*ex, r.transition_stats);
   DenseTables dense;
   dense.backup = spec.robust.backup;
 
@@ -739,11 +765,11 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.admissible.assign(n, 0);
   const AdmissibleRule rule = admissible_rule(spec);
   std::vector<uint32_t> nodes, ext_of;
-  for (uint32_t i = 0; i < n; ++i) {
+  for (uint32_t i = own.first; i < own.last; ++i) {
     bool dynamic = false;
     float q[kActions];
     for (int a = 0; a < kActions; ++a) {
-      const size_t row = static_cast<size_t>(i) * kActions + static_cast<size_t>(a);
+      const size_t row = static_cast<size_t>(i - own.first) * kActions + static_cast<size_t>(a);
       if (stochastic) {
         const SparseTransitions::Row sr = st.row(i, a);
         dynamic |= sr.size > 0;
@@ -762,7 +788,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     if (dynamic) {
       for (Transitions& t : tables)
         for (int a = 0; a < kActions; ++a)
-          t.succ[nodes.size() * kActions + static_cast<size_t>(a)] = t.succ[static_cast<size_t>(i) * kActions + static_cast<size_t>(a)];
+          t.succ[nodes.size() * kActions + static_cast<size_t>(a)] = t.succ[static_cast<size_t>(i - own.first) * kActions + static_cast<size_t>(a)];
       nodes.push_back(i);
       ext_of.push_back(extended_index(g, e, i));
     } else {
@@ -773,10 +799,16 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   for (const Transitions& t : tables) dense.succ.push_back(t.succ.data());
   const auto ghosts = ghost_map(g, e);
+  if (ex) {  // plan what crosses between ranks; the other ranks' fixed values arrive here
+    if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes);
+    else detail::plan_dense(*ex, g, e, ghosts, own, dense.succ, nodes.size());
+    ex->exchange(v_old.data());
+  }
   for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
   uint32_t first_sweep = 1;
-  if (opt.resume) {
-    const SolveState& rs = *opt.resume;
+  SolveState shared;
+  if (const SolveState* resume = detail::share_resume(ex, opt.resume, shared)) {
+    const SolveState& rs = *resume;
     if (rs.spec_hash != spec_hash(spec) || rs.values.size() != e.size || rs.policy.size() != n ||
         rs.log.size() != rs.sweeps)
       throw std::runtime_error("the checkpoint does not belong to this spec (different spec hash or grid); "
@@ -791,6 +823,17 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   std::copy(v_old.data(), v_old.data() + e.size, v_new.data());
   auto snapshot = [&] {
+    if (ex) {  // the whole state on rank 0, written there; a failure stops every rank
+      SolveState cs = detail::gather_state(*ex, g, e, ghosts, own, v_old.data(), r.policy);
+      detail::agreed(ex, [&] {
+        if (ex->rank() != 0) return;
+        cs.spec_hash = spec_hash(spec);
+        cs.sweeps = r.sweeps;
+        cs.log = r.log;
+        opt.on_checkpoint(cs);
+      });
+      return;
+    }
     SolveState cs;
     cs.spec_hash = spec_hash(spec);
     cs.sweeps = r.sweeps;
@@ -810,7 +853,12 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   omp_set_num_threads(threads);
   for (uint32_t k = first_sweep; k <= spec.max_sweeps && !r.converged; ++k) {
     const auto ts = Clock::now();
-    const SweepOut out = backup(v_old.data(), v_new.data());
+    SweepOut out = backup(v_old.data(), v_new.data());
+    if (ex) {  // the values other ranks read, then the global max and count
+      ex->exchange(v_new.data());
+      out.max_delta = ex->max(out.max_delta);
+      out.changed = static_cast<uint32_t>(ex->sum(out.changed));
+    }
     for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
     std::swap(v_old, v_new);
     SweepProgress p;
@@ -823,9 +871,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     r.sweeps = k;
     if (opt.on_sweep) opt.on_sweep(p);
     if (out.max_delta < static_cast<float>(spec.epsilon)) r.converged = true;
-    const bool stop = opt.stop_requested && opt.stop_requested();
-    if (opt.on_checkpoint && !r.converged &&
-        (stop || (opt.checkpoint_seconds > 0 && since(last_checkpoint) >= opt.checkpoint_seconds))) {
+    bool stop = opt.stop_requested && opt.stop_requested();
+    bool due = opt.checkpoint_seconds > 0 && since(last_checkpoint) >= opt.checkpoint_seconds;
+    if (ex) stop = ex->any(stop), due = ex->any(due && ex->rank() == 0);  // every rank decides alike
+    if (opt.on_checkpoint && !r.converged && (stop || due)) {
       snapshot();
       last_checkpoint = Clock::now();
     }
@@ -845,6 +894,20 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     run_dense_admissible(g.dims, spec, e, nodes, dense, v_old.data(), r.admissible.data());
   }
   omp_set_num_threads(saved_threads);
+  if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
+    std::vector<float> mine(own.size());
+    for (uint32_t i = own.first; i < own.last; ++i) mine[i - own.first] = v_old[extended_index(g, e, i)];
+    const bool root = ex->rank() == 0;
+    r.values.resize(root ? n : 0);
+    ex->gather(mine.data(), own, sizeof(float), r.values.data());
+    ex->gather(r.policy.data() + own.first, own, 1, r.policy.data());
+    ex->gather(r.admissible.data() + own.first, own, 1, r.admissible.data());
+    r.dynamic_nodes = static_cast<uint32_t>(ex->sum(nodes.size()));
+    if (!root) {
+      r.total_seconds = since(t0);
+      return r;
+    }
+  }
   if (!r.interrupted) {
     // Nodes on the seams (theta1 = 0 or pi) meet their reflections inside the stored
     // half; float rounding may split near-ties differently on the two, so the first
@@ -865,6 +928,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     }
   }
   if (r.interrupted) {
+    r.total_seconds = since(t0);
+    return r;
+  }
+  if (ex) {
     r.total_seconds = since(t0);
     return r;
   }

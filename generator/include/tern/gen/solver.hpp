@@ -20,6 +20,8 @@
 
 namespace tern::gen {
 
+class Exchange;  // tern/gen/exchange.hpp
+
 inline constexpr int kActions = 3;  // index 0: -torque, 1: 0, 2: +torque
 inline constexpr int8_t action_sign(int a) { return static_cast<int8_t>(a - 1); }
 
@@ -126,10 +128,16 @@ struct SolveOptions {
   double checkpoint_seconds = 0;  // 0: never
   std::function<void(const SolveState&)> on_checkpoint;
   std::function<bool()> stop_requested;
+  // Distributed solve (docs/DISTRIBUTED.md): this process is one rank of several; it
+  // computes and sweeps its node_range() only, and solve() returns the whole result on
+  // rank 0 (the others: policy, values, admissible not filled). Checkpoints reach
+  // on_checkpoint on rank 0 only, whole, as a single process writes them. null: alone.
+  Exchange* exchange = nullptr;
 };
 
-// Bytes the solve will allocate, for refusing grids that do not fit (before allocating).
-uint64_t solve_memory_bytes(const ProblemSpec& spec);
+// Bytes the solve will allocate, for refusing grids that do not fit (before allocating);
+// with `ranks` processes, the most any one of them allocates.
+uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks = 1);
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
 SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
