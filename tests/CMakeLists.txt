@@ -137,6 +137,15 @@ add_test(NAME sim_fixed_point_equals_float
 # ---- solver robustness ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
+# Distributed solves (docs/DISTRIBUTED.md): only when tern was built with MPI and mpiexec
+# exists. tests/distributed_solve.sh runs the ranks oversubscribed, as root if need be.
+if(TARGET tern_generator_mpi AND MPIEXEC_EXECUTABLE)
+  foreach(case identical-dense identical-stochastic kill-resume memory-plan error-once)
+    add_test(NAME distributed_solve_${case}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/distributed_solve.sh $<TARGET_FILE:tern> ${MPIEXEC_EXECUTABLE}
+              ${CMAKE_CURRENT_BINARY_DIR}/distributed_${case} ${case})
+  endforeach()
+endif()
 add_test(NAME fuzz_spec_artifact_lookup_briefly
   COMMAND bash ${PROJECT_SOURCE_DIR}/tools/fuzz.sh 15 ${PROJECT_BINARY_DIR}/fuzz)
 set_tests_properties(fuzz_spec_artifact_lookup_briefly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)

@@ -9,6 +9,7 @@ packages=(g++ cmake make libeigen3-dev libzstd-dev doctest-dev libcli11-dev libt
           python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pybind11 python3-pil  # the Python module: generator/python
           clang-14 libfuzzer-14-dev libomp-14-dev
           libbenchmark-dev valgrind nlohmann-json3-dev
+          openmpi-bin libopenmpi-dev  # distributed solves (mpirun tern solve): docs/DISTRIBUTED.md
           gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)  # Cortex-M builds under QEMU: tools/embedded.sh
 missing=()
 for p in "${packages[@]}"; do
