@@ -375,7 +375,15 @@ TEST_CASE("a quick bench of the pendulum runs through every stage") {
   o.command = "test_bench_report";
   const bench::Report r = bench::run(o);
 
-  REQUIRE(r.solves.size() == 1);
+  REQUIRE(r.solves.size() == 2);  // the solve, and the distributed row (mpirun -np 2), n/a without MPI
+  const bench::SolveFigures& d = r.solves[1];
+  CHECK(d.ranks == 2);
+  CHECK(d.preset == "pendulum");
+  if (d.not_run.empty()) {
+    CHECK(d.nodes == 1296);
+    REQUIRE(d.identical.has_value());
+    CHECK(*d.identical);
+  }
   const bench::SolveFigures& s = r.solves[0];
   CHECK(s.preset == "pendulum");
   CHECK(s.nodes == 1296);

@@ -9,9 +9,9 @@ namespace {
 // Turns the marked extended indices into the plan: ghost slots stand for their
 // sources; real nodes owned by other ranks are what crosses.
 void plan_marked(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
-                 std::vector<uint8_t>& mark) {
+                 std::vector<bool>& mark) {
   for (const auto& [ghost, src] : ghosts)
-    if (mark[ghost]) mark[src] = 1, mark[ghost] = 0;
+    if (mark[ghost]) mark[src] = true, mark[ghost] = false;
   const uint32_t n = grid_size(g);
   std::vector<uint32_t> cut;  // first node of each rank, and n
   for (int r = 0; r < ex.ranks(); ++r) cut.push_back(node_range(n, ex.ranks(), r).first);
@@ -40,7 +40,7 @@ void plan_marked(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const
 
 void plan_dense(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
                 const std::vector<const Successor*>& tables, size_t swept) {
-  std::vector<uint8_t> mark(e.size, 0);
+  std::vector<bool> mark(e.size, false);  // a bit per extended entry
   const uint32_t corners = 1u << g.dims;
   for (const Successor* t : tables)
     for (size_t j = 0; j < swept * kActions; ++j) {
@@ -49,7 +49,7 @@ void plan_dense(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const 
         uint32_t x = t[j].base;
         for (uint32_t d = 0; d < g.dims; ++d)
           if (c & (1u << d)) x += e.stride[d];
-        mark[x] = 1;
+        mark[x] = true;
       }
     }
   plan_marked(ex, g, e, ghosts, own, mark);
@@ -57,11 +57,11 @@ void plan_dense(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const 
 
 void plan_sparse(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
                  const SparseTransitions& t, const std::vector<uint32_t>& nodes) {
-  std::vector<uint8_t> mark(e.size, 0);
+  std::vector<bool> mark(e.size, false);  // a bit per extended entry
   for (const uint32_t node : nodes)
     for (int a = 0; a < kActions; ++a) {
       const SparseTransitions::Row r = t.row(node, a);
-      for (uint32_t j = 0; j < r.size; ++j) mark[r.corner[j]] = 1;
+      for (uint32_t j = 0; j < r.size; ++j) mark[r.corner[j]] = true;
     }
   plan_marked(ex, g, e, ghosts, own, mark);
 }

@@ -447,16 +447,17 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
   if (ranks > 1) {
     // Each rank: its share of the transitions and of the swept-node map; full-size
-    // value arrays, policy, admissible bits and ghost map; the plan's mark array
-    // (transient, 1 byte per extended entry); rank 0 gathers values and checkpoints
-    // (2 x 4 bytes per extended entry).
+    // value arrays, policy, admissible bits and ghost map; the exchange buffers (4
+    // bytes per value sent or received: half the grid assumed); rank 0 also gathers
+    // the whole state for a checkpoint or the result (4 bytes per extended entry and
+    // per node).
     uint64_t most = 0;
     for (int r = 0; r < ranks; ++r) most = std::max<uint64_t>(most, node_range(static_cast<uint32_t>(n), ranks, r).size());
     const uint64_t per_own = spec.samples_per_cell > 1
                                  ? kActions * (std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims,
                                                                   40 * sets) * 8 + 8)
                                  : sets * kActions * sizeof(Successor);
-    return most * (per_own + 4) + 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + e.size * 9;
+    return most * (per_own + 4) + 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + n * 4 + e.size * 4 + n * 4;
   }
   if (spec.samples_per_cell > 1) {
     // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about

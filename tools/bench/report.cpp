@@ -65,6 +65,13 @@ std::string to_json(const Report& r) {
     o["peak_rss_bytes"] = s.peak_rss_bytes;
     o["wall_seconds"] = s.wall_seconds;
     o["sweep_seconds"] = s.sweep_seconds;
+    o["ranks"] = s.ranks;
+    if (s.ranks > 1) {  // the distributed row
+      o["not_run"] = s.not_run;
+      o["identical_to_one_process"] = s.identical ? Json(*s.identical) : Json();
+      o["bytes_exchanged_per_sweep"] = s.bytes_per_sweep;
+      o["exchange_share"] = s.exchange_share;
+    }
     solver.push_back(std::move(o));
   }
   j["solver"] = std::move(solver);
@@ -169,8 +176,22 @@ std::string to_markdown(const Report& r) {
   md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
         "updates/s | peak memory |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::string distributed;  // the distributed row's remark, under the table
   for (const SolveFigures& s : r.solves) {
-    const std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    if (s.ranks > 1) {
+      name += ", " + std::to_string(s.ranks) + " ranks";
+      if (!s.not_run.empty()) {
+        md += "| " + markdown_cell(name) + " | n/a | | | | | | | | |\n";
+        distributed = "Distributed row (mpirun -np " + std::to_string(s.ranks) + "): n/a, " + s.not_run + ".\n\n";
+        continue;
+      }
+      distributed = "Distributed row: `mpirun -np " + std::to_string(s.ranks) + " tern solve`, threads per rank; artifact " +
+                    (s.identical && *s.identical ? "byte-identical to" : "**DIFFERENT** from") +
+                    " the one-process solve's; " + fixed(static_cast<double>(s.bytes_per_sweep) / 1e3, 1) +
+                    " kB exchanged per sweep by the busiest rank, " + fixed(100.0 * s.exchange_share, 1) +
+                    "% of a rank's sweep time in the exchange (waiting included); peak memory: the largest rank.\n\n";
+    }
     md += "| " + markdown_cell(name) + " | " + with_commas(s.nodes) + " | " + with_commas(s.dynamic_nodes) + " | " +
           std::to_string(s.threads) + " | " + seconds_text(s.transitions_seconds) + " | " + std::to_string(s.sweeps) +
           (s.converged ? "" : " (not converged)") + " | " + seconds_text(s.median_sweep_seconds()) + " | " +
@@ -180,6 +201,7 @@ std::string to_markdown(const Report& r) {
   const ReferenceFigures ref;
   md += std::string("| ") + ref.what + " | " + with_commas(ref.nodes) + " | | 1 | | " + std::to_string(ref.sweeps) +
         " | " + seconds_text(ref.seconds_per_sweep) + " | ~" + seconds_text(ref.total_seconds) + " | | |\n\n";
+  md += distributed;
 
   // Policies
   md += "### Policies: size, lookup, closed loop\n\n";

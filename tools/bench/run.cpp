@@ -86,6 +86,44 @@ struct TableJob {
   std::string path, name;  // name: "<plant>/<format>", as in the table file
 };
 
+
+// The distributed row: the same spec by `mpirun -np 2 tern solve` (each rank half the
+// cores), its artifact compared byte for byte with the one-process solve's. Not run
+// (and said why) when there is no mpirun or tern was built without MPI.
+SolveFigures distributed_solve(const std::string& tern, int threads, unsigned cores, const std::string& dir,
+                               const std::string& id, const std::string& toml, const std::string& single,
+                               const std::vector<std::string>& plant_args) {
+  SolveFigures f;
+  f.ranks = 2;
+  const std::string mpirun = find_program("mpirun");
+  if (mpirun.empty()) {
+    f.not_run = "no mpirun on PATH";
+    return f;
+  }
+  // Open MPI's switches by environment (other MPIs ignore them): run as root if we are,
+  // more ranks than cores allowed, no single-copy transport (containers lack it).
+  setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 0);
+  setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 0);
+  setenv("OMPI_MCA_rmaps_base_oversubscribe", "1", 0);
+  setenv("OMPI_MCA_btl_vader_single_copy_mechanism", "none", 0);
+  const std::string artifact = dir + "/" + id + ".2ranks.tern", json = dir + "/" + id + ".2ranks.solve.json";
+  const int per_rank = threads > 0 ? threads : std::max(1, static_cast<int>(cores) / 2);
+  std::vector<std::string> argv = {mpirun, "-np", "2", tern, "solve", "--spec", toml, "-o", artifact, "--log",
+                                   dir + "/" + id + ".2ranks.log.csv", "--json", json, "--checkpoint-every", "0", "-q",
+                                   "--threads", std::to_string(per_rank)};
+  argv.insert(argv.end(), plant_args.begin(), plant_args.end());
+  const Process p = run_process(argv, dir);
+  if (!p.ok() && !(p.exit_code == 1 && access(json.c_str(), R_OK) == 0)) {
+    f.not_run = p.err.find("built without MPI") != std::string::npos
+                    ? "tern built without MPI"
+                    : "`mpirun -np 2 tern solve` failed (exit " + std::to_string(p.exit_code) + "): " + tail(p.err, 200);
+    return f;
+  }
+  f = parse_solve_json(read_file(json));
+  f.wall_seconds = p.wall_seconds;
+  f.identical = read_file(artifact) == read_file(single);
+  return f;
+}
 }  // namespace
 
 Options default_options(const std::string& self) {
@@ -218,7 +256,9 @@ Report run(const Options& in) {
     for (const gen::PlantInfo& info : gen::plant_registry())
       if (info.origin != "built in" && std::find(loaded.begin(), loaded.end(), info.origin) == loaded.end())
         loaded.push_back(info.origin);
-    for (const std::string& lib : loaded) argv.insert(argv.end(), {"--plants", lib});
+    std::vector<std::string> plant_args;
+    for (const std::string& lib : loaded) plant_args.insert(plant_args.end(), {"--plants", lib});
+    argv.insert(argv.end(), plant_args.begin(), plant_args.end());
     const Process p = run_process(argv, dir);
     if (!p.ok() && !(p.exit_code == 1 && access(json.c_str(), R_OK) == 0))  // 1: written, not converged
       throw std::runtime_error("`" + joined(argv) + "` failed (exit " + std::to_string(p.exit_code) +
@@ -230,6 +270,14 @@ Report run(const Options& in) {
     r.solves.push_back(f);
     say("  " + seconds_text(f.total_seconds) + ", " + std::to_string(f.sweeps) + " sweeps, peak " +
         bytes_text(f.peak_rss_bytes));
+    if (r.solves.size() == 1) {  // the first problem, once more on 2 ranks
+      say("solve " + preset + " on 2 ranks (mpirun)");
+      SolveFigures d = distributed_solve(o.tern, o.threads, r.machine.cores, dir, id, toml, artifact, plant_args);
+      d.preset = preset;
+      say(d.not_run.empty() ? "  " + seconds_text(d.total_seconds) + (*d.identical ? ", identical" : ", DIFFERENT artifact")
+                            : "  n/a: " + d.not_run);
+      r.solves.push_back(d);
+    }
 
     // 2. Per format: table, sizes, closed loop.
     const gen::Artifact a = gen::read_artifact(artifact);

@@ -48,6 +48,15 @@ SolveFigures parse_solve_json(std::string_view text) {
     f.last_max_delta = num_or(j, "last_max_delta", 0);
     f.peak_rss_bytes = static_cast<uint64_t>(num_or(j, "peak_rss_bytes", 0));
     for (const Json& s : array_at(j, "sweep_seconds")) f.sweep_seconds.push_back(s.get<double>());
+    f.ranks = static_cast<int>(num_or(j, "ranks", 1));
+    if (f.ranks > 1) {
+      f.peak_rss_bytes = 0;
+      for (const Json& q : array_at(j, "per_rank")) {
+        f.bytes_per_sweep = std::max(f.bytes_per_sweep, static_cast<uint64_t>(num_or(q, "bytes_per_sweep", 0)));
+        f.exchange_share = std::max(f.exchange_share, num_or(q, "exchange_share", 0));
+        f.peak_rss_bytes = std::max(f.peak_rss_bytes, static_cast<uint64_t>(num_or(q, "peak_rss_bytes", 0)));
+      }
+    }
     return f;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error("tern solve --json: " + json_error_text(e));

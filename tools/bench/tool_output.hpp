@@ -25,6 +25,15 @@ struct SolveFigures {
   std::vector<double> sweep_seconds;
   uint64_t peak_rss_bytes = 0;   // the child's ru_maxrss (from wait4 when run by the bench)
   double wall_seconds = 0;       // the child process, start to exit (0 when not run here)
+  // Distributed (mpirun tern solve, docs/DISTRIBUTED.md): ranks; per sweep, the most
+  // bytes one rank moved and the largest share of a rank's sweep time in the exchange;
+  // peak_rss_bytes then the largest rank's. `identical`: the artifact equals the
+  // one-process solve's, byte for byte (set by the bench). `not_run`: why there is no figure.
+  int ranks = 1;
+  uint64_t bytes_per_sweep = 0;
+  double exchange_share = 0;
+  std::optional<bool> identical;
+  std::string not_run;
   double median_sweep_seconds() const;
 };
 SolveFigures parse_solve_json(std::string_view text);
