@@ -7,11 +7,12 @@
 # Grids: pendulum-4d coarsened to 20 deg steps (209,952 nodes) and to 30 deg with
 # samples_per_cell = 4 and two robust parameter sets (41,472 nodes), so that all cases
 # take well under a minute on 2 cores. Ranks are oversubscribed; as root, Open MPI
-# needs --allow-run-as-root; in containers its single-copy mechanism is switched off.
+# needs --allow-run-as-root; in containers its single-copy mechanism is switched off;
+# ranks are not bound to cores (Open MPI binds 2 ranks to one core each otherwise).
 set -euo pipefail
 tern="$1"; mpiexec="$2"; work="$3"; case="$4"
 rm -rf "$work"; mkdir -p "$work"; cd "$work"
-export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_hwloc_base_binding_policy=none
 mpi() { local np="$1"; shift; "$mpiexec" --allow-run-as-root --oversubscribe -np "$np" "$@"; }
 fail() { echo "FAIL: $*"; exit 1; }
 passed=0

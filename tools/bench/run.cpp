@@ -101,7 +101,9 @@ SolveFigures distributed_solve(const std::string& tern, int threads, unsigned co
     return f;
   }
   // Open MPI's switches by environment (other MPIs ignore them): run as root if we are,
-  // more ranks than cores allowed, no single-copy transport (containers lack it).
+  // more ranks than cores allowed, no single-copy transport (containers lack it), and no
+  // binding (Open MPI binds each of 2 ranks to one core, which its threads would share).
+  setenv("OMPI_MCA_hwloc_base_binding_policy", "none", 0);
   setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 0);
   setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 0);
   setenv("OMPI_MCA_rmaps_base_oversubscribe", "1", 0);
