@@ -55,7 +55,9 @@ gen::ProblemSpec load_problem(const std::string& preset, const std::string& spec
   throw CommandError{kUsage, "give --preset NAME or --spec FILE (see `tern spec list`)"};
 }
 
-// A distributed rank whose error another rank reported: exits with the code, silently.
+// A distributed rank other than 0 whose error rank 0 reports: exits silently, with 0, so
+// that mpirun does not end the job (killing rank 0) before rank 0 has printed the error;
+// the job's exit code is rank 0's.
 struct QuietExit {
   int code;
 };
@@ -360,8 +362,9 @@ void add_solve(CLI::App& app) {
     try {
       run(*args, *ex);
     } catch (const QuietExit& q) {
-      ex.reset();  // MPI_Finalize
-      std::exit(q.code);
+      (void)q.code;  // rank 0 exits with it
+      ex.reset();    // MPI_Finalize
+      std::exit(kOk);
     }
   });
 }
