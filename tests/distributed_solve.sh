@@ -68,6 +68,24 @@ case "$case" in
       echo "$np ranks, rank $victim killed after sweep 20, resumed with $again ranks: byte-identical"
       passed=$((passed + 1))
     done
+    # Rank 1 of 2 asked to stop (SIGTERM) after sweep 20: the whole job stops there with a
+    # checkpoint (no periodic ones: --checkpoint-every 0) and exit 130; resumed, identical.
+    rm -f run.tern run.tern.ckpt
+    set +e
+    TERN_TEST_KILL_RANK=1 TERN_TEST_KILL_AFTER_SWEEP=20 TERN_TEST_KILL_SIGNAL=TERM \
+      mpi 2 -x TERN_TEST_KILL_RANK -x TERN_TEST_KILL_AFTER_SWEEP -x TERN_TEST_KILL_SIGNAL \
+      "$tern" solve --spec dense.toml -o run.tern -q --threads 1 --checkpoint-every 0 > stop.log 2>&1
+    rc=$?
+    set -e
+    [ "$rc" = 130 ] || { cat stop.log; fail "a rank asked to stop: exit $rc, not 130"; }
+    grep -q 'interrupted after sweep 20; checkpoint in run.tern.ckpt' stop.log || { cat stop.log; fail "not stopped after sweep 20"; }
+    [ "$(grep -c 'interrupted after sweep' stop.log)" = 1 ] || fail "the interruption is not reported once"
+    [ ! -f run.tern ] && [ -f run.tern.ckpt ] || fail "a stopped job left an artifact or no checkpoint"
+    mpi 2 "$tern" solve --spec dense.toml -o run.tern -q --threads 1 --resume 2> resume.log
+    grep -q '^resuming from run.tern.ckpt after sweep 20$' resume.log || { cat resume.log; fail "did not resume after sweep 20"; }
+    cmp ref.tern run.tern || fail "stopped (SIGTERM to rank 1) and resumed differs from one process"
+    echo "2 ranks, rank 1 asked to stop after sweep 20: checkpoint, exit 130, resumed: byte-identical"
+    passed=$((passed + 1))
     ;;
   memory-plan)
     "$tern" solve --spec dense.toml -o ref.tern -q --threads 2

@@ -69,13 +69,16 @@ std::string bytes_text(uint64_t b) {
   return buf;
 }
 
-// Test hook (tests/CMakeLists.txt, the distributed tests): TERN_TEST_KILL_RANK=R and
-// TERN_TEST_KILL_AFTER_SWEEP=K make rank R kill itself (SIGKILL) after sweep K, as
-// a machine lost mid-solve would.
+// Test hook (tests/distributed_solve.sh): TERN_TEST_KILL_RANK=R and
+// TERN_TEST_KILL_AFTER_SWEEP=K make rank R kill itself after sweep K, as a machine lost
+// mid-solve would (SIGKILL), or, with TERN_TEST_KILL_SIGNAL=TERM, as a rank asked to
+// stop would (SIGTERM: every rank stops after that sweep with a checkpoint).
 void maybe_kill_for_test(int rank, uint32_t sweep) {
   static const char* r = std::getenv("TERN_TEST_KILL_RANK");
   static const char* k = std::getenv("TERN_TEST_KILL_AFTER_SWEEP");
-  if (r && k && std::atoi(r) == rank && static_cast<uint32_t>(std::atoi(k)) == sweep) raise(SIGKILL);
+  static const char* sig = std::getenv("TERN_TEST_KILL_SIGNAL");
+  if (r && k && std::atoi(r) == rank && static_cast<uint32_t>(std::atoi(k)) == sweep)
+    raise(sig && std::string(sig) == "TERM" ? SIGTERM : SIGKILL);
 }
 
 uint64_t available_memory() {
