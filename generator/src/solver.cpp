@@ -346,6 +346,33 @@ void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const Extended
   });
 }
 
+// The sweep's traffic (SweepTraffic) from the tables it reads: per swept node, its
+// rows, its entries in `nodes` and `ext_of`, its policy byte and its value read and
+// written; per non-terminal successor (dense) or row entry (sparse), the corners.
+SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, const DenseTables* dense,
+                           const SparseTransitions* sparse) {
+  SweepTraffic t;
+  const uint64_t swept = nodes.size();
+  t.streamed_bytes = swept * (2 * sizeof(uint32_t) + sizeof(int8_t) + 2 * sizeof(float));
+  t.state_actions = swept * kActions * (dense ? dense->succ.size() : 1);
+  if (dense) {
+    for (const Successor* s : dense->succ) {
+      uint64_t live = 0;
+      for (uint64_t j = 0; j < swept * kActions; ++j) live += s[j].base < kSuccGoal;
+      t.streamed_bytes += swept * kActions * sizeof(Successor);
+      t.gathered_bytes += live * (uint64_t{1} << dims) * sizeof(float);
+    }
+  } else if (sparse) {
+    for (const uint32_t node : nodes)
+      for (int a = 0; a < kActions; ++a) {
+        const uint64_t entries = sparse->row(node, a).size;
+        t.streamed_bytes += sizeof(uint32_t) + sizeof(float) + entries * (sizeof(uint32_t) + sizeof(float));
+        t.gathered_bytes += entries * sizeof(float);
+      }
+  }
+  return t;
+}
+
 }  // namespace
 
 ExtendedLayout extended_layout(const GridSpec& g) {
@@ -445,6 +472,8 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const ExtendedLayout e = extended_layout(g);
   const uint64_t n = grid_size(g);
   const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
+  // What the solve returns: a value, a policy byte and an admissible byte per node.
+  const uint64_t result = n * (sizeof(float) + 2);
   if (ranks > 1) {
     // Each rank: its share of the transitions and of the swept-node map; full-size
     // value arrays, policy, admissible bits and ghost map; the exchange buffers (4
@@ -464,12 +493,13 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
     // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
     // robust parameter set (the sets land apart).
     const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
-    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8;
+    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8 + result;
   }
   return sets * n * kActions * sizeof(Successor)  // transitions, one table per parameter set
          + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
          + n * (sizeof(uint32_t) + 1)      // extended index map, policy
-         + (e.size - n) * 8;               // ghost map
+         + (e.size - n) * 8                // ghost map
+         + result;
 }
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
@@ -904,6 +934,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     ex->gather(r.policy.data() + own.first, own, 1, r.policy.data());
     ex->gather(r.admissible.data() + own.first, own, 1, r.admissible.data());
     r.dynamic_nodes = static_cast<uint32_t>(ex->sum(nodes.size()));
+    r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
+    r.traffic.state_actions = ex->sum(r.traffic.state_actions);  // every rank's sweep
+    r.traffic.streamed_bytes = ex->sum(r.traffic.streamed_bytes);
+    r.traffic.gathered_bytes = ex->sum(r.traffic.gathered_bytes);
     if (!root) {
       r.total_seconds = since(t0);
       return r;
@@ -937,6 +971,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     return r;
   }
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
+  r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
   for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[extended_index(g, e, i)];
   r.total_seconds = since(t0);

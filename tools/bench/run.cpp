@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "bench/bandwidth.hpp"
 #include "bench/bench_table.hpp"
 #include "bench/embedded.hpp"
 #include "bench/format.hpp"
@@ -24,6 +25,7 @@
 #include "tern/gen/compile.hpp"
 #include "tern/gen/encode.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
 // Where the build put things; CMake defines them (tools/CMakeLists.txt).
@@ -221,6 +223,9 @@ Report run(const Options& in) {
   r.flags = TERN_BENCH_FLAGS;
   r.quick = o.quick;
   r.trials = o.trials;
+  // The memory the sweeps stream against: measured first, while nothing else of ours runs.
+  say("memory bandwidth (STREAM triad)");
+  r.stream_bytes_per_second = stream_triad_bytes_per_second(o.threads, o.quick ? size_t{64} << 20 : size_t{256} << 20);
 
   const Tools tools{find_program(o.cxx), find_program(o.size), find_program(o.nm), o.runtime_include};
   const std::string valgrind = find_program(o.valgrind);
@@ -268,6 +273,7 @@ Report run(const Options& in) {
     SolveFigures f = parse_solve_json(read_file(json));
     f.preset = preset;
     f.peak_rss_bytes = p.max_rss_bytes;
+    f.estimate_bytes = gen::solve_memory_bytes(spec);
     f.wall_seconds = p.wall_seconds;
     r.solves.push_back(f);
     say("  " + seconds_text(f.total_seconds) + ", " + std::to_string(f.sweeps) + " sweeps, peak " +
@@ -276,6 +282,7 @@ Report run(const Options& in) {
       say("solve " + preset + " on 2 ranks (mpirun)");
       SolveFigures d = distributed_solve(o.tern, o.threads, r.machine.cores, dir, id, toml, artifact, plant_args);
       d.preset = preset;
+      if (d.not_run.empty()) d.estimate_bytes = gen::solve_memory_bytes(spec, 2);
       say(d.not_run.empty() ? "  " + seconds_text(d.total_seconds) + (*d.identical ? ", identical" : ", DIFFERENT artifact")
                             : "  n/a: " + d.not_run);
       r.solves.push_back(d);

@@ -24,7 +24,10 @@ struct SolveFigures {
   double last_max_delta = 0;
   std::vector<double> sweep_seconds;
   uint64_t peak_rss_bytes = 0;   // the child's ru_maxrss (from wait4 when run by the bench)
+  uint64_t estimate_bytes = 0;   // gen::solve_memory_bytes: what tern solve checks --max-memory against
   double wall_seconds = 0;       // the child process, start to exit (0 when not run here)
+  // Per sweep (the solver's SweepTraffic): backups, bytes streamed, corner bytes gathered.
+  uint64_t sweep_state_actions = 0, sweep_streamed_bytes = 0, sweep_gathered_bytes = 0;
   // Distributed (mpirun tern solve, docs/DISTRIBUTED.md): ranks; per sweep, the most
   // bytes one rank moved and the largest share of a rank's sweep time in the exchange;
   // peak_rss_bytes then the largest rank's. `identical`: the artifact equals the
@@ -35,6 +38,7 @@ struct SolveFigures {
   std::optional<bool> identical;
   std::string not_run;
   double median_sweep_seconds() const;
+  double streamed_bytes_per_second() const;  // streamed bytes over the median sweep
 };
 SolveFigures parse_solve_json(std::string_view text);
 
