@@ -89,7 +89,7 @@ case "$case" in
     ;;
   memory-plan)
     "$tern" solve --spec dense.toml -o ref.tern -q --threads 2
-    # One process needs 12 MB by the estimate: refused under 8 MB, with the plan.
+    # One process needs 13 MB by the estimate: refused under 8 MB, with the plan.
     if "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.008 2> refused.log; then
       fail "one process was not refused under --max-memory 0.008"
     fi
