@@ -49,7 +49,7 @@ case "$case" in
   identical-stochastic) identical stochastic.toml ;;
   kill-resume)
     "$tern" solve --spec dense.toml -o ref.tern -q --threads 2
-    for plan in "2 1 2" "3 2 2"; do  # ranks, the rank killed, ranks on resume
+    for plan in "2 1 2" "3 2 2" "2 1 1"; do  # ranks, the rank killed, ranks on resume (1: one process)
       read -r np victim again <<< "$plan"
       rm -f run.tern run.tern.ckpt
       # A checkpoint after every sweep; rank $victim dies (SIGKILL) after sweep 20.
@@ -61,7 +61,11 @@ case "$case" in
       [ ! -f run.tern ] || fail "a job with a killed rank left an artifact"
       ls run.tern.tmp.* 2>/dev/null && fail "temporary files left behind"
       [ -f run.tern.ckpt ] || fail "no checkpoint left by the killed job"
-      mpi "$again" "$tern" solve --spec dense.toml -o run.tern -q --threads 1 --resume 2> resume.log
+      if [ "$again" = 1 ]; then
+        "$tern" solve --spec dense.toml -o run.tern -q --threads 2 --resume 2> resume.log
+      else
+        mpi "$again" "$tern" solve --spec dense.toml -o run.tern -q --threads 1 --resume 2> resume.log
+      fi
       grep -q '^resuming from run.tern.ckpt after sweep 19$' resume.log || { cat resume.log; fail "did not resume after sweep 19"; }
       cmp ref.tern run.tern || fail "resumed ($np ranks killed, $again resumed) differs from one process"
       [ ! -f run.tern.ckpt ] || fail "checkpoint not removed after completion"
