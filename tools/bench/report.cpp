@@ -88,6 +88,13 @@ std::string to_json(const Report& r) {
     o["sweep_streamed_bytes"] = s.sweep_streamed_bytes;
     o["sweep_gathered_bytes"] = s.sweep_gathered_bytes;
     o["streamed_bytes_per_second"] = s.streamed_bytes_per_second();
+    o["ranks"] = s.ranks;
+    if (s.ranks > 1) {  // the distributed row
+      o["not_run"] = s.not_run;
+      o["identical_to_one_process"] = s.identical ? Json(*s.identical) : Json();
+      o["bytes_exchanged_per_sweep"] = s.bytes_per_sweep;
+      o["exchange_share"] = s.exchange_share;
+    }
     solver.push_back(std::move(o));
   }
   j["solver"] = std::move(solver);
@@ -205,8 +212,23 @@ std::string to_markdown(const Report& r) {
   md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
         "updates/s | streamed / sweep | streamed GB/s | of STREAM | gathered / sweep | peak memory (estimate) |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::string distributed;  // the distributed row's remark, under the table
   for (const SolveFigures& s : r.solves) {
-    const std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    std::string name = s.preset == s.spec || s.spec.empty() ? s.preset : s.preset + " (" + s.spec + ")";
+    if (s.ranks > 1) {
+      name += ", " + std::to_string(s.ranks) + " ranks";
+      if (!s.not_run.empty()) {
+        md += "| " + markdown_cell(name) + " | n/a | | | | | | | | | | | | |\n";
+        distributed = "Distributed row (mpirun -np " + std::to_string(s.ranks) + "): n/a, " + s.not_run + ".\n\n";
+        continue;
+      }
+      distributed = "Distributed row: `mpirun -np " + std::to_string(s.ranks) + " tern solve`, threads per rank; artifact " +
+                    (s.identical && *s.identical ? "byte-identical to" : "**DIFFERENT** from") +
+                    " the one-process solve's; " + fixed(static_cast<double>(s.bytes_per_sweep) / 1e3, 1) +
+                    " kB exchanged per sweep by the busiest rank, " + fixed(100.0 * s.exchange_share, 1) +
+                    "% of a rank's sweep time in the exchange (waiting included); streamed and gathered: all ranks; "
+                    "peak memory: the largest rank, estimate: one rank's for that count.\n\n";
+    }
     const double bw = s.streamed_bytes_per_second();
     const std::string share =
         r.stream_bytes_per_second && *r.stream_bytes_per_second > 0 && bw > 0
@@ -225,6 +247,7 @@ std::string to_markdown(const Report& r) {
   const ReferenceFigures ref;
   md += std::string("| ") + ref.what + " | " + with_commas(ref.nodes) + " | | 1 | | " + std::to_string(ref.sweeps) +
         " | " + seconds_text(ref.seconds_per_sweep) + " | ~" + seconds_text(ref.total_seconds) + " | | |\n\n";
+  md += distributed;
 
   if (r.stream_bytes_per_second)
     md += "Memory bandwidth, STREAM triad with the solves' threads: " + fixed(*r.stream_bytes_per_second / 1e9, 2) +
@@ -233,7 +256,7 @@ std::string to_markdown(const Report& r) {
   std::string targets;
   for (const SolverTarget& t : solver_targets())
     for (const SolveFigures& s : r.solves)
-      if (s.preset == t.preset && !r.quick) {
+      if (s.preset == t.preset && s.ranks == 1 && !r.quick) {
         const double m = target_figure(t, s);
         const int digits = std::string(t.unit) == "sweeps" ? 0 : 2;
         targets += std::string("| ") + t.preset + " | " + t.what + " | " + fixed(t.before, digits) + " " + t.unit +

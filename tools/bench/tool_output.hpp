@@ -28,6 +28,15 @@ struct SolveFigures {
   double wall_seconds = 0;       // the child process, start to exit (0 when not run here)
   // Per sweep (the solver's SweepTraffic): backups, bytes streamed, corner bytes gathered.
   uint64_t sweep_state_actions = 0, sweep_streamed_bytes = 0, sweep_gathered_bytes = 0;
+  // Distributed (mpirun tern solve, docs/DISTRIBUTED.md): ranks; per sweep, the most
+  // bytes one rank moved and the largest share of a rank's sweep time in the exchange;
+  // peak_rss_bytes then the largest rank's. `identical`: the artifact equals the
+  // one-process solve's, byte for byte (set by the bench). `not_run`: why there is no figure.
+  int ranks = 1;
+  uint64_t bytes_per_sweep = 0;
+  double exchange_share = 0;
+  std::optional<bool> identical;
+  std::string not_run;
   double median_sweep_seconds() const;
   double streamed_bytes_per_second() const;  // streamed bytes over the median sweep
 };
