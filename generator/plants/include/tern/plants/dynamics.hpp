@@ -55,6 +55,9 @@ double wrap_pi_sensor(double a) {
 // w / (|w| + kCoulombWidth) so the dynamics stay smooth for RK4 (below ~0.01 rad/s
 // the Coulomb part acts as a stiff viscous one instead of sticking).
 inline constexpr double kCoulombWidth = 0.01;  // [rad/s]
+// The models subtract it unconditionally (it is exactly 0 when b = cf = 0): a branch on
+// the parameters inside the generator's lane loop is control flow that keeps GCC from
+// vectorising the RK4 stages (tern/gen/plant_model.hpp), several times slower.
 template <class Math, class T>
 T joint_friction(T w, double b, double cf) {
   return static_cast<T>(b) * w + static_cast<T>(cf) * w / (Math::fabs(w) + static_cast<T>(kCoulombWidth));
@@ -100,7 +103,7 @@ struct Pendulum {
     for (int d = 0; d < Dims; ++d) dx[d] = T(0);
     dx[0] = x[kVel];
     T tau = u + e1;
-    if (b != 0.0 || cf != 0.0) tau = tau - joint_friction<Math>(x[kVel], b, cf);
+    tau = tau - joint_friction<Math>(x[kVel], b, cf);
     dx[kVel] = Math::fnma(mgl, Math::sin(x[0]), tau) / ml2;
   }
   template <class T>
@@ -156,8 +159,8 @@ struct Acrobot {
   //   d1 q1'' + d2 q2'' + phi1 = e1,   d2 q1'' + d22 q2'' + h2 + phi2 = u.
   template <class T>
   void deriv(const T* x, T u, T* dx, T e1 = T(0)) const {
-    if (b1 != 0.0 || cf1 != 0.0) e1 = e1 - joint_friction<Math>(x[2], b1, cf1);
-    if (b2 != 0.0 || cf2 != 0.0) u = u - joint_friction<Math>(x[3], b2, cf2);
+    e1 = e1 - joint_friction<Math>(x[2], b1, cf1);
+    u = u - joint_friction<Math>(x[3], b2, cf2);
     const T I1 = static_cast<T>(m1 * l1 * l1 / 12.0), I2 = static_cast<T>(m2 * l2 * l2 / 12.0);
     const T a = static_cast<T>(m2 * l1 * lc2);
     T s2, c2, s1, c1, s12, c12;
