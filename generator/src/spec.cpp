@@ -783,6 +783,10 @@ ProblemSpec make_preset(std::string_view name) {
     // Admissible within 100 (a tenth of the goal reward): blocks fit in 144 KB and the
     // compressed policy still scores 400/400 (docs/COMPRESSION.md).
     s.admissible_delta = 100.0;
+    // Modified policy iteration: 21 full sweeps + 80 held instead of 90 full, sweeps
+    // 28 s instead of 44 s; 350 of 30.2 M actions differ from value iteration's, all
+    // near-ties (docs/SOLVER.md).
+    s.evaluation_sweeps = 4;
   } else if (name == "acrobot-small") {  // 20 deg grid, 16x fewer nodes, stochastic backups
     s.plant = "acrobot";
     s.axes = {deg_axis("theta1", AxisKind::mirror, 10, 170, 20), deg_axis("theta2", AxisKind::periodic, 10, 350, 20),
@@ -797,6 +801,7 @@ ProblemSpec make_preset(std::string_view name) {
     // table measured (64,379 B) whose median and p90 stay within 5% of packed2's at 5 and
     // 50 Hz; delta 10 (32,083 B) was 9% / 23% slower at 5 Hz.
     s.admissible_holds = 0.1;
+    s.evaluation_sweeps = 4;  // as the acrobot preset (docs/SOLVER.md)
   } else if (name == "acrobot-robust") {
     // acrobot-small's grid planned for a model known to +-10%: every mass, length and
     // centre of mass ranges over +-10% of the nominal, 16 parameter sets (the nominal

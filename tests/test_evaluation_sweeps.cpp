@@ -1,0 +1,148 @@
+// Modified policy iteration ([solver] evaluation_sweeps): full sweeps interleaved with
+// sweeps that hold each node's best action. The same fixed point as value iteration in
+// fewer full sweeps, on the dense, sparse (K > 1), robust and steps paths, independent
+// of the thread count; the spec key round-trips and is refused out of range.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
+#include "exact_grid.hpp"
+
+using namespace tern;
+using namespace tern::gen;
+
+namespace {
+
+struct Agreement {
+  double max_dv = 0;
+  uint32_t differ = 0, differ_not_tie = 0;
+};
+
+// Values and policies of two solves of the same grid; a differing action counts as a
+// tie when each solve admits the other's action (its Q within the spec's margin).
+Agreement compare(const SolveResult& a, const SolveResult& b) {
+  Agreement g;
+  auto bit = [](int8_t u) { return u < 0 ? kAdmitNeg : u == 0 ? kAdmitZero : kAdmitPos; };
+  for (size_t i = 0; i < a.values.size(); ++i) {
+    g.max_dv = std::max(g.max_dv, static_cast<double>(std::fabs(a.values[i] - b.values[i])));
+    if (a.policy[i] == b.policy[i]) continue;
+    ++g.differ;
+    if (!((a.admissible[i] & bit(b.policy[i])) && (b.admissible[i] & bit(a.policy[i])))) ++g.differ_not_tie;
+  }
+  return g;
+}
+
+void check_same_fixed_point(ProblemSpec s, double tolerance) {
+  const SolveResult vi = solve(s);
+  s.evaluation_sweeps = 4;
+  const SolveResult mpi = solve(s);
+  REQUIRE(vi.converged);
+  REQUIRE(mpi.converged);
+  const Agreement g = compare(vi, mpi);
+  MESSAGE(s.name << ": value iteration " << vi.sweeps << " sweeps; with 4 held: " << mpi.sweeps << " full + "
+                 << mpi.evaluation_sweeps << " held; max |dV| " << g.max_dv << ", actions differing " << g.differ
+                 << " (not ties: " << g.differ_not_tie << ") of " << vi.values.size());
+  CHECK(mpi.evaluation_sweeps == 4 * (mpi.sweeps - 1));  // every full sweep but the converging one
+  CHECK(mpi.sweeps < vi.sweeps);
+  CHECK(g.max_dv < tolerance);
+  CHECK(g.differ_not_tie == 0);
+}
+
+}  // namespace
+
+TEST_CASE("held sweeps reach value iteration's fixed point (dense, one sample per cell)") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
+  // Both stop within epsilon of the fixed point: |V - V*| <= epsilon * gamma / (1 - gamma).
+  check_same_fixed_point(s, 2 * s.epsilon * s.gamma / (1 - s.gamma));
+}
+
+TEST_CASE("held sweeps reach value iteration's fixed point (sparse rows, K = 16)") {
+  const ProblemSpec s = preset("pendulum");
+  REQUIRE(s.samples_per_cell == 16);
+  check_same_fixed_point(s, 2 * s.epsilon * s.gamma / (1 - s.gamma));
+}
+
+TEST_CASE("held sweeps reach value iteration's fixed point (robust: mean and worst over parameter sets)") {
+  for (const RobustBackup backup : {RobustBackup::mean, RobustBackup::worst}) {
+    ProblemSpec s = preset("pendulum");
+    s.samples_per_cell = 1;
+    s.robust.sets = 4;
+    s.robust.backup = backup;
+    s.robust.params = {{"m", 0.8, 1.2}, {"l", 0.9, 1.1}};
+    check_same_fixed_point(s, 2 * s.epsilon * s.gamma / (1 - s.gamma));
+  }
+}
+
+TEST_CASE("held sweeps in steps mode give the exact holds to the goal") {
+  ProblemSpec s = exact::double_integrator_2d();
+  const exact::Reference ref = exact::reference(s);
+  s.evaluation_sweeps = 3;
+  const SolveResult r = solve(s);
+  REQUIRE(r.converged);
+  int checked = 0;
+  for (size_t i = 0; i < r.values.size(); ++i) {
+    if (ref.dist[i] == exact::kUnreached) continue;
+    CHECK(r.values[i] == -static_cast<float>(ref.dist[i]));
+    ++checked;
+  }
+  CHECK(checked > 1000);
+}
+
+TEST_CASE("held sweeps: bit-identical results whatever the thread count") {
+  ProblemSpec s = preset("pendulum");
+  s.evaluation_sweeps = 4;
+  SolveOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const SolveResult a = solve(s, one), b = solve(s, two);
+  REQUIRE(a.values.size() == b.values.size());
+  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+  CHECK(a.policy == b.policy);
+  CHECK(a.admissible == b.admissible);
+  CHECK(a.sweeps == b.sweeps);
+  CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+}
+
+TEST_CASE("held sweeps resume bit-identically from a checkpoint") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
+  s.evaluation_sweeps = 2;
+  const SolveResult whole = solve(s);
+  SolveState saved;
+  SolveOptions first;
+  int sweeps = 0;
+  first.checkpoint_seconds = 1e-9;  // a checkpoint after every full sweep
+  first.on_checkpoint = [&](const SolveState& st) { saved = st; };
+  first.stop_requested = [&] { return ++sweeps >= 5; };
+  const SolveResult part = solve(s, first);
+  REQUIRE(part.interrupted);
+  SolveOptions rest;
+  rest.resume = &saved;
+  const SolveResult resumed = solve(s, rest);
+  CHECK(resumed.sweeps == whole.sweeps);
+  CHECK(resumed.evaluation_sweeps == whole.evaluation_sweeps);
+  CHECK(std::memcmp(resumed.values.data(), whole.values.data(), whole.values.size() * sizeof(float)) == 0);
+  CHECK(resumed.policy == whole.policy);
+}
+
+TEST_CASE("evaluation_sweeps: written only when set, round-trips, refused out of range with its key") {
+  ProblemSpec s = preset("pendulum");
+  CHECK(to_toml(s).find("evaluation_sweeps") == std::string::npos);  // every older spec keeps its text
+  s.evaluation_sweeps = 4;
+  const std::string text = to_toml(s);
+  CHECK(text.find("evaluation_sweeps = 4") != std::string::npos);
+  CHECK(parse_spec(text, "t.toml").evaluation_sweeps == 4);
+  CHECK(spec_hash(s) != spec_hash(preset("pendulum")));
+  s.evaluation_sweeps = 1001;
+  try {
+    validate(s);
+    FAIL("1001 held sweeps accepted");
+  } catch (const SpecError& e) {
+    CHECK(std::string(e.what()).find("solver.evaluation_sweeps") != std::string::npos);
+  }
+}
