@@ -140,7 +140,7 @@ add_test(NAME solve_killed_and_resumed_is_byte_identical
 # Distributed solves (docs/DISTRIBUTED.md): only when tern was built with MPI and mpiexec
 # exists. tests/distributed_solve.sh runs the ranks oversubscribed, as root if need be.
 if(TARGET tern_generator_mpi AND MPIEXEC_EXECUTABLE)
-  foreach(case identical-dense identical-stochastic kill-resume memory-plan error-once)
+  foreach(case identical-dense identical-stochastic identical-held kill-resume memory-plan error-once)
     add_test(NAME distributed_solve_${case}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/distributed_solve.sh $<TARGET_FILE:tern> ${MPIEXEC_EXECUTABLE}
               ${CMAKE_CURRENT_BINARY_DIR}/distributed_${case} ${case})

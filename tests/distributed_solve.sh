@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Distributed solves (docs/DISTRIBUTED.md), against one process. Usage:
 #   distributed_solve.sh TERN MPIEXEC WORKDIR CASE
-# CASE: identical-dense | identical-stochastic | kill-resume | memory-plan | error-once
+# CASE: identical-dense | identical-stochastic | identical-held | kill-resume | memory-plan | error-once
 # kill-resume resumes with the same and with another rank count: the checkpoint is the
 # whole state, gathered on rank 0, as one process writes it, so any count continues.
 # Grids: pendulum-4d coarsened to 20 deg steps (209,952 nodes) and to 30 deg with
@@ -27,6 +27,10 @@ sed -e 's/^name = .*/name = "pendulum-4d-30deg-k4-robust"/' -e 's/^step = 20.0/s
   -e 's/^min = -350.0/min = -345.0/' -e 's/^samples_per_cell = 1/samples_per_cell = 4/' dense.toml > stochastic.toml
 printf '\n[robust]\nsets = 2\nbackup = "mean"\n[robust.params]\nm = [0.9, 1.1]\nl = [0.9, 1.1]\n' >> stochastic.toml
 grep -q 'samples_per_cell = 4' stochastic.toml || fail "could not make the stochastic spec"
+# ... and the dense one with 3 held sweeps after each full one (modified policy iteration).
+sed -e 's/^name = .*/name = "pendulum-4d-20deg-held"/' -e 's/^max_sweeps = \(.*\)/max_sweeps = \1\nevaluation_sweeps = 3/' \
+  dense.toml > held.toml
+grep -q 'evaluation_sweeps = 3' held.toml || fail "could not make the held-sweeps spec"
 
 identical() {  # SPEC: 1 process vs 2 and 3 ranks, 1 and 2 threads each
   local spec="$1"
@@ -47,6 +51,7 @@ identical() {  # SPEC: 1 process vs 2 and 3 ranks, 1 and 2 threads each
 case "$case" in
   identical-dense) identical dense.toml ;;
   identical-stochastic) identical stochastic.toml ;;
+  identical-held) identical held.toml ;;
   kill-resume)
     "$tern" solve --spec dense.toml -o ref.tern -q --threads 2
     for plan in "2 1 2" "3 2 2" "2 1 1"; do  # ranks, the rank killed, ranks on resume (1: one process)
