@@ -1,7 +1,7 @@
 // Modified policy iteration ([solver] evaluation_sweeps): full sweeps interleaved with
 // sweeps that hold each node's best action. The same fixed point as value iteration in
-// fewer full sweeps, on the dense, sparse (K > 1), robust and steps paths, independent
-// of the thread count; the spec key round-trips and is refused out of range.
+// fewer full sweeps, on the dense, sparse (K > 1), robust and steps paths (thread
+// identity: test_value_iteration); resume; the spec key round-trips and is refused out of range.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -91,21 +91,6 @@ TEST_CASE("held sweeps in steps mode give the exact holds to the goal") {
     ++checked;
   }
   CHECK(checked > 1000);
-}
-
-TEST_CASE("held sweeps: bit-identical results whatever the thread count") {
-  ProblemSpec s = preset("pendulum");
-  s.evaluation_sweeps = 4;
-  SolveOptions one, two;
-  one.threads = 1;
-  two.threads = 2;
-  const SolveResult a = solve(s, one), b = solve(s, two);
-  REQUIRE(a.values.size() == b.values.size());
-  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
-  CHECK(a.policy == b.policy);
-  CHECK(a.admissible == b.admissible);
-  CHECK(a.sweeps == b.sweeps);
-  CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
 }
 
 TEST_CASE("held sweeps resume bit-identically from a checkpoint") {

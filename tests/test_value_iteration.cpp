@@ -126,15 +126,22 @@ TEST_CASE("the mirror-folded solve equals a solve over the full circle") {
 }
 
 TEST_CASE("results are bit-identical whatever the thread count") {
-  const ProblemSpec s = preset("pendulum");
-  SolveOptions one, two;
-  one.threads = 1;
-  two.threads = 2;
-  const SolveResult a = solve(s, one), b = solve(s, two);
-  REQUIRE(a.values.size() == b.values.size());
-  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
-  CHECK(a.policy == b.policy);
-  CHECK(a.sweeps == b.sweeps);
+  // Value iteration, and modified policy iteration (4 held sweeps after each full one).
+  for (const uint32_t held : {0u, 4u}) {
+    ProblemSpec s = preset("pendulum");
+    s.evaluation_sweeps = held;
+    SolveOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const SolveResult a = solve(s, one), b = solve(s, two);
+    CAPTURE(held);
+    REQUIRE(a.values.size() == b.values.size());
+    CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+    CHECK(a.policy == b.policy);
+    CHECK(a.admissible == b.admissible);
+    CHECK(a.sweeps == b.sweeps);
+    CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+  }
 }
 
 TEST_CASE("the pendulum converges and its policy uses all three actions") {
