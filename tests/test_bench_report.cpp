@@ -65,6 +65,7 @@ bench::Report fixed_report() {
   s.total_seconds = 0.0183;
   s.updates_per_second = 2.5e8;
   s.peak_rss_bytes = 12300000;
+  s.evaluation_sweeps = 8;
   s.sweep_state_actions = 3600;
   s.sweep_streamed_bytes = 2000000;
   s.sweep_gathered_bytes = 8000000;
@@ -169,6 +170,7 @@ TEST_CASE("tern solve --json is read") {
   "transitions": 3888,
   "transitions_seconds": 0.012,
   "sweeps": 4,
+  "evaluation_sweeps": 12,
   "converged": true,
   "sweeps_seconds": 0.010,
   "updates_per_second": 1.5552e+06,
@@ -187,6 +189,7 @@ TEST_CASE("tern solve --json is read") {
   CHECK(f.threads == 2);
   CHECK(f.transitions == 3888);
   CHECK(f.sweeps == 4);
+  CHECK(f.evaluation_sweeps == 12);
   CHECK(f.converged);
   CHECK(f.peak_rss_bytes == 10485760);
   CHECK(f.sweep_state_actions == 3750);
@@ -282,7 +285,7 @@ TEST_CASE("the bench report's Markdown and JSON from a fixed result") {
   CHECK(contains(md, "Produced by `build/tools/tern bench --quick`"));
   CHECK(contains(md, "**quick**"));
   // Streamed per sweep over the median sweep (2 ms): 1 GB/s, 10% of the STREAM triad's 10 GB/s.
-  CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 | 2 ms | 18.3 ms | 2.5e+08 | 2.0 MB | 1.00 | 10% | "
+  CHECK(contains(md, "| pendulum | 1,296 | 1,200 | 2 | 12.3 ms | 97 (+8 held) | 2 ms | 18.3 ms | 2.5e+08 | 2.0 MB | 1.00 | 10% | "
                      "8.0 MB | 12.3 MB |"));
   CHECK(contains(md, "STREAM triad with the solves' threads: 10.00 GB/s"));
   CHECK(!contains(md, "Solver targets"));  // a quick run's coarsened grids are not the targets' grids

@@ -75,6 +75,7 @@ std::string to_json(const Report& r) {
     o["transitions"] = s.transitions;
     o["transitions_seconds"] = s.transitions_seconds;
     o["sweeps"] = s.sweeps;
+    o["evaluation_sweeps"] = s.evaluation_sweeps;
     o["converged"] = s.converged;
     o["seconds_per_sweep_median"] = s.median_sweep_seconds();
     o["sweeps_seconds"] = s.sweeps_seconds;
@@ -209,7 +210,7 @@ std::string to_markdown(const Report& r) {
 
   // Solver
   md += "### Solver\n\n";
-  md += "| preset | nodes | swept | threads | transitions | sweeps to ε | per sweep (median) | total | state-action "
+  md += "| preset | nodes | swept | threads | transitions | full sweeps to ε | per full sweep (median) | total | state-action "
         "updates/s | streamed / sweep | streamed GB/s | of STREAM | gathered / sweep | peak memory (estimate) |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::string distributed;  // the distributed row's remark, under the table
@@ -236,6 +237,7 @@ std::string to_markdown(const Report& r) {
             : std::string("–");
     md += "| " + markdown_cell(name) + " | " + with_commas(s.nodes) + " | " + with_commas(s.dynamic_nodes) + " | " +
           std::to_string(s.threads) + " | " + seconds_text(s.transitions_seconds) + " | " + std::to_string(s.sweeps) +
+          (s.evaluation_sweeps ? " (+" + std::to_string(s.evaluation_sweeps) + " held)" : std::string()) +
           (s.converged ? "" : " (not converged)") + " | " + seconds_text(s.median_sweep_seconds()) + " | " +
           seconds_text(s.total_seconds) + " | " + rate_text(s.updates_per_second) + " | " +
           (s.sweep_streamed_bytes ? bytes_text(s.sweep_streamed_bytes) : std::string("–")) + " | " +
@@ -259,8 +261,11 @@ std::string to_markdown(const Report& r) {
       if (s.preset == t.preset && s.ranks == 1 && !r.quick) {
         const double m = target_figure(t, s);
         const int digits = std::string(t.unit) == "sweeps" ? 0 : 2;
+        const std::string held = std::string(t.unit) == "sweeps" && s.evaluation_sweeps
+                                     ? " (+" + std::to_string(s.evaluation_sweeps) + " held)"
+                                     : std::string();
         targets += std::string("| ") + t.preset + " | " + t.what + " | " + fixed(t.before, digits) + " " + t.unit +
-                   " | <= " + fixed(t.target, digits) + " " + t.unit + " | " + fixed(m, digits) + " " + t.unit + " | " +
+                   " | <= " + fixed(t.target, digits) + " " + t.unit + " | " + fixed(m, digits) + " " + t.unit + held + " | " +
                    (m <= t.target ? "met" : "not met") + " |\n";
       }
   if (!targets.empty())

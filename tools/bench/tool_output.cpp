@@ -45,6 +45,7 @@ SolveFigures parse_solve_json(std::string_view text) {
     f.transitions = static_cast<uint64_t>(num_or(j, "transitions", 0));
     f.transitions_seconds = j.at("transitions_seconds").get<double>();
     f.sweeps = static_cast<uint32_t>(j.at("sweeps").get<double>());
+    f.evaluation_sweeps = static_cast<uint32_t>(num_or(j, "evaluation_sweeps", 0));
     f.converged = j.at("converged").get<bool>();
     f.sweeps_seconds = num_or(j, "sweeps_seconds", 0);
     f.updates_per_second = num_or(j, "updates_per_second", 0);

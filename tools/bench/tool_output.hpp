@@ -19,7 +19,8 @@ struct SolveFigures {
   uint64_t nodes = 0, dynamic_nodes = 0, transitions = 0;
   int threads = 0;
   double transitions_seconds = 0, sweeps_seconds = 0, total_seconds = 0, updates_per_second = 0;
-  uint32_t sweeps = 0;
+  uint32_t sweeps = 0;             // full sweeps
+  uint32_t evaluation_sweeps = 0;  // sweeps with the best actions held ([solver] evaluation_sweeps)
   bool converged = false;
   double last_max_delta = 0;
   std::vector<double> sweep_seconds;
