@@ -126,25 +126,19 @@ Backup backup_of(const ProblemSpec& spec) {
   return b;
 }
 
-// Q-values of one node from the deterministic table.
-template <int D, bool Steps>
-inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, const Backup& b, float* q) {
-  for (int a = 0; a < kActions; ++a) {
-    const uint32_t base = s[a].base;
-    if constexpr (Steps)
-      q[a] = base == kSuccOut ? b.r_out : base == kSuccGoal ? b.r_goal : std::max(b.floor, -1.0f + interpolate<D>(v, e, s[a]));
-    else
-      q[a] = base == kSuccOut ? b.r_out : base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D>(v, e, s[a]);
-  }
-}
-
-// The Q-value of one successor (q_dense's, for one action).
+// The Q-value of one successor.
 template <int D, bool Steps>
 inline float q_one(const Successor& s, const ExtendedLayout& e, const float* v, const Backup& b) {
   if constexpr (Steps)
     return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : std::max(b.floor, -1.0f + interpolate<D>(v, e, s));
   else
     return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D>(v, e, s);
+}
+
+// Q-values of one node from the deterministic table.
+template <int D, bool Steps>
+inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, const Backup& b, float* q) {
+  for (int a = 0; a < kActions; ++a) q[a] = q_one<D, Steps>(s[a], e, v, b);
 }
 
 // An action whose Q-value is the best, for the held sweeps. Not the greedy policy's
