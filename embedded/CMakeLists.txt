@@ -174,6 +174,9 @@ foreach(name ${TERN_EMBEDDED_POLICIES})
     if(core STREQUAL "m4f" AND TERN_BENCH_SYNTHETIC_ACROBOT)
       list(APPEND bench_defs TERN_BENCH_SYNTHETIC_ACROBOT)
     endif()
+    if(EXISTS ${TERN_POLICY_DIR}/worst_${name}.hpp)  # tern embedded worst: the deepest lookup paths
+      list(APPEND bench_defs TERN_BENCH_WORST_HEADER="worst_${name}.hpp")
+    endif()
     if(NOT pendfix)
       tern_embedded_image(tern_bench_${core}_${name} ${core} SOURCES src/bench_main.cpp ${extra}
         DEFINES ${bench_defs} OPTIONS ${TERN_STRICT_FLAGS})

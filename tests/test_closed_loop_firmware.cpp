@@ -70,7 +70,7 @@ struct ZeroClock {
 
 TEST_CASE("the controller applies lookup()'s action and counts odd inputs") {
   static_assert(std::is_trivially_destructible<fw::Controller>::value, "no destructor work in firmware");
-  static_assert(sizeof(fw::Controller) <= 80, "the controller is a few words (64-bit pointers here)");
+  static_assert(sizeof(fw::Controller) <= 88, "the controller is a few words (64-bit pointers here)");
   static_assert(kStaticController.dims() == 1u, "constexpr-constructible into static storage");
   fw::Controller c(kTinyView);
   const float xs[] = {-1.6f, -1.0f, -0.4f, 0.4f, 1.2f, 9.0f, -9.0f};

@@ -402,4 +402,124 @@ TEST_CASE("generated headers of every format compile under firmware flags, stati
     }
   }
 }
+
+// The compiled lookup's blocks walk (fmt::blocks_code_planned over a constant
+// BlocksPlan, what a generated header's kBlocksPlan feeds) against the generic walk:
+// the same code for every coordinate the table addresses (padding included), on the
+// table itself and on copies whose entries are damaged (the descriptors, and so the
+// plan, unchanged), in a program built with the firmware warnings at -O2 and run.
+TEST_CASE("the planned blocks walk gives the generic walk's code everywhere, also over damaged entries") {
+  struct Named {
+    std::string name;
+    const Case* c;
+  };
+  const Case tagged = synthetic({9, 18, 36, 40}, 3), mixed = synthetic({6, 12, 11, 13}, 8), line = synthetic({300}, 4);
+  const std::vector<Named> cases = {{"pendulum", &pendulum()}, {"coarse4d", &coarse_4d()}, {"tagged", &tagged},
+                                    {"mixed", &mixed}, {"line", &line}};
+  const std::string dir = std::string(TERN_BINARY_DIR) + "/tests/planned_walk";
+  std::system(("mkdir -p " + quote(dir)).c_str());
+  bool wide_tags = false;  // a tagged level of 16 entries: 32 tag bits, the 64-bit window
+  for (const Named& n : cases) {
+    const Case& c = *n.c;
+    for (bool flat : {false, true}) {
+      const EncodedTable t = encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false),
+                                          flat ? TableFormat::blocks_flat : TableFormat::blocks);
+      uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
+      for (uint32_t d = 0; d < c.grid.dims; ++d) count[d] = c.grid.axis[d].count;
+      const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count);
+      REQUIRE(plan.levels == t.bytes[3]);
+      for (uint32_t l = 0; l < plan.levels; ++l)
+        wide_tags = wide_tags || (plan.level[l].kind == fmt::kBlocksTagged &&
+                                  fmt::detail::fanout_bits_of(plan.level[l].shifts) == 4u);
+      const std::string name = n.name + (flat ? "_flat" : "");
+      std::string tu = "#include <stdio.h>\n#include \"tern/formats.hpp\"\nnamespace {\nconstexpr uint8_t kTable[] = {";
+      for (size_t i = 0; i < t.bytes.size(); ++i) tu += std::to_string(t.bytes[i]) + (i + 1 < t.bytes.size() ? "," : "");
+      tu += "};\nconstexpr uint32_t kDims = " + std::to_string(c.grid.dims) + "u;\nconstexpr uint32_t kCount[4] = {";
+      for (uint32_t d = 0; d < kMaxAxes; ++d) tu += std::to_string(count[d]) + "u" + (d < 3 ? "," : "");
+      tu += R"(};
+constexpr tern::fmt::BlocksPlan kPlan = tern::fmt::blocks_plan(kTable, sizeof kTable, kDims, kCount);
+static_assert(kPlan.levels > 0u && tern::fmt::detail::plan_walkable(kPlan), "the table's plan is not walkable");
+uint8_t g_table[sizeof kTable];
+}  // namespace
+int main() {
+  const uint32_t bits = kPlan.axis_bits;
+  const uint32_t span[4] = {1u << (bits & 15u), 1u << ((bits >> 4) & 15u), 1u << ((bits >> 8) & 15u),
+                            1u << ((bits >> 12) & 15u)};
+  const uint32_t data = 10u + (static_cast<uint32_t>(kTable[8]) | (static_cast<uint32_t>(kTable[9]) << 8));
+  unsigned long long checked = 0, differ = 0, bad = 0;
+  uint64_t x = 12345u;
+  for (int pass = 0; pass < 4; ++pass) {
+    for (uint32_t i = 0; i < sizeof kTable; ++i) {
+      g_table[i] = kTable[i];
+      x = x * 6364136223846793005ull + 1442695040888963407ull;
+      const uint32_t r = static_cast<uint32_t>(x >> 33);
+      // pass 0 the table itself; 1 a few damaged entries; 2 many; 3 every entry byte random
+      if (i >= data && ((pass == 1 && r % 61u == 0u) || (pass == 2 && r % 5u == 0u) || pass == 3))
+        g_table[i] = static_cast<uint8_t>(r >> 7);
+    }
+    uint32_t idx[4] = {0u, 0u, 0u, 0u};
+    for (idx[0] = 0; idx[0] < span[0]; ++idx[0])
+      for (idx[1] = 0; idx[1] < span[1]; ++idx[1])
+        for (idx[2] = 0; idx[2] < span[2]; ++idx[2])
+          for (idx[3] = 0; idx[3] < span[3]; ++idx[3]) {
+            const uint32_t a = tern::fmt::blocks_code_planned<kPlan>(g_table, sizeof kTable, idx);
+            const uint32_t b = tern::fmt::blocks_code(g_table, sizeof kTable, idx);
+            ++checked;
+            if (a != b) ++differ;
+            if (b == 3u) ++bad;
+          }
+  }
+  printf("checked %llu, differ %llu, corrupt codes %llu\n", checked, differ, bad);
+  return differ == 0u && checked > 0u ? 0 : 1;
+}
+)";
+      const std::string src = dir + "/" + name + ".cpp", exe = dir + "/" + name;
+      write_file_atomic(src, tu.data(), tu.size());
+      const std::string cmd = std::string(TERN_CXX) + " -std=c++17 -O2 " TERN_FIRMWARE_FLAGS " -I" +
+                              quote(std::string(TERN_SOURCE_DIR) + "/runtime/include") + " " + quote(src) + " -o " +
+                              quote(exe) + " > " + quote(src + ".log") + " 2>&1 && " + quote(exe) + " >> " +
+                              quote(src + ".log") + " 2>&1";
+      INFO(name << " (" << t.layout << "): " << cmd);
+      CHECK(std::system(cmd.c_str()) == 0);
+    }
+  }
+  CHECK(wide_tags);
+}
+
+TEST_CASE("check_view holds a view's blocks plan to its table") {
+  const Case& c = coarse_4d();
+  const EncodedTable t =
+      encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::blocks);
+  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
+  for (uint32_t d = 0; d < c.grid.dims; ++d) count[d] = c.grid.axis[d].count;
+  const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count);
+  REQUIRE(plan.levels >= 2u);
+  PolicyView v{&c.grid, 1.0f, Encoding::blocks, t.bytes.data(), static_cast<uint32_t>(t.bytes.size()), &plan};
+  CHECK(check_view(v) == Status::ok);
+  auto refused = [&](fmt::BlocksPlan p) {
+    PolicyView w = v;
+    w.blocks = &p;
+    return check_view(w) == Status::bad_table;
+  };
+  fmt::BlocksPlan p = plan;
+  p.levels -= 1u;
+  CHECK(refused(p));
+  p = plan;
+  p.level[1].base += 1u;
+  CHECK(refused(p));
+  p = plan;
+  p.level[0].width += 1u;
+  CHECK(refused(p));
+  p = plan;
+  p.axis_bits ^= 1u;
+  CHECK(refused(p));
+  // A plan on a table of another encoding.
+  const std::vector<uint8_t> packed = encode_packed2(c.policy);
+  const PolicyView q{&c.grid, 1.0f, Encoding::packed2, packed.data(), static_cast<uint32_t>(packed.size()), &plan};
+  CHECK(check_view(q) == Status::bad_table);
+  // A table that is not valid has no plan.
+  std::vector<uint8_t> broken = t.bytes;
+  broken[0] = 0;
+  CHECK(fmt::blocks_plan(broken.data(), broken.size(), c.grid.dims, count).levels == 0u);
+}
 #endif

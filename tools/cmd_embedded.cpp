@@ -10,6 +10,9 @@
 //       table, seeds and settings: the outcome of every trial (success, hold, start in
 //       goal, height) must agree; the float differences (start state, t_goal, end state
 //       in ulps) are listed. Exit 1 when an outcome differs.
+//   tern embedded worst ARTIFACT -o FILE [--format F] [--lossless] [--table BIN] [--count N]
+//       writes the bench image's worst-case states for the table: the nodes whose blocks
+//       lookup reads the most levels, each also mirrored (none for other formats).
 //
 // The sim options are those of `tern sim` (firmware_sim/host/include/tern/sim/sim_cli.hpp),
 // resolved the same way, so the image runs exactly the trials `tern sim` would.
@@ -33,6 +36,8 @@
 #include "tern/sim/sim_cli.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
+#include "tern/gen/encode.hpp"
+#include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/spec.hpp"
 #include "tern/gen/text.hpp"
 #include "tern/checksum.hpp"
@@ -46,6 +51,7 @@ constexpr double kDeg = M_PI / 180.0;  // as generator/src/plants.cpp
 struct EmbeddedArgs {
   std::string artifact, output, log, table, format = "packed2";
   bool lossless = false;
+  int count = 64;  // worst: states written
   sim::SimCliOptions sim;
 };
 
@@ -241,34 +247,43 @@ std::map<std::string, std::string> fields_of(const std::string& line) {
   return f;
 }
 
-void run_check(const EmbeddedArgs& args) {
-  const gen::Artifact a = load_artifact(args.artifact);
-  const sim::SimSettings s = settings_for(args, a.spec);
-  const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
-  if (!format || *format == gen::TableFormat::automatic)
-    throw CommandError{kUsage, "--format: the concrete format the image was built with (packed2, base3, blocks, ...)"};
-  // The table the image carries: the .bin `tern compile --table-form incbin` wrote
-  // (--table), or compiled again here exactly as `tern compile --format F` does.
-  const GridSpec grid = gen::grid_of(a.spec);
+// The table the image carries: the .bin `tern compile --table-form incbin` wrote
+// (--table), or compiled again here exactly as `tern compile --format F` does.
+std::vector<uint8_t> image_table(const EmbeddedArgs& args, const gen::Artifact& a, gen::TableFormat format) {
   std::vector<uint8_t> bytes;
   if (!args.table.empty()) {
     std::ifstream t(args.table, std::ios::binary);
     if (!t) throw CommandError{kIoError, "cannot read " + args.table};
     bytes.assign(std::istreambuf_iterator<char>(t), std::istreambuf_iterator<char>());
-  } else {
-    gen::CompileOptions opt;
-    opt.name = "check";
-    opt.table_storage = gen::TableStorage::incbin;  // no table text to generate
-    opt.incbin_file = "check.bin";
-    opt.format = *format;
-    opt.lossless = args.lossless;
-    try {
-      bytes = gen::compile_policy(a, opt).table;
-    } catch (const std::exception& e) {
-      throw CommandError{kBadInput, std::string("cannot compile the table: ") + e.what()};
-    }
+    return bytes;
   }
-  const PolicyView view{&grid, static_cast<float>(a.spec.torque), gen::encoding_of(*format), bytes.data(),
+  gen::CompileOptions opt;
+  opt.name = "check";
+  opt.table_storage = gen::TableStorage::incbin;  // no table text to generate
+  opt.incbin_file = "check.bin";
+  opt.format = format;
+  opt.lossless = args.lossless;
+  try {
+    return gen::compile_policy(a, opt).table;
+  } catch (const std::exception& e) {
+    throw CommandError{kBadInput, std::string("cannot compile the table: ") + e.what()};
+  }
+}
+
+gen::TableFormat concrete_format(const EmbeddedArgs& args) {
+  const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
+  if (!format || *format == gen::TableFormat::automatic)
+    throw CommandError{kUsage, "--format: the concrete format the image was built with (packed2, base3, blocks, ...)"};
+  return *format;
+}
+
+void run_check(const EmbeddedArgs& args) {
+  const gen::Artifact a = load_artifact(args.artifact);
+  const sim::SimSettings s = settings_for(args, a.spec);
+  const gen::TableFormat format = concrete_format(args);
+  const GridSpec grid = gen::grid_of(a.spec);
+  std::vector<uint8_t> bytes = image_table(args, a, format);
+  const PolicyView view{&grid, static_cast<float>(a.spec.torque), gen::encoding_of(format), bytes.data(),
                         static_cast<uint32_t>(bytes.size())};
   if (check_view(view) != Status::ok) throw CommandError{kBadInput, "the runtime cannot use this table (check_view)"};
 
@@ -384,6 +399,67 @@ void run_check(const EmbeddedArgs& args) {
   if (!problems.empty()) throw CommandError{kFailure, "the firmware image's trials disagree with the host (see above)"};
 }
 
+// The deepest paths of a blocks table: the node states whose lookup reads the most
+// levels, spread over them, each also mirrored (-x: the reflected half's branch), for the
+// bench image's worst-case set. Other formats decode every node alike: no states.
+std::string spec_hash_text(uint64_t h) {
+  char b[24];
+  std::snprintf(b, sizeof b, "0x%016" PRIx64, h);
+  return b;
+}
+
+void run_worst(const EmbeddedArgs& args) {
+  const gen::Artifact a = load_artifact(args.artifact);
+  const gen::TableFormat format = concrete_format(args);
+  if (args.count < 1 || args.count > 1024) throw CommandError{kUsage, "--count: 1 to 1024 states"};
+  const GridSpec grid = gen::grid_of(a.spec);
+  const std::vector<uint8_t> bytes = image_table(args, a, format);
+  const PolicyView view{&grid, static_cast<float>(a.spec.torque), gen::encoding_of(format), bytes.data(),
+                        static_cast<uint32_t>(bytes.size())};
+  if (check_view(view) != Status::ok) throw CommandError{kBadInput, "the runtime cannot use this table (check_view)"};
+  std::vector<uint32_t> deepest;
+  uint32_t levels = 0;
+  if (view.encoding == Encoding::blocks) {
+    const std::vector<uint8_t> depth = gen::blocks_path_lengths(grid, bytes);
+    levels = *std::max_element(depth.begin(), depth.end());
+    for (uint32_t i = 0; i < depth.size(); ++i)
+      if (depth[i] == levels) deepest.push_back(i);
+  }
+  const bool mirror = mirror_axis(grid) >= 0;
+  const size_t per = mirror ? static_cast<size_t>(args.count) / 2u : static_cast<size_t>(args.count);
+  const size_t take = std::min(deepest.size(), std::max<size_t>(per, 1u));
+  std::string rows;
+  size_t n = 0;
+  for (size_t k = 0; k < take; ++k) {
+    const uint32_t node = deepest[k * deepest.size() / take];  // spread over the deepest nodes
+    float x[kMaxAxes] = {0.0f, 0.0f, 0.0f, 0.0f};
+    gen::node_state(grid, node, x);
+    for (int side = 0; side < (mirror ? 2 : 1); ++side) {
+      rows += "    {";
+      for (uint32_t d = 0; d < kMaxAxes; ++d)
+        rows += gen::hex_float_literal(d < grid.dims && side ? -x[d] : x[d]) + (d + 1 < kMaxAxes ? ", " : "");
+      rows += "},  // node " + std::to_string(node) + (side ? ", mirrored" : "") + "\n";
+      ++n;
+    }
+  }
+  std::string h = "// The worst-case lookup states of a table (`tern embedded worst`, tools/embedded.sh): generated,\n"
+                  "// do not edit. Spec hash " + spec_hash_text(a.spec_hash) + ", format " + args.format +
+                  (args.lossless ? " --lossless" : "") + ", " + std::to_string(bytes.size()) + " table bytes.\n";
+  if (view.encoding == Encoding::blocks)
+    h += "// The nodes whose blocks lookup reads the most levels (" + std::to_string(levels) + "; " +
+         std::to_string(deepest.size()) + " such nodes), " + std::to_string(take) + " of them spread evenly" +
+         (mirror ? ", each also mirrored" : "") + ".\n";
+  else
+    h += "// Not a blocks table: every node decodes alike, so no states (the edge set covers the index math).\n";
+  h += "#pragma once\nnamespace tern_bench_worst {\n";
+  h += "inline constexpr unsigned kLevels = " + std::to_string(levels) + "u;\n";
+  h += "inline constexpr unsigned kCount = " + std::to_string(n) + "u;\n";
+  h += "inline constexpr float kStates[" + std::to_string(std::max<size_t>(n, 1u)) + "][4] = {\n" +
+       (n ? rows : "    {0.0f, 0.0f, 0.0f, 0.0f},\n") + "};\n}  // namespace tern_bench_worst\n";
+  gen::write_file_atomic(args.output, h.data(), h.size());
+  std::printf("%s: %zu worst-case states (%u levels deep) for %s\n", args.output.c_str(), n, levels, args.format.c_str());
+}
+
 }  // namespace
 
 void add_embedded(CLI::App& app) {
@@ -407,6 +483,15 @@ void add_embedded(CLI::App& app) {
                 "The table file itself (the .bin of --table-form incbin) instead of compiling the artifact again");
   sim::add_sim_options(k, args->sim);
   k->callback([args] { run_check(*args); });
+  CLI::App* w = e->add_subcommand(
+      "worst", "Write the bench image's worst-case states for a table: the nodes of its deepest lookup paths");
+  w->add_option("ARTIFACT", args->artifact, "The .tern artifact the table was compiled from")->required();
+  w->add_option("-o,--output", args->output, "Header to write (embedded/src/bench_main.cpp includes it)")->required();
+  w->add_option("--format", args->format, "The table's format (tern compile --format)")->capture_default_str();
+  w->add_flag("--lossless", args->lossless, "The table was compiled with --lossless");
+  w->add_option("--table", args->table, "The table file itself (the .bin of --table-form incbin)");
+  w->add_option("--count", args->count, "States to write, mirrored ones included (1 to 1024)")->capture_default_str();
+  w->callback([args] { run_worst(*args); });
   e->footer(
       "The sim options are tern sim's, resolved the same way: the image runs the trials `tern sim` would.\n"
       "check: exit 0 when every trial's outcome (success, hold, start in goal, height) agrees, 1 otherwise;\n"

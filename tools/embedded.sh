@@ -11,7 +11,8 @@
 #                 table format (array form) and, for packed2, the string and incbin forms;
 #                 `tern embedded config` writes the plant and trial protocol
 #                 (--acrobot: that artifact too, incbin form; tables over 3.5 MiB go to the
-#                 AN386's PSRAM and are reported as not fitting its flash)
+#                 AN386's PSRAM and are reported as not fitting its flash); for blocks tables
+#                 `tern embedded worst` writes the deepest-path states the bench also measures
 #   2. build      embedded/ with cmake/arm-none-eabi.cmake: per core (m4f: mps2-an386,
 #                 m0plus: micro:bit-like memory) and policy, the firmware image, the
 #                 lookup bench and the runtime-size images
@@ -45,7 +46,7 @@ jobs=1
 do_trace=1
 rebuild=0
 
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --tern) tern="$2"; shift 2 ;;
@@ -125,8 +126,13 @@ compile() {  # compile ARTIFACT NAME FORMAT FORM (reuses a fresh header: the acr
     echo "   tern compile --format $3 --table-form $4 failed (skipped): $(tail -1 "$log")"
   fi
 }
+worst() {  # worst ARTIFACT NAME FORMAT [BIN]: the bench's worst-case states (blocks: deepest paths)
+  case "$3" in blocks*) ;; *) rm -f "$pol/worst_$2.hpp"; return 0 ;; esac
+  "$tern" embedded worst "$1" -o "$pol/worst_$2.hpp" --format "$3" ${4:+--table "$4"} | sed 's/^/   /'
+}
 for f in $formats; do
   compile "$pol/pendulum.tern" "pendulum_${f//-/_}" "$f" array
+  worst "$pol/pendulum.tern" "pendulum_${f//-/_}" "$f"
 done
 case " $formats " in
   *" packed2 "*)
@@ -153,6 +159,7 @@ if [ -n "$acrobot" ]; then
     n="acrobot_${f//-/_}"
     compile "$pol/acrobot.tern" "$n" "$f" incbin
     bin="$pol/policy_$n.bin"
+    [ -f "$bin" ] && worst "$pol/acrobot.tern" "$n" "$f" "$bin"
     if [ -f "$bin" ] && [ "$(stat -c %s "$bin")" -gt $((3584 * 1024)) ]; then
       # Over 3.5 MiB: no room in the AN386's 4 MiB flash beside the image: to PSRAM.
       psram+=("$n")

@@ -53,6 +53,11 @@
 
 namespace policy = TERN_POLICY_NS;
 
+// The table's deepest lookup paths (`tern embedded worst`), when tools/embedded.sh wrote them.
+#ifdef TERN_BENCH_WORST_HEADER
+#include TERN_BENCH_WORST_HEADER
+#endif
+
 static_assert(policy::kFormatVersion == tern::kFormatVersion, "policy header and runtime disagree on the format");
 // check_view() reads a blocks table's header: for a table outside the header (incbin)
 // that is not a constant expression, so main() checks the view at run time (the
@@ -86,7 +91,13 @@ struct IntStateSet {
 };
 constexpr uint32_t kCounts = TERN_FIXED_COUNTS, kFracBits = TERN_FIXED_FRAC_BITS;
 
-constexpr int32_t round_to_int(double x) { return static_cast<int32_t>(x < 0.0 ? x - 0.5 : x + 0.5); }
+// Saturating: the edge set's huge and non-finite inputs become the integer extremes.
+constexpr int32_t round_to_int(double x) {
+  if (!(x == x)) return 0x7FFFFFFF;  // NaN
+  if (x >= 2147483647.0) return 0x7FFFFFFF;
+  if (x <= -2147483647.0) return -0x7FFFFFFF;
+  return static_cast<int32_t>(x < 0.0 ? x - 0.5 : x + 0.5);
+}
 
 constexpr IntStateSet to_ints(const tern::GridSpec& g, const StateSet& s) {
   IntStateSet r{};
@@ -113,6 +124,42 @@ constexpr StateSet make_states(const tern::GridSpec& g, uint64_t seed) {
       const double span = bounded ? static_cast<double>(a.step) * static_cast<double>(a.count + 1u) : 4.0 * kTwoPiD;
       s.v[i][d] = static_cast<float>(lo + span * u);
     }
+  return s;
+}
+
+// Adversarial states for the index math: per axis, drawn from the node centres, both
+// sides of a rounding edge (a node's half step, 1e-5 of a step either way), the ends
+// (half a step beyond either end, 1e38 either way on bounded axes; angles at 0, pi, 2 pi,
+// -pi, and 1e5 rad, the largest accepted) and, in the last 16 states, NaN or infinity
+// in one coordinate (Status::invalid).
+constexpr StateSet make_edge_states(const tern::GridSpec& g, uint64_t seed) {
+  StateSet s{};
+  uint64_t x = seed;
+  auto next = [&x]() {
+    x = x * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<uint32_t>(x >> 33);
+  };
+  constexpr double kPiD = kTwoPiD / 2.0;
+  for (uint32_t i = 0; i < kStates; ++i) {
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      const tern::Axis& a = g.axis[d];
+      const bool bounded = a.kind == tern::AxisKind::bounded;
+      const double lo = static_cast<double>(a.min), step = static_cast<double>(a.step);
+      const uint32_t node = next() % a.count, kind = next() % 8u;
+      double v = lo + step * node;
+      if (kind == 1u || kind == 2u) v += step * (0.5 + (kind == 1u ? -1e-5 : 1e-5));
+      if (kind == 3u) v = bounded ? lo - 0.5 * step - 1e-5 * step : 0.0;
+      if (kind == 4u) v = bounded ? lo + step * (a.count - 0.5) + 1e-5 * step : kPiD;
+      if (kind == 5u) v = bounded ? 1e38 : kTwoPiD;
+      if (kind == 6u) v = bounded ? -1e38 : -kPiD;
+      if (kind == 7u && !bounded) v = (next() & 1u) ? 1e5 : -1e5;
+      s.v[i][d] = static_cast<float>(v);
+    }
+    if (i + 16u >= kStates) {
+      const uint32_t d = next() % g.dims, k = i % 3u;
+      s.v[i][d] = k == 0u ? __builtin_nanf("") : (k == 1u ? __builtin_inff() : -__builtin_inff());
+    }
+  }
   return s;
 }
 
@@ -244,6 +291,20 @@ constexpr StateSet kAcrobotStates = make_states(synthetic::kGrid, 0x7E57AB1Eull)
 constexpr IntStateSet kAcrobotInts = to_ints(synthetic::kGrid, kAcrobotStates);
 #endif
 constexpr IntStateSet kPolicyInts = to_ints(policy::kGrid, kPolicyStates);
+constexpr StateSet kEdgeStates = make_edge_states(policy::kGrid, 0xED6E5EEDull);
+constexpr IntStateSet kEdgeInts = to_ints(policy::kGrid, kEdgeStates);
+#ifdef TERN_BENCH_WORST_HEADER
+// The worst-case states, repeated to fill a set (min and max over them are exact).
+constexpr StateSet worst_states() {
+  StateSet s{};
+  if (tern_bench_worst::kCount > 0u)
+    for (uint32_t i = 0; i < kStates; ++i)
+      for (uint32_t d = 0; d < 4u; ++d) s.v[i][d] = tern_bench_worst::kStates[i % tern_bench_worst::kCount][d];
+  return s;
+}
+constexpr StateSet kWorstStates = worst_states();
+constexpr IntStateSet kWorstInts = to_ints(policy::kGrid, kWorstStates);
+#endif
 
 // A state set's i-th state as BenchFn's argument.
 inline const float* arg_of(const StateSet& s, uint32_t i) { return s.v[i]; }
@@ -474,6 +535,10 @@ int main() {
 #endif
   uint32_t compared = 0;
   uint32_t mismatches = compiled_mismatches<policy::kView>(kPolicyStates, &compared);
+  mismatches += compiled_mismatches<policy::kView>(kEdgeStates, &compared);
+#ifdef TERN_BENCH_WORST_HEADER
+  if (tern_bench_worst::kCount > 0u) mismatches += compiled_mismatches<policy::kView>(kWorstStates, &compared);
+#endif
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   mismatches += compiled_mismatches<synthetic::kView>(kAcrobotStates, &compared);
 #endif
@@ -509,6 +574,19 @@ int main() {
   report("lookup", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "fixed", tern_bench_fixed, kPolicyInts);
   report("step", policy::kName, policy::kView, "nearest", tern_bench_step, kPolicyStates);
+  // The adversarial sets: the index math's edges, and the table's deepest paths.
+  report("lookup_edges", policy::kName, policy::kView, "nearest", tern_bench_nearest, kEdgeStates);
+  report("lookup_edges", policy::kName, policy::kView, "compiled", tern_bench_compiled, kEdgeStates);
+  report("lookup_edges", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kEdgeStates);
+  report("lookup_edges", policy::kName, policy::kView, "fixed", tern_bench_fixed, kEdgeInts);
+#ifdef TERN_BENCH_WORST_HEADER
+  if (tern_bench_worst::kCount > 0u) {
+    report("lookup_worst", policy::kName, policy::kView, "nearest", tern_bench_nearest, kWorstStates);
+    report("lookup_worst", policy::kName, policy::kView, "compiled", tern_bench_compiled, kWorstStates);
+    report("lookup_worst", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kWorstStates);
+    report("lookup_worst", policy::kName, policy::kView, "fixed", tern_bench_fixed, kWorstInts);
+  }
+#endif
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "nearest", tern_bench_acrobot_nearest, kAcrobotStates);
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "vote", tern_bench_acrobot_vote, kAcrobotStates);

@@ -227,6 +227,44 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
   return h;
 }
 
+// A blocks table's level descriptors as a tern::fmt::BlocksPlan literal (what the
+// runtime's fmt::blocks_plan() reads from the table): the compiled lookup folds it in,
+// also when the table itself is outside the header (incbin).
+std::string blocks_plan_source(const std::vector<uint8_t>& t, const GridSpec& g) {
+  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
+  for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
+  const fmt::BlocksPlan p = fmt::blocks_plan(t.data(), t.size(), g.dims, count);
+  if (p.levels == 0u) throw CompileError("internal error: the blocks table has no valid plan");
+  auto hex = [](uint32_t v) {
+    char b[16];
+    std::snprintf(b, sizeof b, "0x%xu", v);
+    return std::string(b);
+  };
+  std::string h;
+  h += "// The table's level descriptors, parsed (tern::fmt::BlocksPlan, tern/formats.hpp): the compiled\n";
+  h += "// lookup folds them into constants. Per level: split bits per axis (nibbles), entry or record-number\n";
+  h += "// width, kind (0 plain, 1 tagged), records, array offset and bytes; tagged: each class's first record\n";
+  h += "// and first bit. check_view(kView) holds it to the table's own descriptors.\n";
+  h += "inline constexpr tern::fmt::BlocksPlan kBlocksPlan = {" + dec(p.levels) + "u, " + hex(p.axis_bits) + ", {\n";
+  for (uint32_t l = 0; l < p.levels; ++l) {
+    const fmt::BlocksLevelPlan& v = p.level[l];
+    h += "    {" + hex(v.shifts) + ", " + dec(v.width) + "u, " + dec(v.kind) + "u, " + dec(v.records) + "u, " + dec(v.base) +
+         "u, " + dec(v.bytes) + "u";
+    if (v.kind == fmt::kBlocksTagged) {
+      const uint32_t classes = (1u << fmt::detail::fanout_bits_of(v.shifts)) + 1u;
+      std::string first, bit;
+      for (uint32_t k = 0; k < classes; ++k) {
+        first += (k ? ", " : "") + dec(v.class_first[k]) + "u";
+        bit += (k ? ", " : "") + dec(v.class_bit[k]) + "u";
+      }
+      h += ",\n     {" + first + "},\n     {" + bit + "}";
+    }
+    h += "},\n";
+  }
+  h += "}};\n";
+  return h;
+}
+
 std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, uint64_t hash) {
   const std::string ns = "tern_policy_" + c.name;
   std::string h;
@@ -309,7 +347,12 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
     case TableStorage::automatic: throw CompileError("internal error: unresolved table form");
   }
   h += "\n";
-  h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
+  if (c.encoding == Encoding::blocks) {
+    h += blocks_plan_source(t, g);
+    h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes, &kBlocksPlan};\n\n";
+  } else {
+    h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
+  }
   h += "static_assert(tern::grid_size(kGrid) == kNodes, \"" + ns + ": kGrid and kNodes disagree; regenerate this header\");\n";
   // A blocks table declares its size in its own header, which a static_assert can read
   // only when the table is in this header (not incbin).

@@ -19,6 +19,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "tern/grid.hpp"  // TERN_ALWAYS_INLINE: the planned walk's levels fold into one function
+
 namespace tern::fmt {
 
 // Codes shared by every encoding (the packed2 codes of tern/policy.hpp):
@@ -202,10 +204,48 @@ inline constexpr uint64_t tagged_level_bytes(const uint8_t* t, uint64_t desc, co
 
 }  // namespace detail
 
-// The full size a blocks table declares, from its header; 0 when the header is not
-// a valid blocks header for a grid of `dims` axes of `count` nodes. O(levels x 16):
-// used by check_view and the generated headers' static_asserts.
-inline constexpr uint64_t blocks_declared_bytes(const uint8_t* t, uint64_t bytes, uint32_t dims, const uint32_t* count) {
+// ---------------------------------------------------------------------------------
+// BlocksPlan: a blocks table's level descriptors, parsed. The generator writes it into
+// a generated header beside the table (kBlocksPlan, PolicyView::blocks), so that the
+// compiled lookup (blocks_code_planned) folds every level's split, width, kind, array
+// offset and class table into constants: no descriptor is parsed per lookup, offsets
+// are 32-bit, a tagged level's class is found by a compare tree over constants. The
+// table itself is unchanged (it stays self-describing); check_view() holds a view's
+// plan to it (blocks_plan_matches), and the planned walk checks every read against
+// table_bytes, so a plan that disagrees with its table gives wrong or corrupt codes,
+// never an out-of-bounds read.
+// ---------------------------------------------------------------------------------
+inline constexpr uint32_t kBlocksMaxClasses = (1u << kBlocksMaxTaggedFanoutBits) + 1u;  // E + 1 <= 17
+
+struct BlocksLevelPlan {
+  uint32_t shifts;   // s_{l,d}, one nibble per axis (as in the descriptor)
+  uint32_t width;    // bits per entry (plain) or per record number (tagged)
+  uint32_t kind;     // kBlocksPlain or kBlocksTagged
+  uint32_t records;  // records of the level
+  uint32_t base;     // the level's array: its first byte in the table
+  uint32_t bytes;    // and its size
+  uint32_t class_first[kBlocksMaxClasses] = {};  // tagged: class c's first record
+  uint32_t class_bit[kBlocksMaxClasses] = {};    // tagged: class c's first bit in the array
+};
+
+struct BlocksPlan {
+  uint32_t levels;     // 1..kBlocksMaxLevels; 0 for a table that is not valid
+  uint32_t axis_bits;  // B_d, one nibble per axis
+  BlocksLevelPlan level[kBlocksMaxLevels];
+};
+
+namespace detail {
+
+inline constexpr uint32_t fanout_bits_of(uint32_t shifts) {
+  return (shifts & 15u) + ((shifts >> 4) & 15u) + ((shifts >> 8) & 15u) + ((shifts >> 12) & 15u);
+}
+
+// Reads a blocks table's header and descriptors, checks them as blocks_declared_bytes()
+// documents, and calls visit(l, plan of level l) for each level (visit returning false
+// rejects the table). Returns the declared size, 0 when the table is not valid. O(levels x 17).
+template <class Visit>
+inline constexpr uint64_t blocks_scan(const uint8_t* t, uint64_t bytes, uint32_t dims, const uint32_t* count,
+                                      Visit&& visit) {
   if (t == nullptr || bytes < kBlocksMinBytes) return 0u;
   if (t[0] != kBlocksMagic0 || t[1] != kBlocksMagic1 || t[2] != kBlocksVersion) return 0u;
   const uint32_t n = t[3];
@@ -220,13 +260,23 @@ inline constexpr uint64_t blocks_declared_bytes(const uint8_t* t, uint64_t bytes
     for (uint32_t a = 0; a < 4u; ++a) sum[a] += (v.shifts >> (4u * a)) & 15u;
     if (l == 0u && v.records != 1u) return 0u;
     if (l + 1u == n && (v.width != 2u || v.kind != kBlocksPlain)) return 0u;
+    BlocksLevelPlan p{v.shifts, v.width, v.kind, v.records, static_cast<uint32_t>(size), 0u};
+    uint64_t level = 0;
     if (v.kind == kBlocksTagged) {
-      const uint64_t b = detail::tagged_level_bytes(t, desc, v);
-      if (b == 0u) return 0u;
-      size += b;
+      level = detail::tagged_level_bytes(t, desc, v);
+      if (level == 0u) return 0u;
+      const uint8_t* cls = t + desc + kBlocksLevelBytes + kBlocksTaggedBytes;
+      for (uint32_t c = 0; c <= v.entries; ++c) {
+        p.class_first[c] = rd24(cls + kBlocksClassBytes * c);
+        p.class_bit[c] = rd32(cls + kBlocksClassBytes * c + 3u);
+      }
     } else {
-      size += detail::level_bytes(v.records, v.fanout_bits, v.width);
+      level = detail::level_bytes(v.records, v.fanout_bits, v.width);
     }
+    if (size + level > 0xFFFFFFFFu) return 0u;  // a table's offsets are 32-bit (PolicyView::table_bytes)
+    p.bytes = static_cast<uint32_t>(level);
+    if (!visit(l, p)) return 0u;
+    size += level;
     desc += v.desc_bytes;
   }
   if (desc != data) return 0u;
@@ -236,6 +286,47 @@ inline constexpr uint64_t blocks_declared_bytes(const uint8_t* t, uint64_t bytes
     if (a >= dims ? b != 0u : (count[a] < 1u || ((count[a] - 1u) >> b) != 0u)) return 0u;
   }
   return size;
+}
+
+inline constexpr bool level_plans_equal(const BlocksLevelPlan& a, const BlocksLevelPlan& b) {
+  if (a.shifts != b.shifts || a.width != b.width || a.kind != b.kind || a.records != b.records || a.base != b.base ||
+      a.bytes != b.bytes)
+    return false;
+  for (uint32_t c = 0; c < kBlocksMaxClasses; ++c)
+    if (a.class_first[c] != b.class_first[c] || a.class_bit[c] != b.class_bit[c]) return false;
+  return true;
+}
+
+}  // namespace detail
+
+// The full size a blocks table declares, from its header; 0 when the header is not
+// a valid blocks header for a grid of `dims` axes of `count` nodes. O(levels x 17):
+// used by check_view and the generated headers' static_asserts.
+inline constexpr uint64_t blocks_declared_bytes(const uint8_t* t, uint64_t bytes, uint32_t dims, const uint32_t* count) {
+  return detail::blocks_scan(t, bytes, dims, count, [](uint32_t, const BlocksLevelPlan&) { return true; });
+}
+
+// The plan of a valid blocks table (levels = 0 when blocks_declared_bytes() rejects it).
+inline constexpr BlocksPlan blocks_plan(const uint8_t* t, uint64_t bytes, uint32_t dims, const uint32_t* count) {
+  BlocksPlan plan{};
+  const uint64_t size = detail::blocks_scan(t, bytes, dims, count, [&plan](uint32_t l, const BlocksLevelPlan& p) {
+    plan.level[l] = p;
+    return true;
+  });
+  if (size == 0u) return BlocksPlan{};
+  plan.levels = t[3];
+  plan.axis_bits = detail::rd16(t + 6);
+  return plan;
+}
+
+// Whether `plan` is exactly the plan of the (valid) table: what check_view() requires of
+// a view that carries one. Level by level, without a BlocksPlan on the stack.
+inline constexpr bool blocks_plan_matches(const BlocksPlan& plan, const uint8_t* t, uint64_t bytes, uint32_t dims,
+                                          const uint32_t* count) {
+  if (t == nullptr || bytes < kBlocksMinBytes || plan.levels != t[3] || plan.axis_bits != detail::rd16(t + 6)) return false;
+  return detail::blocks_scan(t, bytes, dims, count, [&plan](uint32_t l, const BlocksLevelPlan& p) {
+           return detail::level_plans_equal(plan.level[l], p);
+         }) != 0u;
 }
 
 // The code of the node with per-axis indices idx[0..3] (unused axes 0); *levels (if
@@ -301,6 +392,163 @@ inline constexpr uint32_t blocks_walk(const uint8_t* t, uint64_t bytes, const ui
 
 inline constexpr uint32_t blocks_code(const uint8_t* t, uint64_t bytes, const uint32_t* idx) {
   return detail::blocks_walk<false>(t, bytes, idx, nullptr);
+}
+
+// ---------------------------------------------------------------------------------
+// The planned walk: blocks_code() for a table whose plan P is a compile-time constant
+// (a generated header's kBlocksPlan). The same code for every node as blocks_code() on
+// the table P was made from; unrolled over the levels, each level's split, width, kind,
+// offsets and class table folded in. Per level: the digit (shifts and masks), one entry
+// read (plain) or a compare tree over the non-empty classes, the tag read and a
+// popcount, and the record read (tagged). Reads are 32-bit little-endian windows (64-bit
+// only where an entry can span more than 32 bits), checked against `bytes`: bytes past
+// the table read as 0, which only reaches bits above the entry of a record inside it.
+// ---------------------------------------------------------------------------------
+namespace detail {
+
+// Whether the planned walk can use P: a plan as blocks_plan() makes them, with every
+// bit offset inside 32 bits. Otherwise blocks_code_planned() is the generic walk.
+inline constexpr bool plan_walkable(const BlocksPlan& P) {
+  if (P.levels < 1u || P.levels > kBlocksMaxLevels) return false;
+  uint32_t sum[4] = {0u, 0u, 0u, 0u};
+  for (uint32_t l = 0; l < P.levels; ++l) {
+    const BlocksLevelPlan& p = P.level[l];
+    const uint32_t fan = fanout_bits_of(p.shifts);
+    for (uint32_t a = 0; a < 4u; ++a) sum[a] += (p.shifts >> (4u * a)) & 15u;
+    if (fan > kBlocksMaxFanoutBits || p.width < 1u || p.width > 32u || p.records < 1u) return false;
+    if (p.kind == kBlocksTagged ? fan > kBlocksMaxTaggedFanoutBits : (p.kind != kBlocksPlain || p.width < 2u)) return false;
+    if ((l == 0u && p.records != 1u) || (l + 1u == P.levels && (p.kind != kBlocksPlain || p.width != 2u))) return false;
+    if (uint64_t{p.base} + p.bytes >= (uint64_t{1} << 29)) return false;  // bit offsets fit 32 bits
+  }
+  for (uint32_t a = 0; a < 4u; ++a)
+    if (sum[a] != ((P.axis_bits >> (4u * a)) & 15u)) return false;
+  return true;
+}
+
+// Bits of axis a below level l's digit (what is left for the levels after it).
+inline constexpr uint32_t plan_rem(const BlocksPlan& P, uint32_t l, uint32_t a) {
+  uint32_t rem = (P.axis_bits >> (4u * a)) & 15u;
+  for (uint32_t k = 0; k <= l; ++k) rem -= (P.level[k].shifts >> (4u * a)) & 15u;
+  return rem;
+}
+
+inline constexpr uint32_t window32(const uint8_t* t, uint32_t bytes, uint32_t at) {
+  if (at < bytes && bytes - at >= 4u)
+    return static_cast<uint32_t>(t[at]) | (static_cast<uint32_t>(t[at + 1u]) << 8) |
+           (static_cast<uint32_t>(t[at + 2u]) << 16) | (static_cast<uint32_t>(t[at + 3u]) << 24);
+  uint32_t v = 0;
+  for (uint32_t k = 0; k < 4u; ++k)
+    if (uint64_t{at} + k < bytes) v |= static_cast<uint32_t>(t[at + k]) << (8u * k);
+  return v;
+}
+
+// `W` (1..32) bits at bit `bit` of the array at byte `base`.
+template <uint32_t W>
+TERN_ALWAYS_INLINE constexpr uint32_t planned_bits(const uint8_t* t, uint32_t bytes, uint32_t base, uint32_t bit) {
+  constexpr uint32_t mask = W >= 32u ? 0xFFFFFFFFu : (1u << W) - 1u;
+  const uint32_t at = base + (bit >> 3);
+  const uint32_t shift = bit & 7u;
+  if constexpr (W + 7u <= 32u) {
+    return (window32(t, bytes, at) >> shift) & mask;
+  } else {
+    const uint64_t v = window32(t, bytes, at) | (static_cast<uint64_t>(window32(t, bytes, at + 4u)) << 32);
+    return static_cast<uint32_t>(v >> shift) & mask;
+  }
+}
+
+// The level's digit: axis by axis (axis 0 highest), s bits of idx[a] above rem.
+template <const BlocksPlan& P, uint32_t L, uint32_t A>
+TERN_ALWAYS_INLINE constexpr uint32_t planned_digit(const uint32_t* idx, uint32_t digit) {
+  if constexpr (A >= 4u) {
+    return digit;
+  } else {
+    constexpr uint32_t s = (P.level[L].shifts >> (4u * A)) & 15u;
+    if constexpr (s == 0u) {
+      return planned_digit<P, L, A + 1u>(idx, digit);
+    } else {
+      constexpr uint32_t rem = plan_rem(P, L, A);
+      return planned_digit<P, L, A + 1u>(idx, (digit << s) | ((idx[A] >> rem) & ((1u << s) - 1u)));
+    }
+  }
+}
+
+// A tagged level's non-empty classes, in order: the leaves of the compare tree.
+struct ClassList {
+  uint32_t n;
+  uint32_t c[kBlocksMaxClasses];
+};
+
+inline constexpr ClassList nonempty_classes(const BlocksLevelPlan& p) {
+  ClassList list{0u, {}};
+  const uint32_t classes = (1u << fanout_bits_of(p.shifts)) + 1u;
+  for (uint32_t c = 0; c < classes; ++c) {
+    const uint32_t end = c + 1u < classes ? p.class_first[c + 1u] : p.records;
+    if (p.class_first[c] < end) list.c[list.n++] = c;
+  }
+  return list;
+}
+
+template <const BlocksPlan& P, uint32_t L>
+inline constexpr ClassList kPlanClasses = nonempty_classes(P.level[L]);
+
+struct PlannedRecord {
+  uint32_t bit;   // the record's first bit in its level's array
+  uint32_t refs;  // its class: the number of tag-3 entries
+};
+
+// Record r's class, by a compare tree over the first records of the non-empty classes
+// [Lo, Hi) (r below the level's record count, checked by the caller).
+template <const BlocksPlan& P, uint32_t L, uint32_t Lo, uint32_t Hi>
+TERN_ALWAYS_INLINE constexpr PlannedRecord planned_record(uint32_t r) {
+  constexpr const ClassList& list = kPlanClasses<P, L>;
+  if constexpr (Hi - Lo <= 1u) {
+    constexpr uint32_t c = list.c[Lo];
+    constexpr uint32_t size = 2u * (1u << fanout_bits_of(P.level[L].shifts)) + c * P.level[L].width;
+    return PlannedRecord{P.level[L].class_bit[c] + (r - P.level[L].class_first[c]) * size, c};
+  } else {
+    constexpr uint32_t mid = (Lo + Hi) / 2u;
+    if (r < P.level[L].class_first[list.c[mid]]) return planned_record<P, L, Lo, mid>(r);
+    return planned_record<P, L, mid, Hi>(r);
+  }
+}
+
+template <const BlocksPlan& P, uint32_t L>
+TERN_ALWAYS_INLINE constexpr uint32_t planned_walk(const uint8_t* t, uint32_t bytes, const uint32_t* idx,
+                                                   uint32_t record) {
+  constexpr const BlocksLevelPlan& p = P.level[L];
+  constexpr bool last = L + 1u == P.levels;
+  constexpr uint32_t fan = fanout_bits_of(p.shifts);
+  const uint32_t digit = planned_digit<P, L, 0u>(idx, 0u);
+  if (record >= p.records) return kCodeBad;
+  if constexpr (p.kind == kBlocksPlain) {
+    const uint32_t e = planned_bits<p.width>(t, bytes, p.base, ((record << fan) | digit) * p.width);
+    if (e < 3u) return e;
+    if constexpr (last) return kCodeBad;  // a 2-bit leaf entry of 3
+    else return planned_walk<P, L + 1u>(t, bytes, idx, e - 3u);
+  } else if constexpr (last) {
+    return kCodeBad;  // plan_walkable() excludes it
+  } else {
+    constexpr uint32_t entries = 1u << fan;
+    const PlannedRecord c = planned_record<P, L, 0u, kPlanClasses<P, L>.n>(record);
+    const uint32_t tags = planned_bits<2u * entries>(t, bytes, p.base, c.bit);
+    const uint32_t tag = (tags >> (2u * digit)) & 3u;
+    if (tag < 3u) return tag;
+    const uint32_t before = tags & ((1u << (2u * digit)) - 1u);  // digit < 16: at most 30 bits
+    const uint32_t rank = popcount32(before & (before >> 1) & 0x55555555u);
+    if (rank >= c.refs) return kCodeBad;
+    const uint32_t next = planned_bits<p.width>(t, bytes, p.base, c.bit + 2u * entries + rank * p.width);
+    return planned_walk<P, L + 1u>(t, bytes, idx, next);
+  }
+}
+
+}  // namespace detail
+
+// Not forced inline (its levels are, into it): the compiled vote calls it for 2^D corners,
+// and a copy per corner would multiply its code by 16 on a 4-D grid.
+template <const BlocksPlan& P>
+inline constexpr uint32_t blocks_code_planned(const uint8_t* t, uint32_t bytes, const uint32_t* idx) {
+  if constexpr (detail::plan_walkable(P)) return detail::planned_walk<P, 0u>(t, bytes, idx, 0u);
+  else return blocks_code(t, bytes, idx);
 }
 
 }  // namespace tern::fmt

@@ -90,6 +90,10 @@ struct PolicyView {
   Encoding encoding;
   const uint8_t* table;
   uint32_t table_bytes;
+  // blocks only, optional: the table's parsed level descriptors (a generated header's
+  // kBlocksPlan), which the compiled lookup folds in; check_view() requires it to be
+  // the table's own plan. Null: every lookup reads the descriptors from the table.
+  const fmt::BlocksPlan* blocks = nullptr;
 };
 
 enum class LookupMode : uint8_t {
@@ -235,7 +239,8 @@ inline constexpr Action no_action(Status status) { return Action{0, 0.0f, status
 // the mirror contract of grid.hpp (tolerance 1e-3 step); the node count exceeds
 // 2^32 - 1; the encoding is unknown; table_bytes is below what the grid needs; a
 // blocks table's header is not valid for the grid or declares more bytes than
-// table_bytes (see fmt::blocks_declared_bytes).
+// table_bytes (see fmt::blocks_declared_bytes); a view carries a blocks plan that is not
+// its blocks table's own (fmt::blocks_plan_matches), or a plan with another encoding.
 // lookup() itself re-checks only what memory safety needs (not the contract): its
 // decoders check every read against table_bytes, so a corrupt table gives
 // Status::reserved_code, never an out-of-bounds read.
@@ -244,6 +249,13 @@ inline constexpr Status check_view(const PolicyView& v) noexcept {
   if (!detail::grid_consistent(*v.grid)) return Status::bad_table;
   const uint64_t declared = detail::declared_bytes(v);
   if (declared == 0u || declared > v.table_bytes) return Status::bad_table;
+  if (v.blocks != nullptr) {
+    if (v.encoding != Encoding::blocks) return Status::bad_table;
+    const GridSpec& g = *v.grid;
+    uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
+    for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
+    if (!fmt::blocks_plan_matches(*v.blocks, v.table, v.table_bytes, g.dims, count)) return Status::bad_table;
+  }
   return Status::ok;
 }
 
@@ -376,6 +388,8 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
     return sign_of_code(code, reserved);
   } else if constexpr (V.encoding == Encoding::base3) {
     return sign_of_code(fmt::base3_code(V.table, node), reserved);
+  } else if constexpr (V.blocks != nullptr) {
+    return sign_of_code(fmt::blocks_code_planned<*V.blocks>(V.table, V.table_bytes, idx), reserved);
   } else {
     return sign_of_code(fmt::blocks_code(V.table, V.table_bytes, idx), reserved);
   }
