@@ -424,9 +424,8 @@ TEST_CASE("the planned blocks walk gives the generic walk's code everywhere, als
     for (bool flat : {false, true}) {
       const EncodedTable t = encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false),
                                           flat ? TableFormat::blocks_flat : TableFormat::blocks);
-      uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
-      for (uint32_t d = 0; d < c.grid.dims; ++d) count[d] = c.grid.axis[d].count;
-      const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count);
+      const AxisCounts count = axis_counts(c.grid);
+      const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count.n);
       REQUIRE(plan.levels == t.bytes[3]);
       for (uint32_t l = 0; l < plan.levels; ++l)
         wide_tags = wide_tags || (plan.level[l].kind == fmt::kBlocksTagged &&
@@ -435,7 +434,7 @@ TEST_CASE("the planned blocks walk gives the generic walk's code everywhere, als
       std::string tu = "#include <stdio.h>\n#include \"tern/formats.hpp\"\nnamespace {\nconstexpr uint8_t kTable[] = {";
       for (size_t i = 0; i < t.bytes.size(); ++i) tu += std::to_string(t.bytes[i]) + (i + 1 < t.bytes.size() ? "," : "");
       tu += "};\nconstexpr uint32_t kDims = " + std::to_string(c.grid.dims) + "u;\nconstexpr uint32_t kCount[4] = {";
-      for (uint32_t d = 0; d < kMaxAxes; ++d) tu += std::to_string(count[d]) + "u" + (d < 3 ? "," : "");
+      for (uint32_t d = 0; d < kMaxAxes; ++d) tu += std::to_string(count.n[d]) + "u" + (d < 3 ? "," : "");
       tu += R"(};
 constexpr tern::fmt::BlocksPlan kPlan = tern::fmt::blocks_plan(kTable, sizeof kTable, kDims, kCount);
 static_assert(kPlan.levels > 0u && tern::fmt::detail::plan_walkable(kPlan), "the table's plan is not walkable");
@@ -490,9 +489,8 @@ TEST_CASE("check_view holds a view's blocks plan to its table") {
   const Case& c = coarse_4d();
   const EncodedTable t =
       encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::blocks);
-  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
-  for (uint32_t d = 0; d < c.grid.dims; ++d) count[d] = c.grid.axis[d].count;
-  const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count);
+  const AxisCounts count = axis_counts(c.grid);
+  const fmt::BlocksPlan plan = fmt::blocks_plan(t.bytes.data(), t.bytes.size(), c.grid.dims, count.n);
   REQUIRE(plan.levels >= 2u);
   PolicyView v{&c.grid, 1.0f, Encoding::blocks, t.bytes.data(), static_cast<uint32_t>(t.bytes.size()), &plan};
   CHECK(check_view(v) == Status::ok);
@@ -520,6 +518,6 @@ TEST_CASE("check_view holds a view's blocks plan to its table") {
   // A table that is not valid has no plan.
   std::vector<uint8_t> broken = t.bytes;
   broken[0] = 0;
-  CHECK(fmt::blocks_plan(broken.data(), broken.size(), c.grid.dims, count).levels == 0u);
+  CHECK(fmt::blocks_plan(broken.data(), broken.size(), c.grid.dims, count.n).levels == 0u);
 }
 #endif

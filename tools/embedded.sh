@@ -348,7 +348,7 @@ for core in $cores; do
     done
     seen_synth=1
     grep '^@check ' "$log" | sed "s/^@check /   $core $n: /"   # the compiled lookup = the generic one, on the target
-    grep '^@result lookup' "$log" | grep -v synthetic | sed 's/^@result lookup /   /' | cut -c1-150
+    grep '^@result lookup ' "$log" | grep -v synthetic | sed 's/^@result lookup /   /' | cut -c1-150
     # Cross-check against the single-step trace, once per core.
     if [ "$do_trace" = 1 ] && [ "$traced" = 0 ] && [[ "$n" == pendulum* ]]; then
       traced=1

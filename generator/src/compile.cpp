@@ -231,9 +231,7 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
 // runtime's fmt::blocks_plan() reads from the table): the compiled lookup folds it in,
 // also when the table itself is outside the header (incbin).
 std::string blocks_plan_source(const std::vector<uint8_t>& t, const GridSpec& g) {
-  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
-  for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
-  const fmt::BlocksPlan p = fmt::blocks_plan(t.data(), t.size(), g.dims, count);
+  const fmt::BlocksPlan p = fmt::blocks_plan(t.data(), t.size(), g.dims, axis_counts(g).n);
   if (p.levels == 0u) throw CompileError("internal error: the blocks table has no valid plan");
   auto hex = [](uint32_t v) {
     char b[16];

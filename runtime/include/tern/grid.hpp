@@ -107,6 +107,17 @@ inline constexpr uint32_t grid_size(const GridSpec& g) {
   return n;
 }
 
+// Node counts per axis, 1 on the unused axes (what a blocks table's header is checked against).
+struct AxisCounts {
+  uint32_t n[kMaxAxes];
+};
+
+inline constexpr AxisCounts axis_counts(const GridSpec& g) {
+  AxisCounts c{{1u, 1u, 1u, 1u}};
+  for (uint32_t d = 0; d < g.dims && d < static_cast<uint32_t>(kMaxAxes); ++d) c.n[d] = g.axis[d].count;
+  return c;
+}
+
 inline constexpr uint32_t grid_stride(const GridSpec& g, uint32_t d) {
   uint32_t s = 1;
   for (uint32_t e = d + 1; e < g.dims; ++e) s *= g.axis[e].count;

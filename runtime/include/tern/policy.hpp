@@ -218,9 +218,7 @@ inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserve
 inline constexpr uint64_t declared_bytes(const PolicyView& v) {
   const GridSpec& g = *v.grid;
   if (v.encoding != Encoding::blocks) return table_bytes_for(v.encoding, grid_size(g));
-  uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
-  for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
-  return fmt::blocks_declared_bytes(v.table, v.table_bytes, g.dims, count);
+  return fmt::blocks_declared_bytes(v.table, v.table_bytes, g.dims, axis_counts(g).n);
 }
 
 inline constexpr Action make_action(int sign, float torque, Status status) {
@@ -251,10 +249,8 @@ inline constexpr Status check_view(const PolicyView& v) noexcept {
   if (declared == 0u || declared > v.table_bytes) return Status::bad_table;
   if (v.blocks != nullptr) {
     if (v.encoding != Encoding::blocks) return Status::bad_table;
-    const GridSpec& g = *v.grid;
-    uint32_t count[kMaxAxes] = {1u, 1u, 1u, 1u};
-    for (uint32_t d = 0; d < g.dims; ++d) count[d] = g.axis[d].count;
-    if (!fmt::blocks_plan_matches(*v.blocks, v.table, v.table_bytes, g.dims, count)) return Status::bad_table;
+    if (!fmt::blocks_plan_matches(*v.blocks, v.table, v.table_bytes, v.grid->dims, axis_counts(*v.grid).n))
+      return Status::bad_table;
   }
   return Status::ok;
 }
