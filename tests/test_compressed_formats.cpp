@@ -437,7 +437,7 @@ TEST_CASE("the planned blocks walk gives the generic walk's code everywhere, als
       for (uint32_t d = 0; d < kMaxAxes; ++d) tu += std::to_string(count.n[d]) + "u" + (d < 3 ? "," : "");
       tu += R"(};
 constexpr tern::fmt::BlocksPlan kPlan = tern::fmt::blocks_plan(kTable, sizeof kTable, kDims, kCount);
-static_assert(kPlan.levels > 0u && tern::fmt::detail::plan_walkable(kPlan), "the table's plan is not walkable");
+static_assert(kPlan.levels > 0u && tern::fmt::detail::plan_walkable(kPlan, sizeof kTable), "the table's plan is not walkable");
 uint8_t g_table[sizeof kTable];
 }  // namespace
 int main() {
@@ -461,7 +461,7 @@ int main() {
       for (idx[1] = 0; idx[1] < span[1]; ++idx[1])
         for (idx[2] = 0; idx[2] < span[2]; ++idx[2])
           for (idx[3] = 0; idx[3] < span[3]; ++idx[3]) {
-            const uint32_t a = tern::fmt::blocks_code_planned<kPlan>(g_table, sizeof kTable, idx);
+            const uint32_t a = tern::fmt::blocks_code_planned<kPlan, sizeof kTable>(g_table, idx);
             const uint32_t b = tern::fmt::blocks_code(g_table, sizeof kTable, idx);
             ++checked;
             if (a != b) ++differ;

@@ -400,15 +400,22 @@ inline constexpr uint32_t blocks_code(const uint8_t* t, uint64_t bytes, const ui
 // the table P was made from; unrolled over the levels, each level's split, width, kind,
 // offsets and class table folded in. Per level: the digit (shifts and masks), one entry
 // read (plain) or a compare tree over the non-empty classes, the tag read and a
-// popcount, and the record read (tagged). Reads are 32-bit little-endian windows (64-bit
-// only where an entry can span more than 32 bits), checked against `bytes`: bytes past
-// the table read as 0, which only reaches bits above the entry of a record inside it.
+// popcount, and the record read (tagged). Reads are one byte (entries of 1, 2, 4 or 8
+// bits) or 32-bit little-endian windows (64-bit where an entry can span more than 32
+// bits); plan_walkable() proves each read inside its level's array, so only a window
+// that could reach past the table's end is checked (bytes past it read as 0, which only
+// reaches bits above the entry). Memory-safe whatever the table's bytes hold: every read
+// is inside the kBytes the plan was checked against.
 // ---------------------------------------------------------------------------------
 namespace detail {
 
-// Whether the planned walk can use P: a plan as blocks_plan() makes them, with every
-// bit offset inside 32 bits. Otherwise blocks_code_planned() is the generic walk.
-inline constexpr bool plan_walkable(const BlocksPlan& P) {
+// Whether the planned walk can use P for a table of kBytes bytes: a plan as blocks_plan()
+// makes them (levels, splits, widths, kinds, class tables consistent), every level's
+// array inside the table and every bit offset inside 32 bits. Then a lookup's reads lie
+// inside its level's array by construction (record < records and rank < refs are checked
+// at run time), which is what lets planned_bits() skip the bounds checks it can prove.
+// Otherwise blocks_code_planned() is the generic walk.
+inline constexpr bool plan_walkable(const BlocksPlan& P, uint32_t kBytes) {
   if (P.levels < 1u || P.levels > kBlocksMaxLevels) return false;
   uint32_t sum[4] = {0u, 0u, 0u, 0u};
   for (uint32_t l = 0; l < P.levels; ++l) {
@@ -418,7 +425,20 @@ inline constexpr bool plan_walkable(const BlocksPlan& P) {
     if (fan > kBlocksMaxFanoutBits || p.width < 1u || p.width > 32u || p.records < 1u) return false;
     if (p.kind == kBlocksTagged ? fan > kBlocksMaxTaggedFanoutBits : (p.kind != kBlocksPlain || p.width < 2u)) return false;
     if ((l == 0u && p.records != 1u) || (l + 1u == P.levels && (p.kind != kBlocksPlain || p.width != 2u))) return false;
-    if (uint64_t{p.base} + p.bytes >= (uint64_t{1} << 29)) return false;  // bit offsets fit 32 bits
+    if (uint64_t{p.base} + p.bytes > kBytes || uint64_t{p.base} + p.bytes >= (uint64_t{1} << 29)) return false;
+    const uint64_t entries = uint64_t{1} << fan;
+    uint64_t bits = 0;  // the level's array, in bits, as its records need it
+    if (p.kind == kBlocksPlain) {
+      bits = uint64_t{p.records} * entries * p.width;
+    } else {
+      for (uint32_t c = 0; c <= entries; ++c) {
+        const uint32_t end = c < entries ? p.class_first[c + 1u] : p.records;
+        if ((c == 0u && p.class_first[0] != 0u) || end < p.class_first[c] || end > p.records) return false;
+        if (p.class_bit[c] != bits) return false;
+        bits += uint64_t{end - p.class_first[c]} * (2u * entries + uint64_t{c} * p.width);
+      }
+    }
+    if (bits > uint64_t{p.bytes} * 8u) return false;
   }
   for (uint32_t a = 0; a < 4u; ++a)
     if (sum[a] != ((P.axis_bits >> (4u * a)) & 15u)) return false;
@@ -432,26 +452,53 @@ inline constexpr uint32_t plan_rem(const BlocksPlan& P, uint32_t l, uint32_t a) 
   return rem;
 }
 
+// Four bytes from `at`, little-endian, unchecked: the caller has proven them inside the
+// table. At run time, where unaligned loads are allowed and the target is little-endian
+// (Cortex-M3/M4/M7, x86-64, AArch64), a 4-byte copy: one load (GCC 12 does not merge the
+// portable form's four byte reads on the M4). Elsewhere (Cortex-M0/M0+) the byte reads.
+TERN_ALWAYS_INLINE constexpr uint32_t word_at(const uint8_t* t, uint32_t at) {
+#if defined(__GNUC__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ && \
+    (defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) || defined(__i386__) || defined(__aarch64__))
+  if (!__builtin_is_constant_evaluated()) {
+    uint32_t v = 0;
+    __builtin_memcpy(&v, t + at, 4u);
+    return v;
+  }
+#endif
+  return static_cast<uint32_t>(t[at]) | (static_cast<uint32_t>(t[at + 1u]) << 8) |
+         (static_cast<uint32_t>(t[at + 2u]) << 16) | (static_cast<uint32_t>(t[at + 3u]) << 24);
+}
+
 inline constexpr uint32_t window32(const uint8_t* t, uint32_t bytes, uint32_t at) {
-  if (at < bytes && bytes - at >= 4u)
-    return static_cast<uint32_t>(t[at]) | (static_cast<uint32_t>(t[at + 1u]) << 8) |
-           (static_cast<uint32_t>(t[at + 2u]) << 16) | (static_cast<uint32_t>(t[at + 3u]) << 24);
+  if (at < bytes && bytes - at >= 4u) return word_at(t, at);
   uint32_t v = 0;
   for (uint32_t k = 0; k < 4u; ++k)
     if (uint64_t{at} + k < bytes) v |= static_cast<uint32_t>(t[at + k]) << (8u * k);
   return v;
 }
 
-// `W` (1..32) bits at bit `bit` of the array at byte `base`.
-template <uint32_t W>
-TERN_ALWAYS_INLINE constexpr uint32_t planned_bits(const uint8_t* t, uint32_t bytes, uint32_t base, uint32_t bit) {
+// `W` (1..32) bits at bit `bit` of a level's array, which starts at byte `base` and ends
+// at byte kEnd (exclusive) of a kBytes-byte table; the bits lie inside the array. A plain
+// level of 1, 2, 4 or 8-bit entries (kAligned) never spans two bytes: one byte read.
+// Otherwise a 4-byte window (8 when W + 7 > 32) from the bits' first byte, unchecked when
+// it ends inside the table (every level but those at its very end), else checked.
+template <uint32_t W, uint32_t kEnd, uint32_t kBytes, bool kAligned>
+TERN_ALWAYS_INLINE constexpr uint32_t planned_bits(const uint8_t* t, uint32_t base, uint32_t bit) {
   constexpr uint32_t mask = W >= 32u ? 0xFFFFFFFFu : (1u << W) - 1u;
+  constexpr uint32_t window = W + 7u <= 32u ? 4u : 8u;
   const uint32_t at = base + (bit >> 3);
   const uint32_t shift = bit & 7u;
-  if constexpr (W + 7u <= 32u) {
-    return (window32(t, bytes, at) >> shift) & mask;
+  if constexpr (kAligned && (W == 1u || W == 2u || W == 4u || W == 8u)) {
+    return (static_cast<uint32_t>(t[at]) >> shift) & mask;
+  } else if constexpr (uint64_t{kEnd} + window - 1u <= kBytes && window == 4u) {
+    return (word_at(t, at) >> shift) & mask;
+  } else if constexpr (uint64_t{kEnd} + window - 1u <= kBytes) {
+    const uint64_t v = word_at(t, at) | (static_cast<uint64_t>(word_at(t, at + 4u)) << 32);
+    return static_cast<uint32_t>(v >> shift) & mask;
+  } else if constexpr (window == 4u) {
+    return (window32(t, kBytes, at) >> shift) & mask;
   } else {
-    const uint64_t v = window32(t, bytes, at) | (static_cast<uint64_t>(window32(t, bytes, at + 4u)) << 32);
+    const uint64_t v = window32(t, kBytes, at) | (static_cast<uint64_t>(window32(t, kBytes, at + 4u)) << 32);
     return static_cast<uint32_t>(v >> shift) & mask;
   }
 }
@@ -512,32 +559,33 @@ TERN_ALWAYS_INLINE constexpr PlannedRecord planned_record(uint32_t r) {
   }
 }
 
-template <const BlocksPlan& P, uint32_t L>
-TERN_ALWAYS_INLINE constexpr uint32_t planned_walk(const uint8_t* t, uint32_t bytes, const uint32_t* idx,
-                                                   uint32_t record) {
+template <const BlocksPlan& P, uint32_t kBytes, uint32_t L>
+TERN_ALWAYS_INLINE constexpr uint32_t planned_walk(const uint8_t* t, const uint32_t* idx, uint32_t record) {
   constexpr const BlocksLevelPlan& p = P.level[L];
+  constexpr uint32_t end = p.base + p.bytes;
   constexpr bool last = L + 1u == P.levels;
   constexpr uint32_t fan = fanout_bits_of(p.shifts);
   const uint32_t digit = planned_digit<P, L, 0u>(idx, 0u);
   if (record >= p.records) return kCodeBad;
   if constexpr (p.kind == kBlocksPlain) {
-    const uint32_t e = planned_bits<p.width>(t, bytes, p.base, ((record << fan) | digit) * p.width);
+    const uint32_t e = planned_bits<p.width, end, kBytes, true>(t, p.base, ((record << fan) | digit) * p.width);
     if (e < 3u) return e;
     if constexpr (last) return kCodeBad;  // a 2-bit leaf entry of 3
-    else return planned_walk<P, L + 1u>(t, bytes, idx, e - 3u);
+    else return planned_walk<P, kBytes, L + 1u>(t, idx, e - 3u);
   } else if constexpr (last) {
     return kCodeBad;  // plan_walkable() excludes it
   } else {
     constexpr uint32_t entries = 1u << fan;
     const PlannedRecord c = planned_record<P, L, 0u, kPlanClasses<P, L>.n>(record);
-    const uint32_t tags = planned_bits<2u * entries>(t, bytes, p.base, c.bit);
+    const uint32_t tags = planned_bits<2u * entries, end, kBytes, false>(t, p.base, c.bit);
     const uint32_t tag = (tags >> (2u * digit)) & 3u;
     if (tag < 3u) return tag;
     const uint32_t before = tags & ((1u << (2u * digit)) - 1u);  // digit < 16: at most 30 bits
     const uint32_t rank = popcount32(before & (before >> 1) & 0x55555555u);
     if (rank >= c.refs) return kCodeBad;
-    const uint32_t next = planned_bits<p.width>(t, bytes, p.base, c.bit + 2u * entries + rank * p.width);
-    return planned_walk<P, L + 1u>(t, bytes, idx, next);
+    const uint32_t next =
+        planned_bits<p.width, end, kBytes, false>(t, p.base, c.bit + 2u * entries + rank * p.width);
+    return planned_walk<P, kBytes, L + 1u>(t, idx, next);
   }
 }
 
@@ -545,10 +593,11 @@ TERN_ALWAYS_INLINE constexpr uint32_t planned_walk(const uint8_t* t, uint32_t by
 
 // Not forced inline (its levels are, into it): the compiled vote calls it for 2^D corners,
 // and a copy per corner would multiply its code by 16 on a 4-D grid.
-template <const BlocksPlan& P>
-inline constexpr uint32_t blocks_code_planned(const uint8_t* t, uint32_t bytes, const uint32_t* idx) {
-  if constexpr (detail::plan_walkable(P)) return detail::planned_walk<P, 0u>(t, bytes, idx, 0u);
-  else return blocks_code(t, bytes, idx);
+// t must hold kBytes bytes (a generated header's kTable and kTableBytes).
+template <const BlocksPlan& P, uint32_t kBytes>
+inline constexpr uint32_t blocks_code_planned(const uint8_t* t, const uint32_t* idx) {
+  if constexpr (detail::plan_walkable(P, kBytes)) return detail::planned_walk<P, kBytes, 0u>(t, idx, 0u);
+  else return blocks_code(t, kBytes, idx);
 }
 
 }  // namespace tern::fmt

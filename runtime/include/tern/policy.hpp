@@ -385,7 +385,7 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
   } else if constexpr (V.encoding == Encoding::base3) {
     return sign_of_code(fmt::base3_code(V.table, node), reserved);
   } else if constexpr (V.blocks != nullptr) {
-    return sign_of_code(fmt::blocks_code_planned<*V.blocks>(V.table, V.table_bytes, idx), reserved);
+    return sign_of_code(fmt::blocks_code_planned<*V.blocks, V.table_bytes>(V.table, idx), reserved);
   } else {
     return sign_of_code(fmt::blocks_code(V.table, V.table_bytes, idx), reserved);
   }
