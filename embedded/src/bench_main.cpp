@@ -82,13 +82,19 @@ constexpr uint32_t kTraceStates = 4;
 constexpr uint32_t kRepeat = TERN_BENCH_REPEAT;
 constexpr double kTwoPiD = 6.283185307179586476925286766559;
 
-struct StateSet {
-  float v[kStates][4];
+template <uint32_t N>
+struct FloatSet {
+  static constexpr uint32_t kSize = N;
+  float v[N][4];
 };
 // The same states in the fixed lookup's integer units (rounded to the nearest count / Q value).
-struct IntStateSet {
-  int32_t v[kStates][4];
+template <uint32_t N>
+struct IntSet {
+  static constexpr uint32_t kSize = N;
+  int32_t v[N][4];
 };
+using StateSet = FloatSet<kStates>;
+using IntStateSet = IntSet<kStates>;
 constexpr uint32_t kCounts = TERN_FIXED_COUNTS, kFracBits = TERN_FIXED_FRAC_BITS;
 
 // Saturating: the edge set's huge and non-finite inputs become the integer extremes.
@@ -99,9 +105,10 @@ constexpr int32_t round_to_int(double x) {
   return static_cast<int32_t>(x < 0.0 ? x - 0.5 : x + 0.5);
 }
 
-constexpr IntStateSet to_ints(const tern::GridSpec& g, const StateSet& s) {
-  IntStateSet r{};
-  for (uint32_t i = 0; i < kStates; ++i)
+template <uint32_t N>
+constexpr IntSet<N> to_ints(const tern::GridSpec& g, const FloatSet<N>& s) {
+  IntSet<N> r{};
+  for (uint32_t i = 0; i < N; ++i)
     for (uint32_t d = 0; d < g.dims; ++d) {
       const bool bounded = g.axis[d].kind == tern::AxisKind::bounded;
       const double x = static_cast<double>(s.v[i][d]);
@@ -293,6 +300,30 @@ constexpr IntStateSet kAcrobotInts = to_ints(synthetic::kGrid, kAcrobotStates);
 constexpr IntStateSet kPolicyInts = to_ints(policy::kGrid, kPolicyStates);
 constexpr StateSet kEdgeStates = make_edge_states(policy::kGrid, 0xED6E5EEDull);
 constexpr IntStateSet kEdgeInts = to_ints(policy::kGrid, kEdgeStates);
+// Every node of both halves, on grids of up to kMaxNodeSet nodes: each node's centre and its
+// mirror image -x (the reflected half's branch).
+constexpr uint32_t kMaxNodeSet = 2048;
+constexpr uint32_t kNodeSetSize =
+    tern::grid_size(policy::kGrid) <= kMaxNodeSet ? 2u * tern::grid_size(policy::kGrid) : 1u;
+constexpr FloatSet<kNodeSetSize> make_node_states(const tern::GridSpec& g) {
+  FloatSet<kNodeSetSize> s{};
+  if (kNodeSetSize < 2u) return s;
+  for (uint32_t i = 0; i < kNodeSetSize / 2u; ++i) {
+    uint32_t rest = i;
+    for (uint32_t k = 0; k < g.dims; ++k) {
+      const uint32_t d = g.dims - 1u - k;  // last axis fastest
+      const tern::Axis& a = g.axis[d];
+      const float x = static_cast<float>(static_cast<double>(a.min) + static_cast<double>(a.step) * (rest % a.count));
+      s.v[2u * i][d] = x;
+      s.v[2u * i + 1u][d] = -x;
+      rest /= a.count;
+    }
+  }
+  return s;
+}
+constexpr FloatSet<kNodeSetSize> kNodeStates = make_node_states(policy::kGrid);
+constexpr IntSet<kNodeSetSize> kNodeInts = to_ints(policy::kGrid, kNodeStates);
+
 #ifdef TERN_BENCH_WORST_HEADER
 // The worst-case states, repeated to fill a set (min and max over them are exact).
 constexpr StateSet worst_states() {
@@ -307,8 +338,10 @@ constexpr IntStateSet kWorstInts = to_ints(policy::kGrid, kWorstStates);
 #endif
 
 // A state set's i-th state as BenchFn's argument.
-inline const float* arg_of(const StateSet& s, uint32_t i) { return s.v[i]; }
-inline const float* arg_of(const IntStateSet& s, uint32_t i) { return reinterpret_cast<const float*>(s.v[i]); }
+template <uint32_t N>
+inline const float* arg_of(const FloatSet<N>& s, uint32_t i) { return s.v[i]; }
+template <uint32_t N>
+inline const float* arg_of(const IntSet<N>& s, uint32_t i) { return reinterpret_cast<const float*>(s.v[i]); }
 
 // SysTick counts for K calls of fn on one state. noipa: one body for every fn (no
 // clones specialised per function), so the loop's own instructions are the same.
@@ -340,7 +373,7 @@ __attribute__((noinline)) uint32_t stack_use(BenchFn fn, const States& states, u
   volatile uint32_t* sp = stack_pointer();
   volatile uint32_t* lo = sp - kWords;
   for (volatile uint32_t* p = lo; p < sp - 8; ++p) *p = kPaint;  // below the frame, above what painting uses
-  for (uint32_t i = 0; i < kStates; ++i) fn(arg_of(states, i), out);
+  for (uint32_t i = 0; i < States::kSize; ++i) fn(arg_of(states, i), out);
   volatile uint32_t* p = lo;
   while (p < sp && *p == kPaint) ++p;
   (void)dims;
@@ -352,7 +385,8 @@ void report(const char* record, const char* pname, const tern::PolicyView& view,
             const States& states) {
   uint32_t lo = 0xFFFFFFFFu, hi = 0, sum = 0;
   uint32_t first[kTraceStates] = {0, 0, 0, 0};
-  for (uint32_t i = 0; i < kStates; ++i) {
+  constexpr uint32_t count = States::kSize;
+  for (uint32_t i = 0; i < count; ++i) {
     const uint32_t n = instructions(fn, arg_of(states, i));
     if (i < kTraceStates) first[i] = n;
     lo = n < lo ? n : lo;
@@ -373,13 +407,13 @@ void report(const char* record, const char* pname, const tern::PolicyView& view,
   sh_puts(" mode=");
   sh_puts(mode);
   sh_puts(" states=");
-  sh_putu(kStates);
+  sh_putu(count);
   sh_puts(" instr_min=");
   sh_putu(lo);
   sh_puts(" instr_mean=");
-  sh_putu(sum / kStates);
+  sh_putu(sum / count);
   sh_puts(".");
-  const uint32_t frac = ((sum % kStates) * 100u + kStates / 2u) / kStates;
+  const uint32_t frac = ((sum % count) * 100u + count / 2u) / count;
   if (frac < 10u) sh_puts("0");
   sh_putu(frac >= 100u ? 99u : frac);
   sh_puts(" instr_max=");
@@ -574,7 +608,11 @@ int main() {
   report("lookup", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kPolicyStates);
   report("lookup", policy::kName, policy::kView, "fixed", tern_bench_fixed, kPolicyInts);
   report("step", policy::kName, policy::kView, "nearest", tern_bench_step, kPolicyStates);
-  // The adversarial sets: the index math's edges, and the table's deepest paths.
+  // The adversarial sets: every node (small grids), the index math's edges, the table's deepest paths.
+  if (kNodeSetSize > 1u) {
+    report("lookup_nodes", policy::kName, policy::kView, "compiled", tern_bench_compiled, kNodeStates);
+    report("lookup_nodes", policy::kName, policy::kView, "fixed", tern_bench_fixed, kNodeInts);
+  }
   report("lookup_edges", policy::kName, policy::kView, "nearest", tern_bench_nearest, kEdgeStates);
   report("lookup_edges", policy::kName, policy::kView, "compiled", tern_bench_compiled, kEdgeStates);
   report("lookup_edges", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kEdgeStates);
