@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "tern/checksum.hpp"
 #include "tern/formats.hpp"
 #include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/artifact.hpp"
@@ -483,6 +484,39 @@ int main() {
     }
   }
   CHECK(wide_tags);
+}
+
+TEST_CASE("--embedded-results: the header states the M4F worst case of its own table's records only") {
+  const Case& c = coarse_4d();
+  Artifact a;
+  a.generator_version = TERN_VERSION;
+  a.spec = c.spec;
+  a.spec_toml = to_toml(a.spec);
+  a.spec_hash = spec_hash(a.spec);
+  a.policy = c.policy;
+  a.admissible = c.admissible;
+  a.values.assign(c.policy.size(), 0.0f);
+  CompileOptions o;
+  o.name = "measured";
+  o.format = TableFormat::blocks;
+  const CompiledPolicy plain = compile_policy(a, o);
+  CHECK(plain.header.find("Worst case on the Cortex-M4F") == std::string::npos);
+  const uint32_t fnv = fnv1a32(plain.table.data(), plain.table.size());
+  const uint64_t n = plain.table.size();
+  o.measured = {{"lookup", "cortex-m4f", "compiled", n, fnv, 256, 300},
+                {"lookup_edges", "cortex-m4f", "compiled", n, fnv, 256, 320},
+                {"lookup_edges", "cortex-m4f", "fixed", n, fnv, 256, 310},
+                {"lookup_edges", "cortex-m4f", "compiled_vote", n, fnv, 256, 5000},  // not the nearest lookup
+                {"lookup", "cortex-m4f", "compiled", n, fnv + 1u, 256, 999},         // another table
+                {"lookup", "cortex-m4f", "compiled", n + 1u, fnv, 256, 998},         // another size
+                {"lookup", "cortex-m0plus", "compiled", n, fnv, 256, 900}};         // another core
+  const CompiledPolicy m = compile_policy(a, o);
+  CHECK(m.table == plain.table);
+  CHECK(m.header.find("inline constexpr uint32_t kWorstInstructionsM4F = 320u;") != std::string::npos);
+  CHECK(m.header.find("at most 320 instructions over 512 states (lookup, lookup_edges)") != std::string::npos);
+  CHECK(m.header.find("The fixed-point lookup (tern/fixed.hpp): at most 310 instructions.") != std::string::npos);
+  o.measured = {{"lookup", "cortex-m4f", "compiled", n, fnv + 1u, 256, 300}};
+  CHECK_THROWS_WITH_AS(compile_policy(a, o), doctest::Contains("no Cortex-M4F measurement"), CompileError);
 }
 
 TEST_CASE("check_view holds a view's blocks plan to its table") {

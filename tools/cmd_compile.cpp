@@ -1,11 +1,15 @@
 // `tern compile ARTIFACT -o HEADER`: the artifact's ternary policy as a C++ header
 // for firmware (see generator/include/tern/gen/compile.hpp for the format).
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "bench/embedded.hpp"
 #include "commands.hpp"
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
@@ -15,9 +19,44 @@ namespace tern::cli {
 namespace {
 
 struct CompileArgs {
-  std::string artifact, output, name, table_storage = "auto", format = "packed2";
+  std::string artifact, output, name, table_storage = "auto", format = "packed2", embedded_results;
   bool lossless = false;
 };
+
+// The lookup records of tools/embedded.sh's results.txt (or a bench image's output).
+std::vector<gen::MeasuredLookup> measured_lookups(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CommandError{kIoError, "--embedded-results: cannot read " + path};
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const bench::Json tables = bench::parse_result_lines(text);
+  std::vector<gen::MeasuredLookup> out;
+  auto number = [](const bench::Json& v) -> uint64_t {
+    if (v.is_number()) return v.get<uint64_t>();
+    if (v.is_string()) return std::strtoull(v.get<std::string>().c_str(), nullptr, 16);  // hex digits, "0x" optional
+    return 0u;
+  };
+  for (const bench::Json& t : tables["tables"]) {
+    const std::string kind = t["title"].get<std::string>();
+    if (kind.rfind("lookup", 0) != 0) continue;
+    for (const bench::Json& r : t["rows"]) {
+      if (!r.contains("cpu") || !r.contains("mode") || !r.contains("table_fnv1a") || !r.contains("instr_max")) continue;
+      gen::MeasuredLookup m;
+      m.record = kind;
+      m.cpu = r["cpu"].is_string() ? r["cpu"].get<std::string>() : "";
+      m.mode = r["mode"].is_string() ? r["mode"].get<std::string>() : "";
+      m.table_bytes = r.contains("table_bytes") ? number(r["table_bytes"]) : 0u;
+      m.table_fnv1a = static_cast<uint32_t>(r["table_fnv1a"].is_number() ? r["table_fnv1a"].get<uint64_t>()
+                                                                          : number(r["table_fnv1a"]));
+      m.states = r.contains("states") ? static_cast<uint32_t>(number(r["states"])) : 0u;
+      m.instr_max = static_cast<uint32_t>(number(r["instr_max"]));
+      out.push_back(m);
+    }
+  }
+  if (out.empty())
+    throw CommandError{kBadInput, "--embedded-results: " + path + " holds no lookup record with a table checksum "
+                                  "(tools/embedded.sh writes them to its results.txt)"};
+  return out;
+}
 
 // HEADER with its extension (if any) replaced: policy_x.hpp -> policy_x.bin.
 std::string sibling(const std::string& header, const char* ext) {
@@ -59,6 +98,7 @@ void run(const CompileArgs& args) {
   opt.table_storage = *form;
   opt.format = *format;
   opt.lossless = args.lossless;
+  if (!args.embedded_results.empty()) opt.measured = measured_lookups(args.embedded_results);
   const std::string bin = sibling(args.output, ".bin"), asm_file = sibling(args.output, ".S");
   opt.incbin_file = base_name(bin);
   gen::CompiledPolicy c;
@@ -104,6 +144,9 @@ void add_compile(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--lossless", args->lossless,
               "Store the artifact's own actions (default: any admissible action, chosen to compress)");
+  c->add_option("--embedded-results", args->embedded_results,
+                "tools/embedded.sh's results.txt: the header states the measured Cortex-M4F worst case of its table "
+                "(an error when the file holds no measurement of this very table)");
   c->callback([args] { run(*args); });
 }
 

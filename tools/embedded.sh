@@ -24,6 +24,8 @@
 #                 the instruction counts
 #   4. results    DIR/results.txt, one record per line ("KIND key=value ..."), printed as
 #                 tables at the end; `tern bench` folds them into the bench report
+#   5. headers    DIR/measured/policy_NAME.hpp: each table measured on the M4F, compiled again
+#                 with `--embedded-results`, so that it states its measured worst case
 #
 # Exit status: 0 all checks passed; 1 a check failed; 2 bad usage or setup;
 # 77 skipped: the cross tools (gcc-arm-none-eabi, libnewlib-arm-none-eabi,
@@ -46,7 +48,7 @@ jobs=1
 do_trace=1
 rebuild=0
 
-usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
+usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-2}"; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --tern) tern="$2"; shift 2 ;;
@@ -393,6 +395,27 @@ for n in "${names[@]}"; do
 done
 
 mv -f "$results.tmp" "$results"
+
+# ---- 5. Headers that state their measured worst case ----
+# `tern compile --embedded-results`: each table measured on the M4F, compiled again into
+# DIR/measured/ with its Cortex-M4F worst case (the records of this very table, matched
+# by size and checksum); a table whose records cannot be found fails the run.
+echo "== headers with their measured Cortex-M4F worst case ($out/measured)"
+mkdir -p "$out/measured"
+for n in "${names[@]}"; do
+  case "$n" in *_string|*_incbin|pendfix*) continue ;; esac
+  grep -q "^lookup .*cpu=cortex-m4f policy=$n " "$results" || continue
+  form=array; [ -f "$pol/policy_$n.bin" ] && form=incbin
+  mlog="$logs/measured_$n.log"
+  if "$tern" compile "${art_of[$n]}" -o "$out/measured/policy_$n.hpp" --name "$n" --format "${fmt_of[$n]}" \
+       --table-form "$form" --embedded-results "$results" > "$mlog" 2>&1; then
+    echo "   $n: $(sed -n 's|^// tern::lookup<kView> (compiled nearest) takes \(at most [0-9]* instructions\).*|\1|p' \
+      "$out/measured/policy_$n.hpp")"
+  else
+    fail "tern compile --embedded-results for $n: $(tail -1 "$mlog")"
+  fi
+done
+
 echo "== results: $results"
 # One table per record kind, columns from the keys in first-seen order.
 awk '

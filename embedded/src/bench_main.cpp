@@ -47,6 +47,7 @@
 #include TERN_POLICY_HEADER
 #include "tern/emb/board.hpp"
 #include "tern/emb/semihost.h"
+#include "tern/checksum.hpp"
 #include "tern/fixed.hpp"
 #include "tern/fw/controller.hpp"
 #include "tern/tern.hpp"
@@ -325,16 +326,16 @@ constexpr FloatSet<kNodeSetSize> kNodeStates = make_node_states(policy::kGrid);
 constexpr IntSet<kNodeSetSize> kNodeInts = to_ints(policy::kGrid, kNodeStates);
 
 #ifdef TERN_BENCH_WORST_HEADER
-// The worst-case states, repeated to fill a set (min and max over them are exact).
-constexpr StateSet worst_states() {
-  StateSet s{};
-  if (tern_bench_worst::kCount > 0u)
-    for (uint32_t i = 0; i < kStates; ++i)
-      for (uint32_t d = 0; d < 4u; ++d) s.v[i][d] = tern_bench_worst::kStates[i % tern_bench_worst::kCount][d];
+// The worst-case states (one placeholder when there are none: the set is then not measured).
+constexpr uint32_t kWorstSize = tern_bench_worst::kCount > 0u ? tern_bench_worst::kCount : 1u;
+constexpr FloatSet<kWorstSize> worst_states() {
+  FloatSet<kWorstSize> s{};
+  for (uint32_t i = 0; i < tern_bench_worst::kCount; ++i)
+    for (uint32_t d = 0; d < 4u; ++d) s.v[i][d] = tern_bench_worst::kStates[i][d];
   return s;
 }
-constexpr StateSet kWorstStates = worst_states();
-constexpr IntStateSet kWorstInts = to_ints(policy::kGrid, kWorstStates);
+constexpr FloatSet<kWorstSize> kWorstStates = worst_states();
+constexpr IntSet<kWorstSize> kWorstInts = to_ints(policy::kGrid, kWorstStates);
 #endif
 
 // A state set's i-th state as BenchFn's argument.
@@ -404,6 +405,8 @@ void report(const char* record, const char* pname, const tern::PolicyView& view,
   sh_putu(tern::grid_size(*view.grid));
   sh_puts(" table_bytes=");
   sh_putu(view.table_bytes);
+  sh_puts(" table_fnv1a=0x");  // tern compile --embedded-results matches the records to their table by it
+  sh_puthex32(tern::fnv1a32(view.table, view.table_bytes));
   sh_puts(" mode=");
   sh_puts(mode);
   sh_puts(" states=");
@@ -447,9 +450,10 @@ __attribute__((noinline, noipa)) void trace(BenchFn fn, const StateSet& states, 
 // The compiled lookup against the generic one on the target itself (its compiler, its
 // FPU, its contractions): sign, torque bits and status, both modes, over the bench
 // states, every node of both halves of a grid of up to 100,000 nodes (centre, and half
-// a step up on every axis), and the edge inputs on every axis. Returns the mismatches.
-template <const tern::PolicyView& V>
-uint32_t compiled_mismatches(const StateSet& states, uint32_t* compared) {
+// a step up on every axis), and the edge inputs on every axis (everywhere = false: the
+// states alone). Returns the mismatches.
+template <const tern::PolicyView& V, uint32_t N>
+uint32_t compiled_mismatches(const FloatSet<N>& states, uint32_t* compared, bool everywhere = true) {
   uint32_t bad = 0;
   auto same = [&](const float* x) {
     const tern::LookupMode modes[2] = {tern::LookupMode::nearest, tern::LookupMode::vote};
@@ -462,7 +466,8 @@ uint32_t compiled_mismatches(const StateSet& states, uint32_t* compared) {
       ++*compared;
     }
   };
-  for (uint32_t i = 0; i < kStates; ++i) same(states.v[i]);
+  for (uint32_t i = 0; i < N; ++i) same(states.v[i]);
+  if (!everywhere) return bad;
   const tern::GridSpec& g = *V.grid;
   const uint32_t nodes = tern::grid_size(g);
   if (nodes <= 100000u) {
@@ -569,9 +574,9 @@ int main() {
 #endif
   uint32_t compared = 0;
   uint32_t mismatches = compiled_mismatches<policy::kView>(kPolicyStates, &compared);
-  mismatches += compiled_mismatches<policy::kView>(kEdgeStates, &compared);
+  mismatches += compiled_mismatches<policy::kView>(kEdgeStates, &compared, false);
 #ifdef TERN_BENCH_WORST_HEADER
-  if (tern_bench_worst::kCount > 0u) mismatches += compiled_mismatches<policy::kView>(kWorstStates, &compared);
+  if (tern_bench_worst::kCount > 0u) mismatches += compiled_mismatches<policy::kView>(kWorstStates, &compared, false);
 #endif
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   mismatches += compiled_mismatches<synthetic::kView>(kAcrobotStates, &compared);

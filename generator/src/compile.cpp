@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 
+#include "tern/checksum.hpp"
 #include "tern/grid.hpp"
 #include "tern/policy.hpp"
 
@@ -295,6 +296,15 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
   h += std::string("inline constexpr tern::Encoding kEncoding = tern::Encoding::") + encoding_enumerator(c.encoding) + ";\n";
   h += "inline constexpr uint32_t kNodes = " + dec(c.nodes) + "u;\n";
   h += "inline constexpr uint32_t kTableBytes = " + dec(c.table.size()) + "u;\n";
+  if (c.worst_compiled > 0u) {  // only with --embedded-results: other headers stay byte-identical
+    h += "// Worst case on the Cortex-M4F, measured (QEMU instruction counts, tools/embedded.sh; this very table):\n"
+         "// tern::lookup<kView> (compiled nearest) takes at most " + dec(c.worst_compiled) + " instructions over " +
+         dec(c.worst_states) + " states (" + c.worst_records + ").\n";
+    if (c.worst_fixed > 0u)
+      h += "// The fixed-point lookup (tern/fixed.hpp): at most " + dec(c.worst_fixed) + " instructions.\n";
+    h += "// Cycles add flash wait states and the FPU's divide latency to these counts (docs/embedded.md).\n";
+    h += "inline constexpr uint32_t kWorstInstructionsM4F = " + dec(c.worst_compiled) + "u;\n";
+  }
   if (a.spec.robust.delay > 0)  // only then: headers of specs without [robust] delay stay byte-identical
     h += "// The actuation delay this policy was made for ([robust] delay): look the action up at the state\n"
          "// predicted over it (tern::fw::DelayPredictor, tern/fw/predictor.hpp).\n"
@@ -495,6 +505,30 @@ std::vector<int8_t> decode_packed2(const std::vector<uint8_t>& table, size_t nod
   return out;
 }
 
+// The Cortex-M4F worst cases of the measured records of c's own table (same size and
+// FNV-1a: measurements of another table, or of this one before it changed, never count).
+void take_worst_case(const std::vector<MeasuredLookup>& measured, CompiledPolicy* c) {
+  const uint32_t fnv = fnv1a32(c->table.data(), c->table.size());
+  for (const MeasuredLookup& m : measured) {
+    if (m.cpu != "cortex-m4f" || m.table_bytes != c->table.size() || m.table_fnv1a != fnv) continue;
+    if (m.mode == "compiled") {
+      c->worst_compiled = std::max(c->worst_compiled, m.instr_max);
+      c->worst_states += m.states;
+      if (c->worst_records.find(m.record) == std::string::npos)
+        c->worst_records += (c->worst_records.empty() ? "" : ", ") + m.record;
+    } else if (m.mode == "fixed") {
+      c->worst_fixed = std::max(c->worst_fixed, m.instr_max);
+    }
+  }
+  if (c->worst_compiled == 0u) {
+    char sum[16];
+    std::snprintf(sum, sizeof sum, "%08x", fnv);
+    throw CompileError("the embedded results hold no Cortex-M4F measurement of the compiled lookup of this table (" +
+                       dec(c->table.size()) + " bytes, FNV-1a " + sum +
+                       "): build and run the bench image with this very table (tools/embedded.sh), then compile again");
+  }
+}
+
 CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) {
   CompiledPolicy c;
   c.name = options.name.empty() ? default_policy_name(a.spec) : options.name;
@@ -528,6 +562,7 @@ CompiledPolicy compile_policy(const Artifact& a, const CompileOptions& options) 
         throw CompileError("the incbin file name \"" + c.incbin_file +
                            "\" holds a quote, backslash or control character; pick a plain file name");
   }
+  if (!options.measured.empty()) take_worst_case(options.measured, &c);
   const uint64_t hash = a.spec_hash ? a.spec_hash : spec_hash(a.spec);
   c.header = banner_and_guard(a, c, g, hash) + body(a, c, g, hash);
   if (c.storage == TableStorage::incbin) c.assembly = assembly(a, c, hash);

@@ -42,6 +42,16 @@ const char* table_storage_name(TableStorage f);
 std::optional<TableStorage> parse_table_storage(std::string_view text);  // "auto", "array", "string", "incbin"
 TableStorage resolve_table_storage(TableStorage requested, size_t table_bytes);  // automatic -> array or string
 
+// A lookup measured on a target: one record of tools/embedded.sh's results.txt.
+struct MeasuredLookup {
+  std::string record;   // the record kind: lookup (seeded states), lookup_edges, lookup_worst, lookup_nodes
+  std::string cpu;      // e.g. cortex-m4f
+  std::string mode;     // compiled, fixed, ...
+  uint64_t table_bytes = 0;
+  uint32_t table_fnv1a = 0;
+  uint32_t states = 0, instr_max = 0;
+};
+
 struct CompileOptions {
   // C identifier naming namespace tern_policy_<name>: a letter, then letters, digits
   // and single underscores, at most 48 characters. Empty: derived from spec.name.
@@ -53,6 +63,10 @@ struct CompileOptions {
   // incbin only: the .bin file name the .S refers to (looked up on the assembler's
   // include path). Empty: "policy_<name>.bin".
   std::string incbin_file;
+  // Lookups measured on the target (tools/embedded.sh's records, `tern compile
+  // --embedded-results`): when given, the header states the Cortex-M4F worst case of the
+  // records of its own table (matched by size and FNV-1a), and compiling fails when none is.
+  std::vector<MeasuredLookup> measured;
 };
 
 // The name `tern compile` uses when --name is not given: spec.name with every
@@ -74,6 +88,10 @@ struct CompiledPolicy {
   std::string header;          // the C++ header
   std::string assembly;        // incbin only: the .S that defines the table symbol
   std::string incbin_file;     // incbin only: the .bin name the .S refers to
+  // From CompileOptions::measured: the Cortex-M4F worst cases of this table's records
+  // (0: none measured), over `worst_states` states of the record kinds in worst_records.
+  uint32_t worst_compiled = 0, worst_fixed = 0, worst_states = 0;
+  std::string worst_records;
 };
 
 // Verifies the artifact (policy size equals the grid's node count, every action is
