@@ -507,18 +507,25 @@ std::vector<int8_t> decode_packed2(const std::vector<uint8_t>& table, size_t nod
 
 // The Cortex-M4F worst cases of the measured records of c's own table (same size and
 // FNV-1a: measurements of another table, or of this one before it changed, never count).
+// The same table may be measured by several images (its array, string and incbin forms):
+// the worst over all of them, the states counted once per state set (record kind).
 void take_worst_case(const std::vector<MeasuredLookup>& measured, CompiledPolicy* c) {
   const uint32_t fnv = fnv1a32(c->table.data(), c->table.size());
+  std::vector<std::pair<std::string, uint32_t>> sets;  // record kind -> states, in first-seen order
   for (const MeasuredLookup& m : measured) {
     if (m.cpu != "cortex-m4f" || m.table_bytes != c->table.size() || m.table_fnv1a != fnv) continue;
     if (m.mode == "compiled") {
       c->worst_compiled = std::max(c->worst_compiled, m.instr_max);
-      c->worst_states += m.states;
-      if (c->worst_records.find(m.record) == std::string::npos)
-        c->worst_records += (c->worst_records.empty() ? "" : ", ") + m.record;
+      auto s = std::find_if(sets.begin(), sets.end(), [&](const auto& e) { return e.first == m.record; });
+      if (s == sets.end()) sets.emplace_back(m.record, m.states);
+      else s->second = std::max(s->second, m.states);
     } else if (m.mode == "fixed") {
       c->worst_fixed = std::max(c->worst_fixed, m.instr_max);
     }
+  }
+  for (const auto& [record, states] : sets) {
+    c->worst_states += states;
+    c->worst_records += (c->worst_records.empty() ? "" : ", ") + record;
   }
   if (c->worst_compiled == 0u) {
     char sum[16];
