@@ -340,10 +340,9 @@ TEST_CASE("corrupt and short blocks tables: check_view refuses them, lookup stay
 #ifdef TERN_CXX
 namespace {
 std::string quote(const std::string& s) { return "'" + s + "'"; }
-}  // namespace
 
-TEST_CASE("generated headers of every format compile under firmware flags, static_asserts and lookups hold") {
-  const Case& c = coarse_4d();
+// A solved case as the artifact `tern solve` would write (values not needed here).
+Artifact artifact_of(const Case& c) {
   Artifact a;
   a.generator_version = TERN_VERSION;
   a.spec = c.spec;
@@ -352,6 +351,13 @@ TEST_CASE("generated headers of every format compile under firmware flags, stati
   a.policy = c.policy;
   a.admissible = c.admissible;
   a.values.assign(c.policy.size(), 0.0f);
+  return a;
+}
+}  // namespace
+
+TEST_CASE("generated headers of every format compile under firmware flags, static_asserts and lookups hold") {
+  const Case& c = coarse_4d();
+  const Artifact a = artifact_of(c);
   const std::string dir = std::string(TERN_BINARY_DIR) + "/tests/compressed_headers";
   std::system(("mkdir -p " + quote(dir)).c_str());
   for (TableFormat f : {TableFormat::base3, TableFormat::blocks, TableFormat::blocks_flat}) {
@@ -488,14 +494,7 @@ int main() {
 
 TEST_CASE("--embedded-results: the header states the M4F worst case of its own table's records only") {
   const Case& c = coarse_4d();
-  Artifact a;
-  a.generator_version = TERN_VERSION;
-  a.spec = c.spec;
-  a.spec_toml = to_toml(a.spec);
-  a.spec_hash = spec_hash(a.spec);
-  a.policy = c.policy;
-  a.admissible = c.admissible;
-  a.values.assign(c.policy.size(), 0.0f);
+  const Artifact a = artifact_of(c);
   CompileOptions o;
   o.name = "measured";
   o.format = TableFormat::blocks;
