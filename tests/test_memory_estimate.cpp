@@ -3,6 +3,8 @@
 // before the solve so that only the solve's own memory counts).
 #include <doctest/doctest.h>
 
+#include <malloc.h>
+
 #include <fstream>
 #include <string>
 
@@ -19,8 +21,12 @@ uint64_t status_bytes(const std::string& key) {
   return 0;
 }
 
-// The solve's peak resident memory above what the process held before it.
+// The solve's peak resident memory above what the process held before it; its swept
+// nodes checked against the estimate's prediction of them.
 uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
+  const double predicted = static_cast<double>(tern::gen::estimated_swept_nodes(spec));
+  // Memory an earlier case freed but the heap kept would be reused unseen: return it.
+  malloc_trim(0);
   {
     std::ofstream clear("/proc/self/clear_refs");
     clear << "5";  // resets VmHWM to the current resident size
@@ -30,6 +36,9 @@ uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
   opt.threads = 2;
   const tern::gen::SolveResult r = tern::gen::solve(spec, opt);
   REQUIRE(r.converged);
+  MESSAGE(spec.name << ": " << r.dynamic_nodes << " nodes swept, " << predicted << " predicted");
+  CHECK(predicted >= 0.98 * r.dynamic_nodes);
+  CHECK(predicted <= 1.02 * r.dynamic_nodes);
   const uint64_t peak = status_bytes("VmHWM");
   REQUIRE(peak > before);
   return peak - before;
@@ -56,6 +65,20 @@ TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak")
   const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
   MESSAGE("pendulum-4d, 4 sets: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
                                            << " MB");
+  CHECK(estimate >= 0.9 * static_cast<double>(peak));
+  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
+
+TEST_CASE("the memory estimate is within 10% of the measured peak when only a third of the nodes are swept") {
+  // The acrobot's grids: most nodes leave the grid whatever the action, and only the
+  // swept ones' transitions are kept, so the estimate must predict how many there are.
+  tern::gen::ProblemSpec spec = tern::gen::preset("acrobot-small");
+  spec.samples_per_cell = 1;
+  const uint64_t peak = measured_peak(spec);
+  if (peak == 0) return;
+  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+  MESSAGE("acrobot-small, K = 1: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
+                                             << " MB");
   CHECK(estimate >= 0.9 * static_cast<double>(peak));
   CHECK(estimate <= 1.1 * static_cast<double>(peak));
 }

@@ -236,8 +236,12 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   ProblemSpec four = one;
   four.robust.sets = 4;
   four.robust.params = {{"m2", 0.9, 1.1}};
-  const uint64_t n = node_count(one);
-  CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) == 3 * n * 3 * sizeof(Successor));
+  // Per set: a table of the swept nodes' rows and a wave of holds; the sets' swept
+  // nodes are the union of each set's.
+  const uint64_t s1 = estimated_swept_nodes(one), s4 = estimated_swept_nodes(four), row = 3 * sizeof(Successor);
+  CHECK(s4 >= s1);
+  CHECK(s4 <= node_count(one));
+  CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) == (4 * s4 - s1) * row + (s4 - s1) * 8 + 3 * (uint64_t{1} << 16) * row);
 }
 
 TEST_CASE("a policy made for an actuation delay states it in its header; others do not change") {

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <stdexcept>
 #include <type_traits>
 
@@ -528,67 +529,34 @@ std::vector<std::unique_ptr<Plant>> make_set_plants(const ProblemSpec& spec) {
   return plants;
 }
 
-uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
-  const GridSpec g = grid_of(spec);
-  const ExtendedLayout e = extended_layout(g);
-  const uint64_t n = grid_size(g);
-  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
-  // What the solve returns: a value, a policy byte and an admissible byte per node;
-  // with held sweeps, a best action per swept node.
-  const uint64_t result = n * (sizeof(float) + 2) + (spec.evaluation_sweeps > 0 ? n : 0);
-  if (ranks > 1) {
-    // Each rank: its share of the transitions and of the swept-node map; full-size
-    // value arrays, policy, admissible bits and ghost map; the exchange buffers (4
-    // bytes per value sent or received: half the grid assumed); rank 0 also gathers
-    // the whole state for a checkpoint or the result (4 bytes per extended entry and
-    // per node).
-    uint64_t most = 0;
-    for (int r = 0; r < ranks; ++r) most = std::max<uint64_t>(most, node_range(static_cast<uint32_t>(n), ranks, r).size());
-    const uint64_t per_own = spec.samples_per_cell > 1
-                                 ? kActions * (std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims,
-                                                                  40 * sets) * 8 + 8)
-                                 : sets * kActions * sizeof(Successor);
-    const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per owned node
-    return most * (per_own + 4 + held) + 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + n * 4 + e.size * 4 + n * 4;
-  }
-  if (spec.samples_per_cell > 1) {
-    // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
-    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
-    // robust parameter set (the sets land apart).
-    const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
-    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8 + result;
-  }
-  return sets * n * kActions * sizeof(Successor)  // transitions, one table per parameter set
-         + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
-         + n * (sizeof(uint32_t) + 1)      // extended index map, policy
-         + (e.size - n) * 8                // ghost map
-         + result;
-}
 
-Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
-  const auto t0 = Clock::now();
-  const GridSpec g = grid_of(spec);
-  const ExtendedLayout e = extended_layout(g);
-  const uint32_t n = grid_size(g);
-  // This rank's nodes only (all when alone), in the same batches whatever the ranks.
-  const NodeRange own = detail::owned_range(n, opt);
-  Transitions t;
-  t.succ = HugeBuffer<Successor>(static_cast<size_t>(own.size()) * kActions);
-  const int64_t first_batch = own.first / kLanes, batches = (static_cast<int64_t>(own.last) + kLanes - 1) / kLanes;
+namespace {
+
+struct HoldCounts {
+  uint64_t goal = 0, out = 0, substeps_total = 0;
+  uint32_t substeps_max = 0;
+};
+
+// The holds of nodes [first, last) under one plant: row (node - first) * kActions + a
+// of `rows`. first is a multiple of kLanes, so that every node meets the batch (and
+// the sub-step count) it meets in any other split of the grid. `done` counts the
+// batches finished by every caller, for the progress report (thread 0 reports).
+void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e, const Plant& plant,
+               uint32_t first, uint32_t last, int threads, Successor* rows, HoldCounts& counts, BadHold& bad,
+               const SolveOptions& opt, int64_t& done, int64_t total_batches) {
+  const int64_t first_batch = first / kLanes, batches = (static_cast<int64_t>(last) + kLanes - 1) / kLanes;
   const float torque = static_cast<float>(spec.torque);
   uint64_t goal = 0, out = 0, sub_total = 0;
   uint32_t sub_max = 0;
-  int64_t done_batches = 0;
-  BadHold bad;
-#pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count(opt.threads)) \
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads) \
     reduction(+ : goal, out, sub_total) reduction(max : sub_max)
   for (int64_t b = first_batch; b < batches; ++b) {
-    const uint32_t first = static_cast<uint32_t>(b * kLanes);
-    const int lanes = static_cast<int>(std::min<int64_t>(kLanes, static_cast<int64_t>(own.last) - first));
+    const uint32_t batch_first = static_cast<uint32_t>(b * kLanes);
+    const int lanes = static_cast<int>(std::min<int64_t>(kLanes, static_cast<int64_t>(last) - batch_first));
     Batch start{};
     for (int l = 0; l < lanes; ++l) {
       float x[kMaxAxes] = {0, 0, 0, 0};
-      node_state(g, first + static_cast<uint32_t>(l), x);
+      node_state(g, batch_first + static_cast<uint32_t>(l), x);
       for (uint32_t d = 0; d < g.dims; ++d) start.x[d][l] = x[d];
     }
     for (int a = 0; a < kActions; ++a) {
@@ -598,11 +566,11 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
       sub_total += used;
       sub_max = std::max(sub_max, used);
       for (int l = 0; l < lanes; ++l) {
-        Successor& s = t.succ[(static_cast<size_t>(first - own.first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
+        Successor& s = rows[(static_cast<size_t>(batch_first - first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
         if (end[l] == HoldEnd::bad) {
           float x0[kMaxAxes] = {0, 0, 0, 0};
           for (uint32_t d = 0; d < g.dims; ++d) x0[d] = start.x[d][l];
-          bad.note((static_cast<uint64_t>(first) + static_cast<uint64_t>(l)) * kActions + static_cast<uint64_t>(a), x0,
+          bad.note((static_cast<uint64_t>(batch_first) + static_cast<uint64_t>(l)) * kActions + static_cast<uint64_t>(a), x0,
                    g.dims, torque * action_sign(a));
           s = Successor{kSuccOut, {0, 0, 0, 0}};
         } else if (end[l] == HoldEnd::goal) {
@@ -619,23 +587,228 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
         }
       }
     }
-    if (opt.on_phase && omp_get_thread_num() == 0) {
+    if (opt.on_phase && omp_get_thread_num() == 0 && (b & 1023) == 0) {
       int64_t seen;
 #pragma omp atomic read
-      seen = done_batches;
-      if ((b & 1023) == 0)
-        opt.on_phase("transitions", static_cast<double>(seen) / static_cast<double>(batches - first_batch));
+      seen = done;
+      opt.on_phase("transitions", static_cast<double>(seen) / static_cast<double>(total_batches));
     }
 #pragma omp atomic
-    ++done_batches;
+    ++done;
   }
+  counts.goal += goal, counts.out += out, counts.substeps_total += sub_total;
+  counts.substeps_max = std::max(counts.substeps_max, sub_max);
+}
+
+void record(const HoldCounts& c, uint64_t transitions, double seconds, TransitionStats& st) {
+  st.transitions = transitions;
+  st.goal = c.goal;
+  st.out = c.out;
+  st.substeps_total = c.substeps_total;
+  st.substeps_max = c.substeps_max;
+  st.seconds = seconds;
+}
+
+// Nodes a wave of the dense transitions holds: 2.4 MB of rows per parameter set.
+constexpr uint32_t kWaveNodes = uint32_t{1} << 16;
+
+// The rows of one wave, for `nodes` owned nodes.
+uint64_t wave_bytes(uint64_t nodes) { return std::min<uint64_t>(nodes, kWaveNodes) * kActions * sizeof(Successor); }
+
+// The deterministic tables (one per parameter set) of the swept nodes only: the
+// holds are computed a wave of nodes at a time, and a wave's nodes whose every
+// successor in every set is terminal go to fix(node, q) instead of into the tables,
+// so the whole grid's rows are never held (the acrobot preset sweeps 37% of its
+// nodes). Swept nodes keep node order: row k * kActions + a is swept node k's.
+template <class Fix>
+std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
+                                                const std::vector<std::unique_ptr<Plant>>& plants,
+                                                const NodeRange& own, const Backup& bk, const SolveOptions& opt,
+                                                std::vector<uint32_t>& nodes, std::vector<uint32_t>& ext_of,
+                                                TransitionStats& stats, Fix&& fix) {
+  static_assert(kWaveNodes % kLanes == 0, "waves must not split a batch");
+  const auto t0 = Clock::now();
+  const size_t sets = plants.size();
+  const bool worst = spec.robust.backup == RobustBackup::worst;
+  const int threads = thread_count(opt.threads);
+  // Sized for every owned node, but only the pages of the rows written become resident.
+  std::vector<HugeBuffer<Successor>> tables;
+  for (size_t p = 0; p < sets; ++p) tables.emplace_back(static_cast<size_t>(own.size()) * kActions);
+  std::vector<std::vector<Successor>> wave(sets, std::vector<Successor>(wave_bytes(own.size()) / sizeof(Successor)));
+  std::vector<BadHold> bad(sets);
+  HoldCounts counts;
+  int64_t done = 0;
+  const int64_t total_batches = static_cast<int64_t>(sets) * ((static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
+  size_t kept = 0;
+  for (uint32_t w = own.first; w < own.last;) {
+    const uint32_t end = own.last - w > kWaveNodes ? w + kWaveNodes : own.last;
+    for (size_t p = 0; p < sets; ++p)
+      hold_rows(spec, g, e, *plants[p], w, end, threads, wave[p].data(), counts, bad[p], opt, done, total_batches);
+    for (uint32_t i = w; i < end; ++i) {
+      const size_t row = static_cast<size_t>(i - w) * kActions;
+      bool dynamic = false;
+      float q[kActions];
+      for (int a = 0; a < kActions; ++a) {
+        // All terminal in every set: the sets' terminal Q-values combined as a sweep would.
+        for (size_t p = 0; p < sets; ++p) {
+          const uint32_t base = wave[p][row + static_cast<size_t>(a)].base;
+          dynamic |= base < kSuccGoal;
+          const float qp = base == kSuccGoal ? bk.r_goal : bk.r_out;
+          q[a] = p == 0 ? qp : worst ? std::min(q[a], qp) : q[a] + qp;
+        }
+        if (sets > 1 && !worst) q[a] /= static_cast<float>(sets);
+      }
+      if (dynamic) {
+        for (size_t p = 0; p < sets; ++p)
+          std::copy_n(wave[p].data() + row, kActions, tables[p].data() + kept * kActions);
+        nodes.push_back(i);
+        ext_of.push_back(extended_index(g, e, i));
+        ++kept;
+      } else {
+        fix(i, q);
+      }
+    }
+    w = end;
+  }
+  for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *plants[p]);
+  record(counts, static_cast<uint64_t>(sets) * own.size() * kActions, since(t0), stats);
+  return tables;
+}
+
+
+// Swept nodes (a non-terminal successor in some parameter set) per partition block
+// of kPartitionBlock nodes, for the memory estimate: one batch of holds in each block
+// (in at most kSampledBlocks blocks, each standing for the blocks up to the next).
+// About 1/256 of the transitions' work; remembered for the last spec asked.
+constexpr uint64_t kSampledBlocks = 8192;
+
+std::vector<double> swept_share_by_block(const ProblemSpec& spec) {
+  static std::mutex lock;
+  static uint64_t cached_hash = 0;
+  static std::vector<double> cached;
+  const uint64_t hash = spec_hash(spec);
+  {
+    const std::lock_guard<std::mutex> hold(lock);
+    if (hash == cached_hash && !cached.empty()) return cached;
+  }
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g);
+  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
+  const uint64_t blocks = (uint64_t{n} + kPartitionBlock - 1) / kPartitionBlock;
+  const uint64_t stride = (blocks + kSampledBlocks - 1) / kSampledBlocks;
+  std::vector<double> share(blocks, 0.0);
+  const int64_t samples = static_cast<int64_t>((blocks + stride - 1) / stride);
+#pragma omp parallel for schedule(dynamic, 8) num_threads(thread_count(0))
+  for (int64_t k = 0; k < samples; ++k) {
+    const uint64_t block = static_cast<uint64_t>(k) * stride;
+    const uint32_t block_first = static_cast<uint32_t>(block * kPartitionBlock);
+    const uint32_t block_nodes = std::min(kPartitionBlock, n - block_first);
+    const uint32_t batches = (block_nodes + kLanes - 1) / kLanes;
+    // A batch spread over the block (Knuth's multiplicative hash of the block number).
+    const uint32_t first = block_first + static_cast<uint32_t>((block * 2654435761u) % batches) * kLanes;
+    const uint32_t last = std::min(first + static_cast<uint32_t>(kLanes), n);
+    std::vector<bool> swept(last - first, false);
+    Successor rows[kLanes * kActions];
+    for (const auto& plant : plants) {
+      HoldCounts counts;
+      BadHold bad;  // a bad hold counts as leaving; the solve itself reports it
+      int64_t done = 0;
+      hold_rows(spec, g, e, *plant, first, last, 1, rows, counts, bad, SolveOptions{}, done, 1);
+      for (uint32_t l = 0; l < last - first; ++l)
+        for (int a = 0; a < kActions; ++a) swept[l] = swept[l] || rows[l * kActions + static_cast<uint32_t>(a)].base < kSuccGoal;
+    }
+    const double got = static_cast<double>(std::count(swept.begin(), swept.end(), true)) / (last - first);
+    for (uint64_t b = block; b < std::min(blocks, block + stride); ++b) share[b] = got;
+  }
+  const std::lock_guard<std::mutex> hold(lock);
+  cached_hash = hash;
+  cached = share;
+  return share;
+}
+
+// The estimated swept nodes of [first, last) (whole partition blocks but the grid's last).
+uint64_t swept_nodes_estimate(const std::vector<double>& share, NodeRange r, uint32_t n) {
+  double sum = 0.0;
+  for (uint64_t b = r.first / kPartitionBlock; b * kPartitionBlock < r.last; ++b) {
+    const uint64_t lo = std::max<uint64_t>(r.first, b * kPartitionBlock);
+    const uint64_t hi = std::min<uint64_t>({r.last, (b + 1) * kPartitionBlock, n});
+    sum += share[b] * static_cast<double>(hi - lo);
+  }
+  return static_cast<uint64_t>(std::ceil(sum));
+}
+
+}  // namespace
+
+uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint64_t n = grid_size(g);
+  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
+  // What the solve returns: a value, a policy byte and an admissible byte per node;
+  // with held sweeps, a best action per swept node.
+  const uint64_t result = n * (sizeof(float) + 2) + (spec.evaluation_sweeps > 0 ? n : 0);
+  if (ranks > 1) {
+    // Each rank: its share of the transitions and of the swept-node map; full-size
+    // value arrays, policy, admissible bits and ghost map; the exchange buffers (4
+    // bytes per value sent or received: half the grid assumed); rank 0 also gathers
+    // the whole state for a checkpoint or the result (4 bytes per extended entry and
+    // per node).
+    const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per swept node
+    const uint64_t shared = 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + n * 4 + e.size * 4 + n * 4;
+    uint64_t most = 0;
+    if (spec.samples_per_cell > 1) {
+      for (int r = 0; r < ranks; ++r) most = std::max<uint64_t>(most, node_range(static_cast<uint32_t>(n), ranks, r).size());
+      const uint64_t per_own =
+          kActions * (std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets) * 8 + 8);
+      return most * (per_own + 4 + held) + shared;
+    }
+    // Dense: each rank keeps the rows of its swept nodes only, built a wave at a time.
+    const std::vector<double> share = swept_share_by_block(spec);
+    for (int r = 0; r < ranks; ++r) {
+      const NodeRange own = node_range(static_cast<uint32_t>(n), ranks, r);
+      const uint64_t swept = swept_nodes_estimate(share, own, static_cast<uint32_t>(n));
+      most = std::max<uint64_t>(most, swept * (sets * kActions * sizeof(Successor) + 2 * sizeof(uint32_t) + held) +
+                                          sets * wave_bytes(own.size()));
+    }
+    return most + shared;
+  }
+  if (spec.samples_per_cell > 1) {
+    // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
+    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
+    // robust parameter set (the sets land apart).
+    const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
+    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8 + result;
+  }
+  const uint64_t swept = estimated_swept_nodes(spec);
+  return sets * swept * kActions * sizeof(Successor)  // the swept nodes' transitions, one table per parameter set
+         + sets * wave_bytes(n)            // one wave's holds, before they are kept or dropped
+         + swept * 2 * sizeof(uint32_t)    // the swept nodes and their extended indices
+         + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
+         + (e.size - n) * 8                // ghost map
+         + result;
+}
+
+uint64_t estimated_swept_nodes(const ProblemSpec& spec) {
+  const uint32_t n = grid_size(grid_of(spec));
+  return swept_nodes_estimate(swept_share_by_block(spec), NodeRange{0, n}, n);
+}
+
+Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
+  const auto t0 = Clock::now();
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  // This rank's nodes only (all when alone), in the same batches whatever the ranks.
+  const NodeRange own = detail::owned_range(grid_size(g), opt);
+  Transitions t;
+  t.succ = HugeBuffer<Successor>(static_cast<size_t>(own.size()) * kActions);
+  HoldCounts counts;
+  BadHold bad;
+  int64_t done = 0;
+  hold_rows(spec, g, e, plant, own.first, own.last, thread_count(opt.threads), t.succ.data(), counts, bad, opt, done,
+            (static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
   bad.raise(spec, plant);
-  t.stats.transitions = static_cast<uint64_t>(own.size()) * kActions;
-  t.stats.goal = goal;
-  t.stats.out = out;
-  t.stats.substeps_total = sub_total;
-  t.stats.substeps_max = sub_max;
-  t.stats.seconds = since(t0);
+  record(counts, static_cast<uint64_t>(own.size()) * kActions, since(t0), t.stats);
   return t;
 }
 
@@ -821,33 +994,11 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const NodeRange own = detail::owned_range(n, opt);
 
   SolveResult r;
-  if (opt.on_phase) opt.on_phase("transitions", 0.0);
-  // Deterministic: one table per robust parameter set (one for a nominal spec).
-  std::vector<Transitions> tables;
-  SparseTransitions st;
-  detail::agreed(ex, [&] {
-  if (stochastic) {
-    std::vector<const Plant*> ptrs;
-    for (const auto& p : plants) ptrs.push_back(p.get());
-    st = compute_sparse_transitions(spec, ptrs, opt);
-    r.transition_stats = st.stats;
-  } else {
-    for (size_t p = 0; p < plants.size(); ++p) {
-      tables.push_back(compute_transitions(spec, *plants[p], opt));
-      const TransitionStats& ts = tables.back().stats;
-      TransitionStats& sum = r.transition_stats;
-      sum.transitions += ts.transitions, sum.goal += ts.goal, sum.out += ts.out;
-      sum.substeps_total += ts.substeps_total, sum.substeps_max = std::max(sum.substeps_max, ts.substeps_max);
-      sum.seconds += ts.seconds;
-    }
-  }
-  });
-  if (ex) detail::reduce_stats(*ex, r.transition_stats);
   DenseTables dense;
   dense.backup = spec.robust.backup;
 
   // Nodes whose every successor is terminal have a fixed value: set it once and
-  // sweep only the others (deterministic table: their successors packed to the front).
+  // sweep only the others (deterministic tables keep the rows of these only).
   // The others start at 0 (discounted) or at -horizon (steps): from below, a steps
   // solve settles a node for good once its distance is found (sweep k settles the
   // nodes k holds away), and nodes that cannot reach the goal never move.
@@ -858,40 +1009,43 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);
   const AdmissibleRule rule = admissible_rule(spec);
+  auto fix = [&](uint32_t i, const float* q) {
+    v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
+    r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
+    r.admissible[i] = admissible_bits(q, rule);
+  };
   std::vector<uint32_t> nodes, ext_of;
-  for (uint32_t i = own.first; i < own.last; ++i) {
-    bool dynamic = false;
-    float q[kActions];
-    for (int a = 0; a < kActions; ++a) {
-      const size_t row = static_cast<size_t>(i - own.first) * kActions + static_cast<size_t>(a);
-      if (stochastic) {
+  if (opt.on_phase) opt.on_phase("transitions", 0.0);
+  // Deterministic: one table per robust parameter set (one for a nominal spec).
+  std::vector<HugeBuffer<Successor>> tables;
+  SparseTransitions st;
+  detail::agreed(ex, [&] {
+  if (stochastic) {
+    std::vector<const Plant*> ptrs;
+    for (const auto& p : plants) ptrs.push_back(p.get());
+    st = compute_sparse_transitions(spec, ptrs, opt);
+    r.transition_stats = st.stats;
+    for (uint32_t i = own.first; i < own.last; ++i) {
+      bool dynamic = false;
+      float q[kActions];
+      for (int a = 0; a < kActions; ++a) {
         const SparseTransitions::Row sr = st.row(i, a);
         dynamic |= sr.size > 0;
         q[a] = steps ? std::max(bk.floor, -1.0f + sr.terminal) : sr.terminal;
+      }
+      if (dynamic) {
+        nodes.push_back(i);
+        ext_of.push_back(extended_index(g, e, i));
       } else {
-        // All terminal in every set: the sets' terminal Q-values combined as a sweep would.
-        for (size_t p = 0; p < tables.size(); ++p) {
-          const uint32_t base = tables[p].succ[row].base;
-          dynamic |= base < kSuccGoal;
-          const float qp = base == kSuccGoal ? bk.r_goal : bk.r_out;
-          q[a] = p == 0 ? qp : dense.backup == RobustBackup::worst ? std::min(q[a], qp) : q[a] + qp;
-        }
-        if (tables.size() > 1 && dense.backup == RobustBackup::mean) q[a] /= static_cast<float>(tables.size());
+        fix(i, q);
       }
     }
-    if (dynamic) {
-      for (Transitions& t : tables)
-        for (int a = 0; a < kActions; ++a)
-          t.succ[nodes.size() * kActions + static_cast<size_t>(a)] = t.succ[static_cast<size_t>(i - own.first) * kActions + static_cast<size_t>(a)];
-      nodes.push_back(i);
-      ext_of.push_back(extended_index(g, e, i));
-    } else {
-      v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
-      r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
-      r.admissible[i] = admissible_bits(q, rule);
-    }
+  } else {
+    tables = swept_tables(spec, g, e, plants, own, bk, opt, nodes, ext_of, r.transition_stats, fix);
   }
-  for (const Transitions& t : tables) dense.succ.push_back(t.succ.data());
+  });
+  if (ex) detail::reduce_stats(*ex, r.transition_stats);
+  for (const HugeBuffer<Successor>& t : tables) dense.succ.push_back(t.data());
   const auto ghosts = ghost_map(g, e);
   if (ex) {  // plan what crosses between ranks; the other ranks' fixed values arrive here
     if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes);

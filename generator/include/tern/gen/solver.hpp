@@ -137,7 +137,14 @@ struct SolveOptions {
 
 // Bytes the solve will allocate, for refusing grids that do not fit (before allocating);
 // with `ranks` processes, the most any one of them allocates.
+// Deterministic grids keep the transitions of their swept nodes only (a non-terminal
+// successor for some action), which the estimate predicts from a sample of holds
+// (about 1/256 of the transitions' work, remembered for the last spec asked).
 uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks = 1);
+
+// The swept nodes the memory estimate counts: a sampled prediction of a solve's
+// dynamic_nodes.
+uint64_t estimated_swept_nodes(const ProblemSpec& spec);
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
 SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt);
