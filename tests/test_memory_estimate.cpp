@@ -25,7 +25,10 @@ uint64_t status_bytes(const std::string& key) {
 // nodes checked against the estimate's prediction of them.
 uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
   const double predicted = static_cast<double>(tern::gen::estimated_swept_nodes(spec));
-  // Memory an earlier case freed but the heap kept would be reused unseen: return it.
+  // Memory an earlier case freed but the heap kept would be reused unseen: return it,
+  // and keep glibc from raising its mmap threshold after a large free (the solve's
+  // arrays would then come from heaps whose freed pages stay resident).
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
   malloc_trim(0);
   {
     std::ofstream clear("/proc/self/clear_refs");
@@ -79,6 +82,19 @@ TEST_CASE("the memory estimate is within 10% of the measured peak when only a th
   const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
   MESSAGE("acrobot-small, K = 1: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
                                              << " MB");
+  CHECK(estimate >= 0.9 * static_cast<double>(peak));
+  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
+
+TEST_CASE("the memory estimate is within 10% of a stochastic solve's measured peak") {
+  // K = 8 samples per cell: the sparse rows, whose size the estimate samples.
+  tern::gen::ProblemSpec spec = tern::gen::coarsen(tern::gen::preset("pendulum-4d"), 2);
+  spec.samples_per_cell = 8;
+  const uint64_t peak = measured_peak(spec);
+  if (peak == 0) return;
+  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+  MESSAGE("pendulum-4d coarsened 2x, K = 8: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
+                                                << " MB");
   CHECK(estimate >= 0.9 * static_cast<double>(peak));
   CHECK(estimate <= 1.1 * static_cast<double>(peak));
 }

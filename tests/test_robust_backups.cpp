@@ -160,18 +160,34 @@ TEST_CASE("stochastic rows over parameter sets are the mean of each set's rows")
   for (float& x : v) x = u(rng);
   auto value = [&](const SparseTransitions::Row& row) {
     double acc = row.terminal;
-    for (uint32_t j = 0; j < row.size; ++j) acc += static_cast<double>(row.weight[j]) * v[row.corner[j]];
+    row.for_each([&](uint32_t corner, uint32_t weight) {
+      acc += static_cast<double>(weight) * SparseTransitions::kWeightUnit * v[corner];
+    });
     return acc;
   };
-  double worst = 0;
+  // Each stored weight is within one unit (1/65535) of the exact one, so a row's value
+  // is within (entries x 1000 / 65535) of the exact one for |v| <= 1000.
+  auto entries = [](const SparseTransitions::Row& row) {
+    double count = 0;
+    row.for_each([&](uint32_t, uint32_t) { ++count; });
+    return count;
+  };
+  double largest = 0, worst = 0, worst_bound = 0;
   for (uint32_t i = 0; i < grid_size(g); ++i)
     for (int a = 0; a < 3; ++a) {
-      double mean = 0;
-      for (const SparseTransitions& t : each) mean += value(t.row(i, a)) / static_cast<double>(each.size());
-      worst = std::max(worst, std::fabs(mean - value(all.row(i, a))));
+      double mean = 0, bound = entries(all.row(i, a));
+      for (const SparseTransitions& t : each) {
+        mean += value(t.row(i, a)) / static_cast<double>(each.size());
+        bound += entries(t.row(i, a)) / static_cast<double>(each.size());
+      }
+      bound *= 1000.0 / 65535.0;
+      const double diff = std::fabs(mean - value(all.row(i, a)));
+      largest = std::max(largest, diff);
+      if (diff - bound > worst - worst_bound) worst = diff, worst_bound = bound;
     }
-  MESSAGE("max |row value - mean of per-set row values|: " << worst);
-  CHECK(worst < 1e-2);  // float weights summed in another order
+  MESSAGE("max |row value - mean of per-set row values|: " << largest << "; closest to its rounding bound: "
+                                                             << worst << " of " << worst_bound);
+  CHECK(worst < worst_bound + 1e-2);  // float weights summed in another order
   CHECK(all.stats.transitions == 4 * each[0].stats.transitions);
 }
 
@@ -237,11 +253,14 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   four.robust.sets = 4;
   four.robust.params = {{"m2", 0.9, 1.1}};
   // Per set: a table of the swept nodes' rows and a wave of holds; the sets' swept
-  // nodes are the union of each set's.
+  // nodes are the union of each set's (each with its node number, extended index and
+  // held action).
   const uint64_t s1 = estimated_swept_nodes(one), s4 = estimated_swept_nodes(four), row = 3 * sizeof(Successor);
   CHECK(s4 >= s1);
   CHECK(s4 <= node_count(one));
-  CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) == (4 * s4 - s1) * row + (s4 - s1) * 8 + 3 * (uint64_t{1} << 16) * row);
+  const uint64_t per_swept = 8 + (one.evaluation_sweeps > 0 ? 1 : 0);
+  CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) ==
+        (4 * s4 - s1) * row + (s4 - s1) * per_swept + 3 * (uint64_t{1} << 16) * row);
 }
 
 TEST_CASE("a policy made for an actuation delay states it in its header; others do not change") {

@@ -47,15 +47,18 @@ TEST_CASE("each merged row carries exactly the probability of its samples") {
     for (int a = 0; a < 3; ++a) {
       const SparseTransitions::Row r = t.row(node, a);
       double mass = 0;
-      for (uint32_t j = 0; j < r.size; ++j) {
-        CHECK(r.weight[j] > 0.0f);
-        if (j > 0) CHECK(r.corner[j] > r.corner[j - 1]);  // merged: each corner once
-        mass += r.weight[j];
-      }
+      int64_t previous = -1;
+      r.for_each([&](uint32_t corner, uint32_t weight) {
+        CHECK(weight > 0u);
+        CHECK(static_cast<int64_t>(corner) > previous);  // merged: each corner once
+        previous = corner;
+        mass += weight / 65535.0;
+      });
       // terminal = p_goal * 1000 + p_out * (-1000) with p_goal + p_out = 1 - mass,
-      // so |terminal| <= 1000 * (1 - mass)
+      // so |terminal| <= 1000 * (1 - mass); the stored mass is rounded to under half
+      // a unit of 1/65535.
       worst = std::max(worst, std::fabs(r.terminal) - 1000.0 * (1.0 - mass));
-      CHECK(mass <= 1.0 + 1e-5);
+      CHECK(mass <= 1.0 + 0.5 / 65535 + 1e-9);
     }
   CHECK(worst < 1e-2);
 }

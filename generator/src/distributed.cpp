@@ -60,8 +60,7 @@ void plan_sparse(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const
   std::vector<bool> mark(e.size, false);  // a bit per extended entry
   for (const uint32_t node : nodes)
     for (int a = 0; a < kActions; ++a) {
-      const SparseTransitions::Row r = t.row(node, a);
-      for (uint32_t j = 0; j < r.size; ++j) mark[r.corner[j]] = true;
+      t.row(node, a).for_each([&](uint32_t corner, uint32_t) { mark[corner] = true; });
     }
   plan_marked(ex, g, e, ghosts, own, mark);
 }

@@ -147,6 +147,13 @@ inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v,
 // holding 0 there would evaluate a worse action than the node's value.
 inline uint8_t best_index(const float* q, float best) { return q[1] == best ? 1 : q[2] == best ? 2 : 0; }
 
+// The probability-weighted sum of a sparse row's corner values.
+inline float row_sum(const SparseTransitions::Row& r, const float* v) {
+  float acc = 0.0f;
+  r.for_each([&](uint32_t corner, uint32_t weight) { acc += static_cast<float>(weight) * v[corner]; });
+  return acc * SparseTransitions::kWeightUnit;
+}
+
 // Q-values of one node from the sparse (stochastic) table. A row's terminal part is
 // the samples' mean terminal reward: in steps mode 0 for the goal and -horizon for
 // leaving, so a row that only leaves is floored to -horizon like a dense one.
@@ -154,8 +161,7 @@ template <bool Steps>
 inline void q_sparse(const SparseTransitions& t, size_t node, const float* v, const Backup& b, float* q) {
   for (int a = 0; a < kActions; ++a) {
     const SparseTransitions::Row r = t.row(node, a);
-    float acc = 0.0f;
-    for (uint32_t j = 0; j < r.size; ++j) acc += r.weight[j] * v[r.corner[j]];
+    const float acc = row_sum(r, v);
     if constexpr (Steps)
       q[a] = std::max(b.floor, -1.0f + r.terminal + acc);
     else
@@ -365,8 +371,7 @@ void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nod
 #pragma omp parallel for schedule(dynamic, 1024) if (count > 20000)
   for (int64_t k = 0; k < count; ++k) {
     const SparseTransitions::Row r = t.row(nodes[static_cast<size_t>(k)], best_action[k]);
-    float acc = 0.0f;
-    for (uint32_t j = 0; j < r.size; ++j) acc += r.weight[j] * v_old[r.corner[j]];
+    const float acc = row_sum(r, v_old);
     float q;
     if constexpr (Steps) q = std::max(bk.floor, -1.0f + r.terminal + acc);
     else q = r.terminal + bk.gamma * acc;
@@ -427,8 +432,10 @@ SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, co
   } else if (sparse) {
     for (const uint32_t node : nodes)
       for (int a = 0; a < kActions; ++a) {
-        const uint64_t entries = sparse->row(node, a).size;
-        t.streamed_bytes += sizeof(uint32_t) + sizeof(float) + entries * (sizeof(uint32_t) + sizeof(float));
+        const SparseTransitions::Row r = sparse->row(node, a);
+        uint64_t entries = 0;
+        r.for_each([&](uint32_t, uint32_t) { ++entries; });
+        t.streamed_bytes += sizeof(uint32_t) + sizeof(float) + uint64_t{r.words} * sizeof(uint32_t);
         t.gathered_bytes += entries * sizeof(float);
       }
   }
@@ -671,128 +678,14 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
     w = end;
   }
   for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *plants[p]);
+  nodes.shrink_to_fit();  // push_back left up to twice the capacity
+  ext_of.shrink_to_fit();
   record(counts, static_cast<uint64_t>(sets) * own.size() * kActions, since(t0), stats);
   return tables;
 }
 
 
-// Swept nodes (a non-terminal successor in some parameter set) per partition block
-// of kPartitionBlock nodes, for the memory estimate: one batch of holds in each block
-// (in at most kSampledBlocks blocks, each standing for the blocks up to the next).
-// About 1/256 of the transitions' work; remembered for the last spec asked.
-constexpr uint64_t kSampledBlocks = 8192;
-
-std::vector<double> swept_share_by_block(const ProblemSpec& spec) {
-  static std::mutex lock;
-  static uint64_t cached_hash = 0;
-  static std::vector<double> cached;
-  const uint64_t hash = spec_hash(spec);
-  {
-    const std::lock_guard<std::mutex> hold(lock);
-    if (hash == cached_hash && !cached.empty()) return cached;
-  }
-  const GridSpec g = grid_of(spec);
-  const ExtendedLayout e = extended_layout(g);
-  const uint32_t n = grid_size(g);
-  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
-  const uint64_t blocks = (uint64_t{n} + kPartitionBlock - 1) / kPartitionBlock;
-  const uint64_t stride = (blocks + kSampledBlocks - 1) / kSampledBlocks;
-  std::vector<double> share(blocks, 0.0);
-  const int64_t samples = static_cast<int64_t>((blocks + stride - 1) / stride);
-#pragma omp parallel for schedule(dynamic, 8) num_threads(thread_count(0))
-  for (int64_t k = 0; k < samples; ++k) {
-    const uint64_t block = static_cast<uint64_t>(k) * stride;
-    const uint32_t block_first = static_cast<uint32_t>(block * kPartitionBlock);
-    const uint32_t block_nodes = std::min(kPartitionBlock, n - block_first);
-    const uint32_t batches = (block_nodes + kLanes - 1) / kLanes;
-    // A batch spread over the block (Knuth's multiplicative hash of the block number).
-    const uint32_t first = block_first + static_cast<uint32_t>((block * 2654435761u) % batches) * kLanes;
-    const uint32_t last = std::min(first + static_cast<uint32_t>(kLanes), n);
-    std::vector<bool> swept(last - first, false);
-    Successor rows[kLanes * kActions];
-    for (const auto& plant : plants) {
-      HoldCounts counts;
-      BadHold bad;  // a bad hold counts as leaving; the solve itself reports it
-      int64_t done = 0;
-      hold_rows(spec, g, e, *plant, first, last, 1, rows, counts, bad, SolveOptions{}, done, 1);
-      for (uint32_t l = 0; l < last - first; ++l)
-        for (int a = 0; a < kActions; ++a) swept[l] = swept[l] || rows[l * kActions + static_cast<uint32_t>(a)].base < kSuccGoal;
-    }
-    const double got = static_cast<double>(std::count(swept.begin(), swept.end(), true)) / (last - first);
-    for (uint64_t b = block; b < std::min(blocks, block + stride); ++b) share[b] = got;
-  }
-  const std::lock_guard<std::mutex> hold(lock);
-  cached_hash = hash;
-  cached = share;
-  return share;
-}
-
-// The estimated swept nodes of [first, last) (whole partition blocks but the grid's last).
-uint64_t swept_nodes_estimate(const std::vector<double>& share, NodeRange r, uint32_t n) {
-  double sum = 0.0;
-  for (uint64_t b = r.first / kPartitionBlock; b * kPartitionBlock < r.last; ++b) {
-    const uint64_t lo = std::max<uint64_t>(r.first, b * kPartitionBlock);
-    const uint64_t hi = std::min<uint64_t>({r.last, (b + 1) * kPartitionBlock, n});
-    sum += share[b] * static_cast<double>(hi - lo);
-  }
-  return static_cast<uint64_t>(std::ceil(sum));
-}
-
 }  // namespace
-
-uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
-  const GridSpec g = grid_of(spec);
-  const ExtendedLayout e = extended_layout(g);
-  const uint64_t n = grid_size(g);
-  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
-  // What the solve returns: a value, a policy byte and an admissible byte per node;
-  // with held sweeps, a best action per swept node.
-  const uint64_t result = n * (sizeof(float) + 2) + (spec.evaluation_sweeps > 0 ? n : 0);
-  if (ranks > 1) {
-    // Each rank: its share of the transitions and of the swept-node map; full-size
-    // value arrays, policy, admissible bits and ghost map; the exchange buffers (4
-    // bytes per value sent or received: half the grid assumed); rank 0 also gathers
-    // the whole state for a checkpoint or the result (4 bytes per extended entry and
-    // per node).
-    const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per swept node
-    const uint64_t shared = 2 * e.size * sizeof(float) + n * 2 + (e.size - n) * 8 + n * 4 + e.size * 4 + n * 4;
-    uint64_t most = 0;
-    if (spec.samples_per_cell > 1) {
-      for (int r = 0; r < ranks; ++r) most = std::max<uint64_t>(most, node_range(static_cast<uint32_t>(n), ranks, r).size());
-      const uint64_t per_own =
-          kActions * (std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets) * 8 + 8);
-      return most * (per_own + 4 + held) + shared;
-    }
-    // Dense: each rank keeps the rows of its swept nodes only, built a wave at a time.
-    const std::vector<double> share = swept_share_by_block(spec);
-    for (int r = 0; r < ranks; ++r) {
-      const NodeRange own = node_range(static_cast<uint32_t>(n), ranks, r);
-      const uint64_t swept = swept_nodes_estimate(share, own, static_cast<uint32_t>(n));
-      most = std::max<uint64_t>(most, swept * (sets * kActions * sizeof(Successor) + 2 * sizeof(uint32_t) + held) +
-                                          sets * wave_bytes(own.size()));
-    }
-    return most + shared;
-  }
-  if (spec.samples_per_cell > 1) {
-    // Sparse rows: K samples x 2^D corners each, merged; on the acrobot's grids about
-    // 35 distinct corners per row remain at K = 16. Estimate 40 (8 bytes each) per
-    // robust parameter set (the sets land apart).
-    const uint64_t per_row = std::min<uint64_t>((uint64_t{spec.samples_per_cell} * sets) << g.dims, 40 * sets);
-    return n * kActions * (per_row * 8 + 8) + 2 * e.size * sizeof(float) + n * 5 + (e.size - n) * 8 + result;
-  }
-  const uint64_t swept = estimated_swept_nodes(spec);
-  return sets * swept * kActions * sizeof(Successor)  // the swept nodes' transitions, one table per parameter set
-         + sets * wave_bytes(n)            // one wave's holds, before they are kept or dropped
-         + swept * 2 * sizeof(uint32_t)    // the swept nodes and their extended indices
-         + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
-         + (e.size - n) * 8                // ghost map
-         + result;
-}
-
-uint64_t estimated_swept_nodes(const ProblemSpec& spec) {
-  const uint32_t n = grid_size(grid_of(spec));
-  return swept_nodes_estimate(swept_share_by_block(spec), NodeRange{0, n}, n);
-}
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
   const auto t0 = Clock::now();
@@ -839,14 +732,41 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const Plan
   return compute_sparse_transitions(spec, std::vector<const Plant*>{&plant}, opt);
 }
 
-SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std::vector<const Plant*>& plants,
-                                             const SolveOptions& opt) {
-  const auto t0 = Clock::now();
-  const GridSpec g = grid_of(spec);
-  const ExtendedLayout e = extended_layout(g);
+namespace {
+
+// A row's merged entries (corner, probability), corners increasing, as words
+// (SparseTransitions): each weight rounded to units of 1/65535 along the row's running
+// sum, so that the rounding errors do not add up over the row.
+void append_row(const std::vector<std::pair<uint32_t, float>>& entries, std::vector<uint32_t>& word) {
+  double sum = 0.0;
+  int64_t given = 0;
+  uint32_t corner = 0;
+  bool first = true;
+  for (const auto& [c, w] : entries) {
+    sum += static_cast<double>(w);
+    const int64_t upto = std::llround(sum * 65535.0);
+    const uint32_t units = static_cast<uint32_t>(std::min<int64_t>(65535, std::max<int64_t>(0, upto - given)));
+    if (units == 0) continue;
+    given += units;
+    const uint32_t delta = first ? 0 : c - corner;
+    if (delta == 0 || delta > 0xFFFFu) {
+      word.push_back(units);
+      word.push_back(c);
+    } else {
+      word.push_back(delta << 16 | units);
+    }
+    corner = c;
+    first = false;
+  }
+}
+
+// The rows of nodes [first, last) (one block): K samples of each node's cell under
+// every parameter set, each held under each action, merged per (node, action).
+void sparse_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
+                  const std::vector<const Plant*>& plants, const std::vector<float>& offsets, uint32_t first,
+                  uint32_t last, SparseTransitions::Block& br, HoldCounts& counts, BadHold& bad) {
   const uint32_t n = grid_size(g), dims = g.dims, K = spec.samples_per_cell;
   const uint32_t sets = static_cast<uint32_t>(plants.size());
-  const std::vector<float> offsets = sample_offsets(dims, K);
   // Each of the K samples under each of the parameter sets weighs the same.
   const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K * sets);
   // A row's terminal part: the samples' mean terminal reward (steps mode: the goal is
@@ -854,120 +774,131 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
   const bool steps = spec.value == ValueKind::steps;
   const float r_goal = steps ? 0.0f : static_cast<float>(spec.reward_goal);
   const float r_out = steps ? -static_cast<float>(spec.horizon) : static_cast<float>(spec.reward_out);
-  constexpr uint32_t kBlock = 64;  // nodes per work item; rows are stitched in block order
-  const uint32_t blocks = (n + kBlock - 1) / kBlock;
+  const size_t per_set = static_cast<size_t>(last - first) * K;  // start states, one parameter set
+  const size_t items = per_set * sets;
+  // Sample start states, flattened as (node, sample).
+  std::vector<float> start(per_set * kMaxAxes, 0.0f);
+  for (uint32_t i = first; i < last; ++i) {
+    float x[kMaxAxes] = {0, 0, 0, 0};
+    node_state(g, i, x);
+    for (uint32_t k = 0; k < K; ++k) {
+      float* y = &start[((i - first) * static_cast<size_t>(K) + k) * kMaxAxes];
+      for (uint32_t d = 0; d < dims; ++d) {
+        const Axis& a = g.axis[d];
+        float v = x[d] + offsets[k * dims + d] * a.step;
+        if (a.kind == AxisKind::bounded) {  // the cell ends at the grid's edge
+          const float hi = a.min + a.step * static_cast<float>(a.count - 1);
+          v = std::min(hi, std::max(a.min, v));
+        }
+        y[d] = v;
+      }
+    }
+  }
+  br.start.push_back(0);
+  std::vector<HoldEnd> ends(items);
+  std::vector<float> fin(items * kMaxAxes);
+  std::vector<std::pair<uint32_t, float>> entries;
+  for (int a = 0; a < kActions; ++a) {
+    // Item (set p, node, sample k) at p * per_set + node * K + k; set p's holds use its plant.
+    for (uint32_t p = 0; p < sets; ++p)
+      for (size_t s0 = 0; s0 < per_set; s0 += kLanes) {
+        const int lanes = static_cast<int>(std::min<size_t>(kLanes, per_set - s0));
+        const size_t o = p * per_set + s0;
+        Batch batch{};
+        for (int l = 0; l < lanes; ++l)
+          for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
+        const uint32_t used = plants[p]->hold(batch, lanes, torque * action_sign(a), &ends[o]);
+        counts.substeps_total += used;
+        counts.substeps_max = std::max(counts.substeps_max, used);
+        for (int l = 0; l < lanes; ++l)
+          for (uint32_t d = 0; d < dims; ++d) fin[(o + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
+      }
+    for (uint32_t i = first; i < last; ++i) {
+      entries.clear();
+      float terminal = 0.0f;
+      for (uint32_t pk = 0; pk < sets * K; ++pk) {
+        const uint32_t p = pk / K, k = pk % K;
+        const size_t it = p * per_set + (i - first) * static_cast<size_t>(K) + k;
+        if (ends[it] == HoldEnd::bad) {
+          bad.note(((static_cast<uint64_t>(p) * n + i) * K + k) * kActions + static_cast<uint64_t>(a),
+                   &start[(it - p * per_set) * kMaxAxes], dims, torque * action_sign(a));
+          continue;
+        }
+        if (ends[it] == HoldEnd::goal) {
+          terminal += inv_k * r_goal;
+          ++counts.goal;
+          continue;
+        }
+        if (ends[it] == HoldEnd::out) {
+          terminal += inv_k * r_out;
+          ++counts.out;
+          continue;
+        }
+        const Folded f = fold(g, &fin[it * kMaxAxes]);
+        bool off_grid = f.status == Status::invalid;
+        uint32_t base = 0;
+        float frac[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < dims && !off_grid; ++d) {
+          const AxisCell c = locate(g.axis[d], f.x[d], &off_grid);
+          base += static_cast<uint32_t>(c.cell + static_cast<int32_t>(e.offset[d])) * e.stride[d];
+          frac[d] = c.frac;
+        }
+        (void)off_grid;  // the hold already ended lanes leaving the velocity range
+        for (uint32_t c = 0; c < (1u << dims); ++c) {
+          float w = inv_k;
+          uint32_t idx = base;
+          for (uint32_t d = 0; d < dims; ++d) {
+            const bool up = (c >> (dims - 1 - d)) & 1u;
+            w *= up ? frac[d] : 1.0f - frac[d];
+            idx += up ? e.stride[d] : 0u;
+          }
+          if (w > 0.0f) entries.emplace_back(idx, w);
+        }
+      }
+      std::sort(entries.begin(), entries.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+      size_t merged = 0;  // each corner once, its samples' weights summed in order
+      for (size_t j = 0; j < entries.size(); ++j) {
+        if (merged > 0 && entries[merged - 1].first == entries[j].first) entries[merged - 1].second += entries[j].second;
+        else entries[merged++] = entries[j];
+      }
+      entries.resize(merged);
+      append_row(entries, br.word);
+      br.start.push_back(static_cast<uint32_t>(br.word.size()));
+      br.terminal.push_back(terminal);
+    }
+  }
+  // push_back leaves up to 2x capacity: trim what the block keeps for the solve.
+  br.word.shrink_to_fit();
+}
+
+constexpr uint32_t kSparseBlock = 64;  // nodes per work item of the sparse rows
+
+}  // namespace
+
+SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std::vector<const Plant*>& plants,
+                                             const SolveOptions& opt) {
+  const auto t0 = Clock::now();
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g), K = spec.samples_per_cell;
+  const uint32_t sets = static_cast<uint32_t>(plants.size());
+  const std::vector<float> offsets = sample_offsets(g.dims, K);
+  const uint32_t blocks = (n + kSparseBlock - 1) / kSparseBlock;
   // This rank's blocks only (all when alone); the others stay empty.
   const NodeRange own = detail::owned_range(n, opt);
   SparseTransitions t;
-  t.block_nodes = kBlock;
+  t.block_nodes = kSparseBlock;
   t.blocks.resize(blocks);
   uint64_t goal = 0, outside = 0, sub_total = 0;
   uint32_t sub_max = 0;
   BadHold bad;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
-  for (int64_t b = own.first / kBlock; b < (static_cast<int64_t>(own.last) + kBlock - 1) / kBlock; ++b) {
-    const uint32_t first = static_cast<uint32_t>(b) * kBlock, last = std::min(n, first + kBlock);
-    const size_t per_set = static_cast<size_t>(last - first) * K;  // start states, one parameter set
-    const size_t items = per_set * sets;
-    // Sample start states, flattened as (node, sample).
-    std::vector<float> start(per_set * kMaxAxes, 0.0f);
-    for (uint32_t i = first; i < last; ++i) {
-      float x[kMaxAxes] = {0, 0, 0, 0};
-      node_state(g, i, x);
-      for (uint32_t k = 0; k < K; ++k) {
-        float* y = &start[((i - first) * static_cast<size_t>(K) + k) * kMaxAxes];
-        for (uint32_t d = 0; d < dims; ++d) {
-          const Axis& a = g.axis[d];
-          float v = x[d] + offsets[k * dims + d] * a.step;
-          if (a.kind == AxisKind::bounded) {  // the cell ends at the grid's edge
-            const float hi = a.min + a.step * static_cast<float>(a.count - 1);
-            v = std::min(hi, std::max(a.min, v));
-          }
-          y[d] = v;
-        }
-      }
-    }
-    SparseTransitions::Block& br = t.blocks[static_cast<size_t>(b)];
-    br.start.push_back(0);
-    std::vector<HoldEnd> ends(items);
-    std::vector<float> fin(items * kMaxAxes);
-    std::vector<std::pair<uint32_t, float>> entries;
-    for (int a = 0; a < kActions; ++a) {
-      // Item (set p, node, sample k) at p * per_set + node * K + k; set p's holds use its plant.
-      for (uint32_t p = 0; p < sets; ++p)
-        for (size_t s0 = 0; s0 < per_set; s0 += kLanes) {
-          const int lanes = static_cast<int>(std::min<size_t>(kLanes, per_set - s0));
-          const size_t o = p * per_set + s0;
-          Batch batch{};
-          for (int l = 0; l < lanes; ++l)
-            for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
-          const uint32_t used = plants[p]->hold(batch, lanes, torque * action_sign(a), &ends[o]);
-          sub_total += used;
-          sub_max = std::max(sub_max, used);
-          for (int l = 0; l < lanes; ++l)
-            for (uint32_t d = 0; d < dims; ++d) fin[(o + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
-        }
-      for (uint32_t i = first; i < last; ++i) {
-        entries.clear();
-        float terminal = 0.0f;
-        for (uint32_t pk = 0; pk < sets * K; ++pk) {
-          const uint32_t p = pk / K, k = pk % K;
-          const size_t it = p * per_set + (i - first) * static_cast<size_t>(K) + k;
-          if (ends[it] == HoldEnd::bad) {
-            bad.note(((static_cast<uint64_t>(p) * n + i) * K + k) * kActions + static_cast<uint64_t>(a),
-                     &start[(it - p * per_set) * kMaxAxes], dims, torque * action_sign(a));
-            continue;
-          }
-          if (ends[it] == HoldEnd::goal) {
-            terminal += inv_k * r_goal;
-            ++goal;
-            continue;
-          }
-          if (ends[it] == HoldEnd::out) {
-            terminal += inv_k * r_out;
-            ++outside;
-            continue;
-          }
-          const Folded f = fold(g, &fin[it * kMaxAxes]);
-          bool off_grid = f.status == Status::invalid;
-          uint32_t base = 0;
-          float frac[kMaxAxes] = {0, 0, 0, 0};
-          for (uint32_t d = 0; d < dims && !off_grid; ++d) {
-            const AxisCell c = locate(g.axis[d], f.x[d], &off_grid);
-            base += static_cast<uint32_t>(c.cell + static_cast<int32_t>(e.offset[d])) * e.stride[d];
-            frac[d] = c.frac;
-          }
-          (void)off_grid;  // the hold already ended lanes leaving the velocity range
-          for (uint32_t c = 0; c < (1u << dims); ++c) {
-            float w = inv_k;
-            uint32_t idx = base;
-            for (uint32_t d = 0; d < dims; ++d) {
-              const bool up = (c >> (dims - 1 - d)) & 1u;
-              w *= up ? frac[d] : 1.0f - frac[d];
-              idx += up ? e.stride[d] : 0u;
-            }
-            if (w > 0.0f) entries.emplace_back(idx, w);
-          }
-        }
-        std::sort(entries.begin(), entries.end(),
-                  [](const auto& x, const auto& y) { return x.first < y.first; });
-        const size_t row_start = br.corner.size();
-        for (size_t j = 0; j < entries.size(); ++j) {
-          if (br.corner.size() > row_start && br.corner.back() == entries[j].first) {
-            br.weight.back() += entries[j].second;
-          } else {
-            br.corner.push_back(entries[j].first);
-            br.weight.push_back(entries[j].second);
-          }
-        }
-        br.start.push_back(static_cast<uint32_t>(br.corner.size()));
-        br.terminal.push_back(terminal);
-      }
-    }
-    // push_back leaves up to 2x capacity: trim what the block keeps for the solve.
-    br.corner.shrink_to_fit();
-    br.weight.shrink_to_fit();
+  for (int64_t b = own.first / kSparseBlock; b < (static_cast<int64_t>(own.last) + kSparseBlock - 1) / kSparseBlock; ++b) {
+    const uint32_t first = static_cast<uint32_t>(b) * kSparseBlock, last = std::min(n, first + kSparseBlock);
+    HoldCounts c;
+    sparse_block(spec, g, e, plants, offsets, first, last, t.blocks[static_cast<size_t>(b)], c, bad);
+    goal += c.goal, outside += c.out, sub_total += c.substeps_total, sub_max = std::max(sub_max, c.substeps_max);
   }
   bad.raise(spec, *plants[0]);
   t.stats.transitions = static_cast<uint64_t>(own.size()) * kActions * K * sets;
@@ -978,6 +909,135 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
   t.stats.seconds = since(t0);
   if (opt.on_phase) opt.on_phase("transitions", 1.0);
   return t;
+}
+
+namespace {
+
+// What a partition block of kPartitionBlock nodes keeps, per node, for the memory
+// estimate: the share of nodes swept (a non-terminal successor in some parameter set)
+// and, for stochastic specs, the sparse rows' words.
+struct BlockProfile {
+  double swept = 0.0, words = 0.0;
+};
+
+// Sampled in every block (in at most kSampledBlocks, each standing for the blocks up
+// to the next): one batch of holds (dense) or one work item of sparse rows, about
+// 1/256 (dense) or 1/64 (sparse) of the transitions' work. Remembered for the last spec.
+constexpr uint64_t kSampledBlocks = 8192;
+
+std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
+  static std::mutex lock;
+  static uint64_t cached_hash = 0;
+  static std::vector<BlockProfile> cached;
+  const uint64_t hash = spec_hash(spec);
+  {
+    const std::lock_guard<std::mutex> hold(lock);
+    if (hash == cached_hash && !cached.empty()) return cached;
+  }
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g);
+  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
+  std::vector<const Plant*> ptrs;
+  for (const auto& p : plants) ptrs.push_back(p.get());
+  const bool sparse = spec.samples_per_cell > 1;
+  const std::vector<float> offsets = sparse ? sample_offsets(g.dims, spec.samples_per_cell) : std::vector<float>{};
+  const uint32_t item = sparse ? kSparseBlock : static_cast<uint32_t>(kLanes);  // nodes sampled per block
+  const uint64_t blocks = (uint64_t{n} + kPartitionBlock - 1) / kPartitionBlock;
+  const uint64_t stride = (blocks + kSampledBlocks - 1) / kSampledBlocks;
+  std::vector<BlockProfile> profile(blocks);
+  const int64_t samples = static_cast<int64_t>((blocks + stride - 1) / stride);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(thread_count(0))
+  for (int64_t k = 0; k < samples; ++k) {
+    const uint64_t block = static_cast<uint64_t>(k) * stride;
+    const uint32_t block_first = static_cast<uint32_t>(block * kPartitionBlock);
+    const uint32_t items = (std::min(kPartitionBlock, n - block_first) + item - 1) / item;
+    // An item spread over the block (Knuth's multiplicative hash of the block number).
+    const uint32_t first = block_first + static_cast<uint32_t>((block * 2654435761u) % items) * item;
+    const uint32_t last = std::min(first + item, n);
+    std::vector<bool> swept(last - first, false);
+    BlockProfile got;
+    HoldCounts counts;
+    BadHold bad;  // a bad hold counts as leaving; the solve itself reports it
+    if (sparse) {
+      SparseTransitions::Block rows;
+      sparse_block(spec, g, e, ptrs, offsets, first, last, rows, counts, bad);
+      const uint32_t nodes = last - first;
+      for (uint32_t j = 0; j < nodes * kActions; ++j)
+        if (rows.start[j + 1] > rows.start[j]) swept[j % nodes] = true;
+      got.words = static_cast<double>(rows.word.size()) / nodes;
+    } else {
+      Successor rows[kLanes * kActions];
+      for (const Plant* plant : ptrs) {
+        int64_t done = 0;
+        hold_rows(spec, g, e, *plant, first, last, 1, rows, counts, bad, SolveOptions{}, done, 1);
+        for (uint32_t l = 0; l < last - first; ++l)
+          for (int a = 0; a < kActions; ++a) swept[l] = swept[l] || rows[l * kActions + static_cast<uint32_t>(a)].base < kSuccGoal;
+      }
+    }
+    got.swept = static_cast<double>(std::count(swept.begin(), swept.end(), true)) / (last - first);
+    for (uint64_t b = block; b < std::min(blocks, block + stride); ++b) profile[b] = got;
+  }
+  const std::lock_guard<std::mutex> hold(lock);
+  cached_hash = hash;
+  cached = profile;
+  return profile;
+}
+
+// The estimated swept nodes and sparse words of [first, last).
+struct RangeEstimate {
+  uint64_t swept = 0, words = 0;
+};
+RangeEstimate range_estimate(const std::vector<BlockProfile>& profile, NodeRange r, uint32_t n) {
+  double swept = 0.0, words = 0.0;
+  for (uint64_t b = r.first / kPartitionBlock; b * kPartitionBlock < r.last; ++b) {
+    const uint64_t lo = std::max<uint64_t>(r.first, b * kPartitionBlock);
+    const uint64_t hi = std::min<uint64_t>({r.last, (b + 1) * kPartitionBlock, n});
+    swept += profile[b].swept * static_cast<double>(hi - lo);
+    words += profile[b].words * static_cast<double>(hi - lo);
+  }
+  return RangeEstimate{static_cast<uint64_t>(std::ceil(swept)), static_cast<uint64_t>(std::ceil(words))};
+}
+
+}  // namespace
+
+uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
+  const GridSpec g = grid_of(spec);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g);
+  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
+  const bool sparse = spec.samples_per_cell > 1;
+  const std::vector<BlockProfile> profile = block_profile(spec);
+  const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per swept node
+  // What one process keeps of the nodes it owns: the transitions (dense: the swept
+  // nodes' rows, one table per parameter set, and a wave of holds being sorted; sparse:
+  // every row's start and terminal reward, and the words), the swept nodes and their
+  // extended indices, and the held sweeps' best actions.
+  auto owned_bytes = [&](NodeRange own) {
+    const RangeEstimate r = range_estimate(profile, own, n);
+    const uint64_t tables = sparse ? uint64_t{own.size()} * kActions * (sizeof(uint32_t) + sizeof(float)) + r.words * sizeof(uint32_t)
+                                   : sets * (r.swept * kActions * sizeof(Successor) + wave_bytes(own.size()));
+    return tables + r.swept * (2 * sizeof(uint32_t) + held);
+  };
+  if (ranks > 1) {
+    // Each rank: its own nodes' part; full-size value arrays, policy, admissible bits
+    // and ghost map; the exchange buffers (4 bytes per value sent or received: half
+    // the grid assumed); rank 0 also gathers the whole state for a checkpoint or the
+    // result (4 bytes per extended entry and per node).
+    uint64_t most = 0;
+    for (int r = 0; r < ranks; ++r) most = std::max(most, owned_bytes(node_range(n, ranks, r)));
+    return most + 2 * e.size * sizeof(float) + uint64_t{n} * 2 + (e.size - n) * 8 + uint64_t{n} * 4 + e.size * 4 +
+           uint64_t{n} * 4;
+  }
+  return owned_bytes(NodeRange{0, n})
+         + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
+         + (e.size - n) * 8                // ghost map
+         + uint64_t{n} * (sizeof(float) + 2);  // the result: a value, a policy byte and an admissible byte per node
+}
+
+uint64_t estimated_swept_nodes(const ProblemSpec& spec) {
+  const uint32_t n = grid_size(grid_of(spec));
+  return range_estimate(block_profile(spec), NodeRange{0, n}, n).swept;
 }
 
 SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
@@ -1030,7 +1090,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       float q[kActions];
       for (int a = 0; a < kActions; ++a) {
         const SparseTransitions::Row sr = st.row(i, a);
-        dynamic |= sr.size > 0;
+        dynamic |= sr.words > 0;
         q[a] = steps ? std::max(bk.floor, -1.0f + sr.terminal) : sr.terminal;
       }
       if (dynamic) {

@@ -66,17 +66,34 @@ struct SparseTransitions {
   // Rows live in blocks of block_nodes consecutive nodes (each block filled by one
   // work item and kept as it is, so no stitching copy doubles the memory); within a
   // block, row j = action * nodes_in_block + local node.
+  //
+  // A row's entries are 4 bytes each, corners in increasing order: a word
+  // (delta << 16) | weight, delta the step from the previous corner and weight the
+  // probability mass in units of 1/65535. Delta 0 escapes: the next word is the corner
+  // itself (each row's first corner, and steps of 65,536 or more). The weights are
+  // rounded along the row's running sum, so the row's mass is off by under half a unit
+  // and each entry by under one; entries that round to 0 are dropped.
+  static constexpr float kWeightUnit = 1.0f / 65535.0f;
   struct Block {
-    std::vector<uint32_t> start;   // first entry of each row; size rows + 1
-    std::vector<uint32_t> corner;  // extended value index
-    std::vector<float> weight;     // probability mass on that corner
+    std::vector<uint32_t> start;   // first word of each row; size rows + 1
+    std::vector<uint32_t> word;    // the rows' entries
     std::vector<float> terminal;   // per row: expected terminal reward
   };
   struct Row {
-    const uint32_t* corner;
-    const float* weight;
-    uint32_t size;
+    const uint32_t* word;
+    uint32_t words;  // 0: every sample ends in the goal or leaves
     float terminal;
+    // f(corner, weight in units of kWeightUnit) for each entry, corners increasing.
+    template <class F>
+    void for_each(F&& f) const {
+      uint32_t corner = 0;
+      for (uint32_t j = 0; j < words; ++j) {
+        const uint32_t w = word[j];
+        const uint32_t delta = w >> 16;
+        corner = delta == 0 ? word[++j] : corner + delta;
+        f(corner, w & 0xFFFFu);
+      }
+    }
   };
   uint32_t block_nodes = 64;
   std::vector<Block> blocks;
@@ -86,13 +103,12 @@ struct SparseTransitions {
     const Block& b = blocks[node / block_nodes];
     const size_t nodes_in = b.terminal.size() / 3;
     const size_t j = static_cast<size_t>(action) * nodes_in + node % block_nodes;
-    return Row{b.corner.data() + b.start[j], b.weight.data() + b.start[j], b.start[j + 1] - b.start[j],
-               b.terminal[j]};
+    return Row{b.word.data() + b.start[j], b.start[j + 1] - b.start[j], b.terminal[j]};
   }
-  uint64_t entries() const {
-    uint64_t e = 0;
-    for (const Block& b : blocks) e += b.corner.size();
-    return e;
+  uint64_t words() const {
+    uint64_t w = 0;
+    for (const Block& b : blocks) w += b.word.size();
+    return w;
   }
 };
 
