@@ -98,22 +98,22 @@ case "$case" in
     ;;
   memory-plan)
     "$tern" solve --spec dense.toml -o ref.tern -q --threads 2
-    # One process needs 13 MB by the estimate: refused under 8 MB, with the plan.
-    if "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.008 2> refused.log; then
-      fail "one process was not refused under --max-memory 0.008"
+    # One process needs 17 MB by the estimate: refused under 12 MB, with the plan.
+    if "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.012 2> refused.log; then
+      fail "one process was not refused under --max-memory 0.012"
     fi
     cat refused.log
-    np=$(sed -n 's/.*needs [0-9.]* [MG]B to solve, over the 8 MB of --max-memory; e\.g\. \([0-9]*\) ranks of [0-9.]* [MG]B.*/\1/p' refused.log)
+    np=$(sed -n 's/.*needs [0-9.]* [MG]B to solve, over the 12 MB of --max-memory; e\.g\. \([0-9]*\) ranks of [0-9.]* [MG]B.*/\1/p' refused.log)
     [ -n "$np" ] || fail "the refusal names no rank count that would fit"
     [ ! -f big.tern ] || fail "a refused solve wrote an artifact"
     [ "$np" -gt 2 ] || fail "the estimate changed: the plan names $np ranks, this test wants more than 2"
-    if mpi 2 "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.008 2> refused2.log; then
+    if mpi 2 "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.012 2> refused2.log; then
       fail "2 ranks accepted though the plan said $np"
     fi
     grep -q "per rank with 2 ranks" refused2.log || { cat refused2.log; fail "2 ranks not refused per rank"; }
-    mpi "$np" "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.008
+    mpi "$np" "$tern" solve --spec dense.toml -o big.tern -q --max-memory 0.012
     cmp ref.tern big.tern || fail "$np ranks within --max-memory differ from one process"
-    echo "refused alone and with 2 ranks under 8 MB per rank; accepted with the $np ranks named; byte-identical"
+    echo "refused alone and with 2 ranks under 12 MB per rank; accepted with the $np ranks named; byte-identical"
     passed=$((passed + 1))
     ;;
   error-once)

@@ -86,15 +86,21 @@ TEST_CASE("the memory estimate is within 10% of the measured peak when only a th
   CHECK(estimate <= 1.1 * static_cast<double>(peak));
 }
 
-TEST_CASE("the memory estimate is within 10% of a stochastic solve's measured peak") {
-  // K = 8 samples per cell: the sparse rows, whose size the estimate samples.
-  tern::gen::ProblemSpec spec = tern::gen::coarsen(tern::gen::preset("pendulum-4d"), 2);
-  spec.samples_per_cell = 8;
-  const uint64_t peak = measured_peak(spec);
-  if (peak == 0) return;
-  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-  MESSAGE("pendulum-4d coarsened 2x, K = 8: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
+TEST_CASE("the memory estimate is within 10% of a stochastic solve's measured peak, in both row layouts") {
+  // Merged rows (their size sampled by the estimate) and per-sample rows (a dense table
+  // per sample, of the swept nodes only).
+  for (const tern::gen::StochasticRows rows : {tern::gen::StochasticRows::merged, tern::gen::StochasticRows::samples}) {
+    tern::gen::ProblemSpec spec = tern::gen::coarsen(tern::gen::preset("pendulum-4d"), 2);
+    spec.samples_per_cell = 8;
+    spec.stochastic_rows = rows;
+    const uint64_t peak = measured_peak(spec);
+    if (peak == 0) return;
+    const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+    MESSAGE("pendulum-4d coarsened 2x, K = " << spec.samples_per_cell << ", "
+                                              << std::string(tern::gen::stochastic_rows_name(rows)) << " rows: estimate "
+                                                << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
                                                 << " MB");
-  CHECK(estimate >= 0.9 * static_cast<double>(peak));
-  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+    CHECK(estimate >= 0.9 * static_cast<double>(peak));
+    CHECK(estimate <= 1.1 * static_cast<double>(peak));
+  }
 }

@@ -172,7 +172,8 @@ TEST_CASE("stochastic rows over parameter sets are the mean of each set's rows")
     row.for_each([&](uint32_t, uint32_t) { ++count; });
     return count;
   };
-  double largest = 0, worst = 0, worst_bound = 0;
+  double largest = 0, ratio = 0;
+  int over = 0;
   for (uint32_t i = 0; i < grid_size(g); ++i)
     for (int a = 0; a < 3; ++a) {
       double mean = 0, bound = entries(all.row(i, a));
@@ -183,11 +184,12 @@ TEST_CASE("stochastic rows over parameter sets are the mean of each set's rows")
       bound *= 1000.0 / 65535.0;
       const double diff = std::fabs(mean - value(all.row(i, a)));
       largest = std::max(largest, diff);
-      if (diff - bound > worst - worst_bound) worst = diff, worst_bound = bound;
+      if (bound > 0) ratio = std::max(ratio, diff / bound);
+      over += diff > bound + 1e-2;  // float weights summed in another order
     }
-  MESSAGE("max |row value - mean of per-set row values|: " << largest << "; closest to its rounding bound: "
-                                                             << worst << " of " << worst_bound);
-  CHECK(worst < worst_bound + 1e-2);  // float weights summed in another order
+  MESSAGE("max |row value - mean of per-set row values|: " << largest << ", at most " << ratio
+                                                             << " of its rounding bound");
+  CHECK(over == 0);
   CHECK(all.stats.transitions == 4 * each[0].stats.transitions);
 }
 
@@ -259,8 +261,9 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   CHECK(s4 >= s1);
   CHECK(s4 <= node_count(one));
   const uint64_t per_swept = 8 + (one.evaluation_sweeps > 0 ? 1 : 0);
+  auto pages = [](uint64_t bytes) { return (bytes + (uint64_t{2} << 20) - 1) >> 21 << 21; };  // 2 MiB huge pages
   CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) ==
-        (4 * s4 - s1) * row + (s4 - s1) * per_swept + 3 * (uint64_t{1} << 16) * row);
+        4 * pages(s4 * row) - pages(s1 * row) + (s4 - s1) * per_swept + 3 * (uint64_t{1} << 16) * row);
 }
 
 TEST_CASE("a policy made for an actuation delay states it in its header; others do not change") {

@@ -627,6 +627,30 @@ TEST_CASE("steps mode: bad value, gamma, horizon and rewards name the key and th
   CHECK_NOTHROW(validate(bad));
 }
 
+TEST_CASE("stochastic_rows: parses, round-trips, is written only when set, and bad values name the key") {
+  auto with = [](const std::string& lines) {
+    std::string t = kPendulum;
+    const std::string key = "samples_per_cell = 16\n";
+    return t.insert(t.find(key) + key.size(), lines);
+  };
+  const ProblemSpec s = parse_spec(with("stochastic_rows = \"samples\"\n"), "r.toml");
+  CHECK(s.stochastic_rows == StochasticRows::samples);
+  const std::string text = to_toml(s);
+  CHECK(text.find("stochastic_rows = \"samples\"") != std::string::npos);
+  CHECK(to_toml(parse_spec(text, "back.toml")) == text);
+  CHECK(parse_spec(with("stochastic_rows = \"merged\"\n"), "m.toml").stochastic_rows == StochasticRows::merged);
+  ProblemSpec unset = s;
+  unset.stochastic_rows = StochasticRows::automatic;
+  CHECK(spec_hash(unset) != spec_hash(s));
+  CHECK(to_toml(unset).find("stochastic_rows") == std::string::npos);  // existing specs keep their text and hash
+  CHECK(parse_error(with("stochastic_rows = \"mergd\"\n")).find("solver.stochastic_rows: unknown layout") !=
+        std::string::npos);
+  ProblemSpec one = s;
+  one.samples_per_cell = 1;
+  CHECK_THROWS_WITH_AS(validate(one), doctest::Contains("solver.stochastic_rows: is about samples_per_cell > 1"),
+                       SpecError);
+}
+
 TEST_CASE("admissible_holds: parses, round-trips, is written only when set, and bad values name the key") {
   // The pendulum file with lines added to its [solver] table.
   auto with = [](const std::string& lines) {

@@ -63,15 +63,60 @@ TEST_CASE("each merged row carries exactly the probability of its samples") {
   CHECK(worst < 1e-2);
 }
 
-TEST_CASE("stochastic solves are bit-identical whatever the thread count") {
+TEST_CASE("stochastic solves are bit-identical whatever the thread count, in both row layouts") {
+  for (const StochasticRows rows : {StochasticRows::merged, StochasticRows::samples}) {
+    ProblemSpec s = preset("pendulum");
+    s.samples_per_cell = 4;
+    s.stochastic_rows = rows;
+    SolveOptions one, two;
+    one.threads = 1;
+    two.threads = 2;
+    const SolveResult a = solve(s, one), b = solve(s, two);
+    CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+    CHECK(a.policy == b.policy);
+  }
+}
+
+TEST_CASE("per-sample rows and merged rows give the same values up to their rounding") {
+  // The same holds either way (batched alike); merged rows keep 16-bit weights, per-sample
+  // rows 16-bit fractions per axis, so values agree to a few hundredths on +-1000, and the
+  // policies wherever the actions are not near-ties.
+  for (const uint32_t k : {4u, 16u}) {
+    ProblemSpec s = preset("pendulum");
+    s.samples_per_cell = k;
+    s.stochastic_rows = StochasticRows::merged;
+    const SolveResult merged = solve(s);
+    s.stochastic_rows = StochasticRows::samples;
+    const SolveResult samples = solve(s);
+    REQUIRE(merged.converged);
+    REQUIRE(samples.converged);
+    CHECK(merged.transition_stats.goal == samples.transition_stats.goal);
+    CHECK(merged.transition_stats.substeps_total == samples.transition_stats.substeps_total);
+    double worst = 0;
+    for (size_t i = 0; i < merged.values.size(); ++i)
+      worst = std::max(worst, static_cast<double>(std::fabs(merged.values[i] - samples.values[i])));
+    size_t differ = 0;
+    for (size_t i = 0; i < merged.policy.size(); ++i) differ += merged.policy[i] != samples.policy[i];
+    MESSAGE("K = " << k << ": max |V_merged - V_samples| " << worst << ", actions differing " << differ << " of "
+                   << merged.policy.size());
+    CHECK(worst < 0.1);
+    CHECK(differ <= merged.policy.size() / 100);
+  }
+}
+
+TEST_CASE("the automatic row layout keeps samples for K <= 4, merges above") {
   ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
+  CHECK_FALSE(per_sample_rows(s));
   s.samples_per_cell = 4;
-  SolveOptions one, two;
-  one.threads = 1;
-  two.threads = 2;
-  const SolveResult a = solve(s, one), b = solve(s, two);
-  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
-  CHECK(a.policy == b.policy);
+  CHECK(per_sample_rows(s));
+  s.samples_per_cell = 5;
+  CHECK_FALSE(per_sample_rows(s));
+  s.stochastic_rows = StochasticRows::samples;
+  CHECK(per_sample_rows(s));
+  s.samples_per_cell = 4;
+  s.stochastic_rows = StochasticRows::merged;
+  CHECK_FALSE(per_sample_rows(s));
 }
 
 TEST_CASE("stochastic backups converge to values close to the deterministic ones") {

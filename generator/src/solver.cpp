@@ -544,11 +544,32 @@ struct HoldCounts {
   uint32_t substeps_max = 0;
 };
 
+// Where one deterministic table's holds start: its plant (a robust parameter set's),
+// and for per-sample stochastic rows the sample's offset in grid steps (null: the node).
+struct HoldSource {
+  const Plant* plant = nullptr;
+  const float* offset = nullptr;
+};
+
+// A sample's start state: node state x moved by offset grid steps, kept inside the
+// bounded axes (the cell ends at the grid's edge).
+void sample_start(const GridSpec& g, const float* offset, float* x) {
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const Axis& a = g.axis[d];
+    float v = x[d] + offset[d] * a.step;
+    if (a.kind == AxisKind::bounded) {
+      const float hi = a.min + a.step * static_cast<float>(a.count - 1);
+      v = std::min(hi, std::max(a.min, v));
+    }
+    x[d] = v;
+  }
+}
+
 // The holds of nodes [first, last) under one plant: row (node - first) * kActions + a
 // of `rows`. first is a multiple of kLanes, so that every node meets the batch (and
 // the sub-step count) it meets in any other split of the grid. `done` counts the
 // batches finished by every caller, for the progress report (thread 0 reports).
-void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e, const Plant& plant,
+void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e, HoldSource source,
                uint32_t first, uint32_t last, int threads, Successor* rows, HoldCounts& counts, BadHold& bad,
                const SolveOptions& opt, int64_t& done, int64_t total_batches) {
   const int64_t first_batch = first / kLanes, batches = (static_cast<int64_t>(last) + kLanes - 1) / kLanes;
@@ -564,12 +585,13 @@ void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout&
     for (int l = 0; l < lanes; ++l) {
       float x[kMaxAxes] = {0, 0, 0, 0};
       node_state(g, batch_first + static_cast<uint32_t>(l), x);
+      if (source.offset) sample_start(g, source.offset, x);
       for (uint32_t d = 0; d < g.dims; ++d) start.x[d][l] = x[d];
     }
     for (int a = 0; a < kActions; ++a) {
       Batch cur = start;
       HoldEnd end[kLanes];
-      const uint32_t used = plant.hold(cur, lanes, torque * action_sign(a), end);
+      const uint32_t used = source.plant->hold(cur, lanes, torque * action_sign(a), end);
       sub_total += used;
       sub_max = std::max(sub_max, used);
       for (int l = 0; l < lanes; ++l) {
@@ -622,67 +644,19 @@ constexpr uint32_t kWaveNodes = uint32_t{1} << 16;
 // The rows of one wave, for `nodes` owned nodes.
 uint64_t wave_bytes(uint64_t nodes) { return std::min<uint64_t>(nodes, kWaveNodes) * kActions * sizeof(Successor); }
 
-// The deterministic tables (one per parameter set) of the swept nodes only: the
-// holds are computed a wave of nodes at a time, and a wave's nodes whose every
-// successor in every set is terminal go to fix(node, q) instead of into the tables,
-// so the whole grid's rows are never held (the acrobot preset sweeps 37% of its
-// nodes). Swept nodes keep node order: row k * kActions + a is swept node k's.
-template <class Fix>
-std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
-                                                const std::vector<std::unique_ptr<Plant>>& plants,
-                                                const NodeRange& own, const Backup& bk, const SolveOptions& opt,
-                                                std::vector<uint32_t>& nodes, std::vector<uint32_t>& ext_of,
-                                                TransitionStats& stats, Fix&& fix) {
-  static_assert(kWaveNodes % kLanes == 0, "waves must not split a batch");
-  const auto t0 = Clock::now();
-  const size_t sets = plants.size();
-  const bool worst = spec.robust.backup == RobustBackup::worst;
-  const int threads = thread_count(opt.threads);
-  // Sized for every owned node, but only the pages of the rows written become resident.
-  std::vector<HugeBuffer<Successor>> tables;
-  for (size_t p = 0; p < sets; ++p) tables.emplace_back(static_cast<size_t>(own.size()) * kActions);
-  std::vector<std::vector<Successor>> wave(sets, std::vector<Successor>(wave_bytes(own.size()) / sizeof(Successor)));
-  std::vector<BadHold> bad(sets);
-  HoldCounts counts;
-  int64_t done = 0;
-  const int64_t total_batches = static_cast<int64_t>(sets) * ((static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
-  size_t kept = 0;
-  for (uint32_t w = own.first; w < own.last;) {
-    const uint32_t end = own.last - w > kWaveNodes ? w + kWaveNodes : own.last;
-    for (size_t p = 0; p < sets; ++p)
-      hold_rows(spec, g, e, *plants[p], w, end, threads, wave[p].data(), counts, bad[p], opt, done, total_batches);
-    for (uint32_t i = w; i < end; ++i) {
-      const size_t row = static_cast<size_t>(i - w) * kActions;
-      bool dynamic = false;
-      float q[kActions];
-      for (int a = 0; a < kActions; ++a) {
-        // All terminal in every set: the sets' terminal Q-values combined as a sweep would.
-        for (size_t p = 0; p < sets; ++p) {
-          const uint32_t base = wave[p][row + static_cast<size_t>(a)].base;
-          dynamic |= base < kSuccGoal;
-          const float qp = base == kSuccGoal ? bk.r_goal : bk.r_out;
-          q[a] = p == 0 ? qp : worst ? std::min(q[a], qp) : q[a] + qp;
-        }
-        if (sets > 1 && !worst) q[a] /= static_cast<float>(sets);
-      }
-      if (dynamic) {
-        for (size_t p = 0; p < sets; ++p)
-          std::copy_n(wave[p].data() + row, kActions, tables[p].data() + kept * kActions);
-        nodes.push_back(i);
-        ext_of.push_back(extended_index(g, e, i));
-        ++kept;
-      } else {
-        fix(i, q);
-      }
-    }
-    w = end;
-  }
-  for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *plants[p]);
-  nodes.shrink_to_fit();  // push_back left up to twice the capacity
-  ext_of.shrink_to_fit();
-  record(counts, static_cast<uint64_t>(sets) * own.size() * kActions, since(t0), stats);
-  return tables;
+// The deterministic tables' sources: one per robust parameter set, and with
+// per-sample stochastic rows one per (set, sample), set-major. `offsets` (the
+// sample offsets) must outlive the sources.
+std::vector<HoldSource> hold_sources(const ProblemSpec& spec, const std::vector<const Plant*>& plants,
+                                     const std::vector<float>& offsets) {
+  std::vector<HoldSource> sources;
+  const uint32_t K = per_sample_rows(spec) ? spec.samples_per_cell : 1;
+  const size_t dims = spec.axes.size();
+  for (const Plant* p : plants)
+    for (uint32_t k = 0; k < K; ++k) sources.push_back(HoldSource{p, K > 1 ? &offsets[k * dims] : nullptr});
+  return sources;
 }
+
 
 
 }  // namespace
@@ -698,7 +672,7 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   HoldCounts counts;
   BadHold bad;
   int64_t done = 0;
-  hold_rows(spec, g, e, plant, own.first, own.last, thread_count(opt.threads), t.succ.data(), counts, bad, opt, done,
+  hold_rows(spec, g, e, HoldSource{&plant, nullptr}, own.first, own.last, thread_count(opt.threads), t.succ.data(), counts, bad, opt, done,
             (static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
   bad.raise(spec, plant);
   record(counts, static_cast<uint64_t>(own.size()) * kActions, since(t0), t.stats);
@@ -760,12 +734,72 @@ void append_row(const std::vector<std::pair<uint32_t, float>>& entries, std::vec
   }
 }
 
-// The rows of nodes [first, last) (one block): K samples of each node's cell under
-// every parameter set, each held under each action, merged per (node, action).
+// The K samples of each node of [first, last) (one block) under every parameter set,
+// held under one action at a time. Item (set p, node, sample k) at p * per_set +
+// node * K + k: batches of 16 consecutive items, so a batch's sub-step count is sized
+// on a few nodes' samples whether the holds are merged or kept per sample.
+struct SampleHolds {
+  uint32_t first = 0, last = 0, K = 1, sets = 1;
+  size_t per_set = 0;            // items of one parameter set
+  std::vector<float> start;      // start states of one set, (node, sample) order
+  std::vector<HoldEnd> ends;     // per item, this action
+  std::vector<float> fin;        // per item, its end state
+  size_t item(uint32_t p, uint32_t node, uint32_t k) const {
+    return p * per_set + (node - first) * static_cast<size_t>(K) + k;
+  }
+};
+
+void sample_starts(const ProblemSpec& spec, const GridSpec& g, const std::vector<float>& offsets, uint32_t sets,
+                   uint32_t first, uint32_t last, SampleHolds& h) {
+  const uint32_t dims = g.dims, K = spec.samples_per_cell;
+  h.first = first, h.last = last, h.K = K, h.sets = sets;
+  h.per_set = static_cast<size_t>(last - first) * K;
+  h.start.assign(h.per_set * kMaxAxes, 0.0f);
+  for (uint32_t i = first; i < last; ++i) {
+    float x[kMaxAxes] = {0, 0, 0, 0};
+    node_state(g, i, x);
+    for (uint32_t k = 0; k < K; ++k) {
+      float* y = &h.start[((i - first) * static_cast<size_t>(K) + k) * kMaxAxes];
+      for (uint32_t d = 0; d < dims; ++d) y[d] = x[d];
+      sample_start(g, &offsets[k * dims], y);
+    }
+  }
+  h.ends.resize(h.per_set * sets);
+  h.fin.resize(h.per_set * sets * kMaxAxes);
+}
+
+void hold_samples(const ProblemSpec& spec, const GridSpec& g, const std::vector<const Plant*>& plants, int a,
+                  SampleHolds& h, HoldCounts& counts) {
+  const float torque = static_cast<float>(spec.torque);
+  for (uint32_t p = 0; p < h.sets; ++p)
+    for (size_t s0 = 0; s0 < h.per_set; s0 += kLanes) {
+      const int lanes = static_cast<int>(std::min<size_t>(kLanes, h.per_set - s0));
+      const size_t o = p * h.per_set + s0;
+      Batch batch{};
+      for (int l = 0; l < lanes; ++l)
+        for (uint32_t d = 0; d < g.dims; ++d) batch.x[d][l] = h.start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
+      const uint32_t used = plants[p]->hold(batch, lanes, torque * action_sign(a), &h.ends[o]);
+      counts.substeps_total += used;
+      counts.substeps_max = std::max(counts.substeps_max, used);
+      for (int l = 0; l < lanes; ++l)
+        for (uint32_t d = 0; d < g.dims; ++d) h.fin[(o + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
+    }
+}
+
+// A bad sample hold, numbered as ((set * n + node) * K + sample) * kActions + action.
+void note_bad(const GridSpec& g, const SampleHolds& h, uint32_t p, uint32_t i, uint32_t k, int a, float u,
+              BadHold& bad) {
+  const size_t it = h.item(p, i, k);
+  bad.note(((static_cast<uint64_t>(p) * grid_size(g) + i) * h.K + k) * kActions + static_cast<uint64_t>(a),
+           &h.start[(it - p * h.per_set) * kMaxAxes], g.dims, u);
+}
+
+// The merged rows of nodes [first, last) (one block): each (node, action)'s samples
+// under every set, as one row of distinct corners.
 void sparse_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
                   const std::vector<const Plant*>& plants, const std::vector<float>& offsets, uint32_t first,
                   uint32_t last, SparseTransitions::Block& br, HoldCounts& counts, BadHold& bad) {
-  const uint32_t n = grid_size(g), dims = g.dims, K = spec.samples_per_cell;
+  const uint32_t dims = g.dims, K = spec.samples_per_cell;
   const uint32_t sets = static_cast<uint32_t>(plants.size());
   // Each of the K samples under each of the parameter sets weighs the same.
   const float torque = static_cast<float>(spec.torque), inv_k = 1.0f / static_cast<float>(K * sets);
@@ -774,67 +808,33 @@ void sparse_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayo
   const bool steps = spec.value == ValueKind::steps;
   const float r_goal = steps ? 0.0f : static_cast<float>(spec.reward_goal);
   const float r_out = steps ? -static_cast<float>(spec.horizon) : static_cast<float>(spec.reward_out);
-  const size_t per_set = static_cast<size_t>(last - first) * K;  // start states, one parameter set
-  const size_t items = per_set * sets;
-  // Sample start states, flattened as (node, sample).
-  std::vector<float> start(per_set * kMaxAxes, 0.0f);
-  for (uint32_t i = first; i < last; ++i) {
-    float x[kMaxAxes] = {0, 0, 0, 0};
-    node_state(g, i, x);
-    for (uint32_t k = 0; k < K; ++k) {
-      float* y = &start[((i - first) * static_cast<size_t>(K) + k) * kMaxAxes];
-      for (uint32_t d = 0; d < dims; ++d) {
-        const Axis& a = g.axis[d];
-        float v = x[d] + offsets[k * dims + d] * a.step;
-        if (a.kind == AxisKind::bounded) {  // the cell ends at the grid's edge
-          const float hi = a.min + a.step * static_cast<float>(a.count - 1);
-          v = std::min(hi, std::max(a.min, v));
-        }
-        y[d] = v;
-      }
-    }
-  }
+  SampleHolds h;
+  sample_starts(spec, g, offsets, sets, first, last, h);
   br.start.push_back(0);
-  std::vector<HoldEnd> ends(items);
-  std::vector<float> fin(items * kMaxAxes);
   std::vector<std::pair<uint32_t, float>> entries;
   for (int a = 0; a < kActions; ++a) {
-    // Item (set p, node, sample k) at p * per_set + node * K + k; set p's holds use its plant.
-    for (uint32_t p = 0; p < sets; ++p)
-      for (size_t s0 = 0; s0 < per_set; s0 += kLanes) {
-        const int lanes = static_cast<int>(std::min<size_t>(kLanes, per_set - s0));
-        const size_t o = p * per_set + s0;
-        Batch batch{};
-        for (int l = 0; l < lanes; ++l)
-          for (uint32_t d = 0; d < dims; ++d) batch.x[d][l] = start[(s0 + static_cast<size_t>(l)) * kMaxAxes + d];
-        const uint32_t used = plants[p]->hold(batch, lanes, torque * action_sign(a), &ends[o]);
-        counts.substeps_total += used;
-        counts.substeps_max = std::max(counts.substeps_max, used);
-        for (int l = 0; l < lanes; ++l)
-          for (uint32_t d = 0; d < dims; ++d) fin[(o + static_cast<size_t>(l)) * kMaxAxes + d] = batch.x[d][l];
-      }
+    hold_samples(spec, g, plants, a, h, counts);
     for (uint32_t i = first; i < last; ++i) {
       entries.clear();
       float terminal = 0.0f;
       for (uint32_t pk = 0; pk < sets * K; ++pk) {
         const uint32_t p = pk / K, k = pk % K;
-        const size_t it = p * per_set + (i - first) * static_cast<size_t>(K) + k;
-        if (ends[it] == HoldEnd::bad) {
-          bad.note(((static_cast<uint64_t>(p) * n + i) * K + k) * kActions + static_cast<uint64_t>(a),
-                   &start[(it - p * per_set) * kMaxAxes], dims, torque * action_sign(a));
+        const size_t it = h.item(p, i, k);
+        if (h.ends[it] == HoldEnd::bad) {
+          note_bad(g, h, p, i, k, a, torque * action_sign(a), bad);
           continue;
         }
-        if (ends[it] == HoldEnd::goal) {
+        if (h.ends[it] == HoldEnd::goal) {
           terminal += inv_k * r_goal;
           ++counts.goal;
           continue;
         }
-        if (ends[it] == HoldEnd::out) {
+        if (h.ends[it] == HoldEnd::out) {
           terminal += inv_k * r_out;
           ++counts.out;
           continue;
         }
-        const Folded f = fold(g, &fin[it * kMaxAxes]);
+        const Folded f = fold(g, &h.fin[it * kMaxAxes]);
         bool off_grid = f.status == Status::invalid;
         uint32_t base = 0;
         float frac[kMaxAxes] = {0, 0, 0, 0};
@@ -871,7 +871,132 @@ void sparse_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayo
   br.word.shrink_to_fit();
 }
 
+// Per-sample rows of nodes [first, last) (one block): the same holds as the merged
+// rows, each sample's end kept as a successor in table set * K + sample, row
+// (node - table_first) * kActions + action.
+void per_sample_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
+                      const std::vector<const Plant*>& plants, const std::vector<float>& offsets, uint32_t first,
+                      uint32_t last, uint32_t table_first, Successor* const* tables, HoldCounts& counts, BadHold& bad) {
+  const uint32_t K = spec.samples_per_cell, sets = static_cast<uint32_t>(plants.size());
+  const float torque = static_cast<float>(spec.torque);
+  SampleHolds h;
+  sample_starts(spec, g, offsets, sets, first, last, h);
+  for (int a = 0; a < kActions; ++a) {
+    hold_samples(spec, g, plants, a, h, counts);
+    for (uint32_t i = first; i < last; ++i)
+      for (uint32_t pk = 0; pk < sets * K; ++pk) {
+        const uint32_t p = pk / K, k = pk % K;
+        const size_t it = h.item(p, i, k);
+        Successor& s = tables[pk][static_cast<size_t>(i - table_first) * kActions + static_cast<size_t>(a)];
+        if (h.ends[it] == HoldEnd::bad) {
+          note_bad(g, h, p, i, k, a, torque * action_sign(a), bad);
+          s = Successor{kSuccOut, {0, 0, 0, 0}};
+        } else if (h.ends[it] == HoldEnd::goal) {
+          s = Successor{kSuccGoal, {0, 0, 0, 0}};
+          ++counts.goal;
+        } else if (h.ends[it] == HoldEnd::out) {
+          s = Successor{kSuccOut, {0, 0, 0, 0}};
+          ++counts.out;
+        } else {
+          s = encode_successor(g, e, &h.fin[it * kMaxAxes]);
+          if (s.base == kSuccOut) ++counts.out;
+        }
+      }
+  }
+}
+
 constexpr uint32_t kSparseBlock = 64;  // nodes per work item of the sparse rows
+
+// The deterministic tables (one per source) of the swept nodes only: the holds are
+// computed a wave of nodes at a time, and a wave's nodes whose every successor in
+// every table is terminal go to fix(node, q) instead of into the tables,
+// so the whole grid's rows are never held (the acrobot preset sweeps 37% of its
+// nodes). Swept nodes keep node order: row k * kActions + a is swept node k's.
+template <class Fix>
+std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
+                                                const std::vector<const Plant*>& plants,
+                                                const std::vector<float>& offsets, const NodeRange& own, const Backup& bk, const SolveOptions& opt,
+                                                std::vector<uint32_t>& nodes, std::vector<uint32_t>& ext_of,
+                                                TransitionStats& stats, Fix&& fix) {
+  static_assert(kWaveNodes % kLanes == 0 && kWaveNodes % kSparseBlock == 0, "waves must not split a batch or block");
+  const auto t0 = Clock::now();
+  const std::vector<HoldSource> sources = hold_sources(spec, plants, offsets);
+  const bool per_sample = per_sample_rows(spec);
+  const size_t sets = sources.size();
+  const bool worst = spec.robust.backup == RobustBackup::worst;
+  const int threads = thread_count(opt.threads);
+  // Sized for every owned node, but only the pages of the rows written become resident.
+  std::vector<HugeBuffer<Successor>> tables;
+  for (size_t p = 0; p < sets; ++p) tables.emplace_back(static_cast<size_t>(own.size()) * kActions);
+  std::vector<std::vector<Successor>> wave(sets, std::vector<Successor>(wave_bytes(own.size()) / sizeof(Successor)));
+  std::vector<BadHold> bad(sets);
+  HoldCounts counts;
+  int64_t done = 0;
+  const int64_t total_batches = static_cast<int64_t>(sets) * ((static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
+  size_t kept = 0;
+  for (uint32_t w = own.first; w < own.last;) {
+    const uint32_t end = own.last - w > kWaveNodes ? w + kWaveNodes : own.last;
+    if (per_sample) {
+      // The wave's 64-node blocks as the merged rows batch them, all tables at once.
+      std::vector<Successor*> rows(sets);
+      for (size_t p = 0; p < sets; ++p) rows[p] = wave[p].data();
+      const int64_t b0 = w / kSparseBlock, b1 = (static_cast<int64_t>(end) + kSparseBlock - 1) / kSparseBlock;
+      uint64_t goal = 0, out = 0, sub_total = 0;
+      uint32_t sub_max = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : goal, out, sub_total) \
+    reduction(max : sub_max)
+      for (int64_t b = b0; b < b1; ++b) {
+        const uint32_t first = static_cast<uint32_t>(b) * kSparseBlock, last = std::min(end, first + kSparseBlock);
+        HoldCounts c;
+        per_sample_block(spec, g, e, plants, offsets, first, last, w, rows.data(), c, bad[0]);
+        goal += c.goal, out += c.out, sub_total += c.substeps_total, sub_max = std::max(sub_max, c.substeps_max);
+#pragma omp atomic
+        done += static_cast<int64_t>(sets) * (last - first) / kLanes;
+        if (opt.on_phase && omp_get_thread_num() == 0 && (b & 63) == 0) {
+          int64_t seen;
+#pragma omp atomic read
+          seen = done;
+          opt.on_phase("transitions", static_cast<double>(seen) / static_cast<double>(total_batches));
+        }
+      }
+      counts.goal += goal, counts.out += out, counts.substeps_total += sub_total;
+      counts.substeps_max = std::max(counts.substeps_max, sub_max);
+    } else {
+      for (size_t p = 0; p < sets; ++p)
+        hold_rows(spec, g, e, sources[p], w, end, threads, wave[p].data(), counts, bad[p], opt, done, total_batches);
+    }
+    for (uint32_t i = w; i < end; ++i) {
+      const size_t row = static_cast<size_t>(i - w) * kActions;
+      bool dynamic = false;
+      float q[kActions];
+      for (int a = 0; a < kActions; ++a) {
+        // All terminal in every set: the sets' terminal Q-values combined as a sweep would.
+        for (size_t p = 0; p < sets; ++p) {
+          const uint32_t base = wave[p][row + static_cast<size_t>(a)].base;
+          dynamic |= base < kSuccGoal;
+          const float qp = base == kSuccGoal ? bk.r_goal : bk.r_out;
+          q[a] = p == 0 ? qp : worst ? std::min(q[a], qp) : q[a] + qp;
+        }
+        if (sets > 1 && !worst) q[a] /= static_cast<float>(sets);
+      }
+      if (dynamic) {
+        for (size_t p = 0; p < sets; ++p)
+          std::copy_n(wave[p].data() + row, kActions, tables[p].data() + kept * kActions);
+        nodes.push_back(i);
+        ext_of.push_back(extended_index(g, e, i));
+        ++kept;
+      } else {
+        fix(i, q);
+      }
+    }
+    w = end;
+  }
+  for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *sources[p].plant);
+  nodes.shrink_to_fit();  // push_back left up to twice the capacity
+  ext_of.shrink_to_fit();
+  record(counts, static_cast<uint64_t>(sets) * own.size() * kActions, since(t0), stats);
+  return tables;
+}
 
 }  // namespace
 
@@ -940,9 +1065,10 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
   const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
   std::vector<const Plant*> ptrs;
   for (const auto& p : plants) ptrs.push_back(p.get());
-  const bool sparse = spec.samples_per_cell > 1;
-  const std::vector<float> offsets = sparse ? sample_offsets(g.dims, spec.samples_per_cell) : std::vector<float>{};
-  const uint32_t item = sparse ? kSparseBlock : static_cast<uint32_t>(kLanes);  // nodes sampled per block
+  const bool sparse = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  const std::vector<float> offsets = sample_offsets(g.dims, spec.samples_per_cell);
+  const std::vector<HoldSource> sources = hold_sources(spec, ptrs, offsets);
+  const uint32_t item = sparse || per_sample_rows(spec) ? kSparseBlock : static_cast<uint32_t>(kLanes);  // nodes sampled per block
   const uint64_t blocks = (uint64_t{n} + kPartitionBlock - 1) / kPartitionBlock;
   const uint64_t stride = (blocks + kSampledBlocks - 1) / kSampledBlocks;
   std::vector<BlockProfile> profile(blocks);
@@ -966,11 +1092,18 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
       for (uint32_t j = 0; j < nodes * kActions; ++j)
         if (rows.start[j + 1] > rows.start[j]) swept[j % nodes] = true;
       got.words = static_cast<double>(rows.word.size()) / nodes;
+    } else if (per_sample_rows(spec)) {
+      std::vector<std::vector<Successor>> rows(sources.size(), std::vector<Successor>(size_t{item} * kActions));
+      std::vector<Successor*> tables;
+      for (auto& t : rows) tables.push_back(t.data());
+      per_sample_block(spec, g, e, ptrs, offsets, first, last, first, tables.data(), counts, bad);
+      for (const auto& t : rows)
+        for (uint32_t j = 0; j < (last - first) * kActions; ++j) swept[j / kActions] = swept[j / kActions] || t[j].base < kSuccGoal;
     } else {
       Successor rows[kLanes * kActions];
-      for (const Plant* plant : ptrs) {
+      for (const HoldSource& source : sources) {
         int64_t done = 0;
-        hold_rows(spec, g, e, *plant, first, last, 1, rows, counts, bad, SolveOptions{}, done, 1);
+        hold_rows(spec, g, e, source, first, last, 1, rows, counts, bad, SolveOptions{}, done, 1);
         for (uint32_t l = 0; l < last - first; ++l)
           for (int a = 0; a < kActions; ++a) swept[l] = swept[l] || rows[l * kActions + static_cast<uint32_t>(a)].base < kSuccGoal;
       }
@@ -982,6 +1115,13 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
   cached_hash = hash;
   cached = profile;
   return profile;
+}
+
+// Bytes resident for `used` bytes of a HugeBuffer written from its start: whole 2 MiB
+// pages where the kernel backs it with huge pages.
+uint64_t huge_pages(uint64_t used) {
+  constexpr uint64_t kHuge = uint64_t{2} << 20;
+  return (used + kHuge - 1) / kHuge * kHuge;
 }
 
 // The estimated swept nodes and sparse words of [first, last).
@@ -1005,8 +1145,9 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
-  const uint64_t sets = std::max<uint32_t>(1, spec.robust.sets);
-  const bool sparse = spec.samples_per_cell > 1;
+  const bool sparse = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  // Dense tables: one per parameter set, and per sample with per-sample rows.
+  const uint64_t sets = uint64_t{std::max<uint32_t>(1, spec.robust.sets)} * (per_sample_rows(spec) ? spec.samples_per_cell : 1);
   const std::vector<BlockProfile> profile = block_profile(spec);
   const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per swept node
   // What one process keeps of the nodes it owns: the transitions (dense: the swept
@@ -1016,7 +1157,7 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   auto owned_bytes = [&](NodeRange own) {
     const RangeEstimate r = range_estimate(profile, own, n);
     const uint64_t tables = sparse ? uint64_t{own.size()} * kActions * (sizeof(uint32_t) + sizeof(float)) + r.words * sizeof(uint32_t)
-                                   : sets * (r.swept * kActions * sizeof(Successor) + wave_bytes(own.size()));
+                                   : sets * (huge_pages(r.swept * kActions * sizeof(Successor)) + wave_bytes(own.size()));
     return tables + r.swept * (2 * sizeof(uint32_t) + held);
   };
   if (ranks > 1) {
@@ -1048,7 +1189,11 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
   const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
-  const bool stochastic = spec.samples_per_cell > 1;
+  std::vector<const Plant*> ptrs;
+  for (const auto& p : plants) ptrs.push_back(p.get());
+  // Merged sparse rows; per-sample rows are deterministic tables, one per (set, sample).
+  const bool stochastic = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  const std::vector<float> offsets = sample_offsets(g.dims, spec.samples_per_cell);
   // Distributed (ex non-null): this rank computes and sweeps its own nodes only.
   Exchange* const ex = detail::distributed(opt);
   const NodeRange own = detail::owned_range(n, opt);
@@ -1081,8 +1226,6 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   SparseTransitions st;
   detail::agreed(ex, [&] {
   if (stochastic) {
-    std::vector<const Plant*> ptrs;
-    for (const auto& p : plants) ptrs.push_back(p.get());
     st = compute_sparse_transitions(spec, ptrs, opt);
     r.transition_stats = st.stats;
     for (uint32_t i = own.first; i < own.last; ++i) {
@@ -1101,7 +1244,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       }
     }
   } else {
-    tables = swept_tables(spec, g, e, plants, own, bk, opt, nodes, ext_of, r.transition_stats, fix);
+    tables = swept_tables(spec, g, e, ptrs, offsets, own, bk, opt, nodes, ext_of, r.transition_stats, fix);
   }
   });
   if (ex) detail::reduce_stats(*ex, r.transition_stats);

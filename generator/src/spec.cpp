@@ -428,6 +428,10 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
     r.fail("solver.evaluation_sweeps", "must be between 0 and " + std::to_string(kMaxEvaluationSweeps) + " (got " +
                                            std::to_string(s.evaluation_sweeps) +
                                            "); each full sweep is followed by this many with the actions held");
+  if (s.stochastic_rows != StochasticRows::automatic && s.samples_per_cell <= 1)
+    r.fail("solver.stochastic_rows", std::string("is about samples_per_cell > 1 (got ") +
+                                         quote(stochastic_rows_name(s.stochastic_rows)) +
+                                         " with one sample per cell); remove it, or raise samples_per_cell");
   if (s.samples_per_cell < 1 || s.samples_per_cell > kMaxSamplesPerCell)
     r.fail("solver.samples_per_cell", "must be between 1 and " + std::to_string(kMaxSamplesPerCell) + " (got " +
                                           std::to_string(s.samples_per_cell) + ")");
@@ -639,7 +643,7 @@ class Parser {
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
                  {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "samples_per_cell",
-                  "admissible_delta", "admissible_holds"},
+                  "stochastic_rows", "admissible_delta", "admissible_holds"},
                  "keys");
       if (t->get("value")) {
         const std::string v = string(*t, "value", "solver.value", false, "");
@@ -660,6 +664,16 @@ class Parser {
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
       count(*t, "evaluation_sweeps", "solver.evaluation_sweeps", s.evaluation_sweeps);
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
+      if (t->get("stochastic_rows")) {
+        const std::string v = string(*t, "stochastic_rows", "solver.stochastic_rows", false, "");
+        if (v == "automatic") s.stochastic_rows = StochasticRows::automatic;
+        else if (v == "merged") s.stochastic_rows = StochasticRows::merged;
+        else if (v == "samples") s.stochastic_rows = StochasticRows::samples;
+        else r_.fail("solver.stochastic_rows", "unknown layout (got " + quote(v) + "); " +
+                                                   suggest(v, {"automatic", "merged", "samples"}, "layouts") +
+                                                   " (\"merged\": one row of distinct corners, \"samples\": each "
+                                                   "sample's successor, \"automatic\": samples for K <= 4)");
+      }
       number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
       if (t->get("admissible_holds")) {
         if (t->get("admissible_delta"))
@@ -934,6 +948,16 @@ void fill_defaults(ProblemSpec& spec) {
 const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
 const char* robust_backup_name(RobustBackup b) { return b == RobustBackup::worst ? "worst" : "mean"; }
 
+const char* stochastic_rows_name(StochasticRows r) {
+  return r == StochasticRows::merged ? "merged" : r == StochasticRows::samples ? "samples" : "automatic";
+}
+
+bool per_sample_rows(const ProblemSpec& spec) {
+  if (spec.samples_per_cell <= 1) return false;
+  if (spec.stochastic_rows == StochasticRows::automatic) return spec.samples_per_cell <= 4;
+  return spec.stochastic_rows == StochasticRows::samples;
+}
+
 void validate(const ProblemSpec& spec) { check_spec(spec, Reporter{"<spec>", nullptr}); }
 
 ProblemSpec parse_spec(std::string_view toml_text, std::string_view origin) {
@@ -1060,6 +1084,9 @@ std::string to_toml(const ProblemSpec& s) {
     line(out, "evaluation_sweeps = " + std::to_string(s.evaluation_sweeps),
          "after each full sweep, this many with the best actions held");
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
+  if (s.stochastic_rows != StochasticRows::automatic)  // only when set: every spec without it keeps its text and hash
+    line(out, std::string("stochastic_rows = ") + quote(stochastic_rows_name(s.stochastic_rows)),
+         "merged (distinct corners, 4 B each) | samples (each sample's successor, 12 B)");
   if (s.admissible_holds)  // only when set: every spec without it keeps its text and hash
     line(out, "admissible_holds = " + toml_float(*s.admissible_holds),
          "[holds] at most this much slower than the best: admissible");

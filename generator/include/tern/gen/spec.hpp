@@ -80,6 +80,14 @@ struct RobustSpec {
 };
 inline constexpr uint32_t kMaxRobustSets = 64;
 
+enum class StochasticRows : uint8_t { automatic, merged, samples };
+
+struct ProblemSpec;
+// Whether a stochastic solve keeps each sample's successor (ProblemSpec::stochastic_rows,
+// automatic resolved by K); false for K = 1.
+bool per_sample_rows(const ProblemSpec& spec);
+const char* stochastic_rows_name(StochasticRows r);  // "automatic", "merged", "samples"
+
 struct ProblemSpec {
   std::string name;          // free text, e.g. "acrobot"
   std::string plant;         // a registered plant: "pendulum", "acrobot", ...
@@ -112,6 +120,12 @@ struct ProblemSpec {
   double reward_goal = 1000.0;
   double reward_out = -1000.0;  // leaving the velocity range: terminal
   uint32_t samples_per_cell = 1;
+  // How a stochastic solve (samples_per_cell K > 1) keeps a (node, action)'s K holds:
+  // merged, one row of the distinct corners they land on, 4 bytes each; or samples,
+  // each sample's successor as a deterministic solve keeps it (12 bytes), averaged in
+  // the sweep: smaller for small K, more corner reads for large K. automatic: samples
+  // for K <= 4 (`[solver] stochastic_rows`, written only when not automatic).
+  StochasticRows stochastic_rows = StochasticRows::automatic;
   // Actions whose Q-value is within this of the best are admissible: the policy
   // compiler may pick any of them (e.g. the one that compresses best). In steps mode
   // it is in holds; below 1, every admissible action makes progress towards the goal.
