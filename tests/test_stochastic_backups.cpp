@@ -104,13 +104,13 @@ TEST_CASE("per-sample rows and merged rows give the same values up to their roun
   }
 }
 
-TEST_CASE("the automatic row layout keeps samples for K <= 4, merges above") {
+TEST_CASE("the automatic row layout keeps samples for K <= 16, merges above") {
   ProblemSpec s = preset("pendulum");
   s.samples_per_cell = 1;
   CHECK_FALSE(per_sample_rows(s));
-  s.samples_per_cell = 4;
+  s.samples_per_cell = 16;
   CHECK(per_sample_rows(s));
-  s.samples_per_cell = 5;
+  s.samples_per_cell = 17;
   CHECK_FALSE(per_sample_rows(s));
   s.stochastic_rows = StochasticRows::samples;
   CHECK(per_sample_rows(s));

@@ -26,6 +26,10 @@ constexpr double kRadPerDeg = M_PI / 180.0;
 constexpr uint64_t kMaxNodes = uint64_t{1} << 31;
 constexpr uint32_t kMaxSubsteps = 100000;
 constexpr uint32_t kMaxSamplesPerCell = 4096;
+// Up to this K, per-sample rows (12 bytes a sample) are smaller than merged ones on the
+// acrobot's grids (K = 16: 105 distinct corners of 4 bytes per row against 16 samples
+// of 12) and their transitions faster (no merge); the merged rows grow slower beyond.
+constexpr uint32_t kMaxSamplesPerRow = 16;
 constexpr uint32_t kMaxEvaluationSweeps = 1000;
 constexpr uint32_t kMaxHorizon = 1000000;
 constexpr double kMaxAdmissibleHolds = 1000;  // beyond it gamma^m underflows float: every action would pass
@@ -672,7 +676,7 @@ class Parser {
         else r_.fail("solver.stochastic_rows", "unknown layout (got " + quote(v) + "); " +
                                                    suggest(v, {"automatic", "merged", "samples"}, "layouts") +
                                                    " (\"merged\": one row of distinct corners, \"samples\": each "
-                                                   "sample's successor, \"automatic\": samples for K <= 4)");
+                                                   "sample's successor, \"automatic\": samples for K <= 16)");
       }
       number(*t, "admissible_delta", "solver.admissible_delta", s.admissible_delta);
       if (t->get("admissible_holds")) {
@@ -954,7 +958,7 @@ const char* stochastic_rows_name(StochasticRows r) {
 
 bool per_sample_rows(const ProblemSpec& spec) {
   if (spec.samples_per_cell <= 1) return false;
-  if (spec.stochastic_rows == StochasticRows::automatic) return spec.samples_per_cell <= 4;
+  if (spec.stochastic_rows == StochasticRows::automatic) return spec.samples_per_cell <= kMaxSamplesPerRow;
   return spec.stochastic_rows == StochasticRows::samples;
 }
 

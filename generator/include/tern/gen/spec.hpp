@@ -123,8 +123,9 @@ struct ProblemSpec {
   // How a stochastic solve (samples_per_cell K > 1) keeps a (node, action)'s K holds:
   // merged, one row of the distinct corners they land on, 4 bytes each; or samples,
   // each sample's successor as a deterministic solve keeps it (12 bytes), averaged in
-  // the sweep: smaller for small K, more corner reads for large K. automatic: samples
-  // for K <= 4 (`[solver] stochastic_rows`, written only when not automatic).
+  // the sweep: smaller and faster up to K = 16 on the acrobot, while merged rows grow
+  // slower with K. automatic: samples for K <= 16 (`[solver] stochastic_rows`, written
+  // only when not automatic).
   StochasticRows stochastic_rows = StochasticRows::automatic;
   // Actions whose Q-value is within this of the best are admissible: the policy
   // compiler may pick any of them (e.g. the one that compresses best). In steps mode
