@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <random>
 #include <vector>
 
 #include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/rk_tableaux.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 
@@ -65,53 +67,153 @@ TEST_CASE("dynamics are mirror symmetric: f(Mx, -u) = M f(x, u)") {
   }
 }
 
-TEST_CASE("the float hold integrator matches a 2000-step double RK4 to a small fraction of a cell") {
-  const ProblemSpec spec = preset("acrobot");
+namespace {
+
+struct HoldAccuracy {
+  int compared = 0;
+  double mean = 0, p99 = 0, max = 0;
+  double substeps = 0;  // per hold, as hold() reports them (rk4: those of its last integration)
+};
+
+// Holds of 256 random batches of grid nodes (16 consecutive nodes each) under the
+// three actions, against a 2000-step double RK4 of the same hold: the largest error
+// over the coordinates, in cells (angles modulo 2 pi), over the lanes that stayed inside.
+HoldAccuracy hold_accuracy(const ProblemSpec& spec, unsigned seed) {
   const auto plant = make_plant(spec);
   const GridSpec g = grid_of(spec);
   const uint32_t n = grid_size(g);
-  const unsigned seed = 20261213;
+  const int dims = static_cast<int>(plant->dims());
+  const double u_max = spec.torque;
   std::mt19937 rng(seed);
   std::uniform_int_distribution<uint32_t> pick(0, n - 1);
   std::vector<double> errors;
-  int compared = 0;
+  HoldAccuracy r;
+  uint64_t substeps = 0, holds = 0;
   for (int b = 0; b < 256; ++b) {
     Batch batch{};
     const uint32_t first = pick(rng) / kLanes * kLanes;
     for (int l = 0; l < kLanes; ++l) {
-      float x[4];
-      node_state(g, first + static_cast<uint32_t>(l), x);
-      for (int d = 0; d < 4; ++d) batch.x[d][l] = x[d];
+      float x[kMaxAxes];
+      node_state(g, std::min(n - 1, first + static_cast<uint32_t>(l)), x);
+      for (int d = 0; d < dims; ++d) batch.x[d][l] = x[d];
     }
     const Batch start = batch;
-    for (float u : {-5.0f, 0.0f, 5.0f}) {
+    for (float u : {static_cast<float>(-u_max), 0.0f, static_cast<float>(u_max)}) {
       Batch cur = start;
       HoldEnd end[kLanes];
-      plant->hold(cur, kLanes, u, end);
+      substeps += plant->hold(cur, kLanes, u, end), ++holds;
       for (int l = 0; l < kLanes; ++l) {
         if (end[l] != HoldEnd::inside) continue;
         double x[4];
-        for (int d = 0; d < 4; ++d) x[d] = start.x[d][l];
+        for (int d = 0; d < dims; ++d) x[d] = start.x[d][l];
         rk4_double(*plant, x, u, spec.dt, 2000);
         double worst = 0;
-        for (int d = 0; d < 4; ++d) {
+        for (int d = 0; d < dims; ++d) {
           double e = std::fabs(x[d] - cur.x[d][l]);
-          if (d < 2) e = std::fabs(std::remainder(x[d] - cur.x[d][l], 2 * M_PI));
+          if (g.axis[d].kind != AxisKind::bounded) e = std::fabs(std::remainder(x[d] - cur.x[d][l], 2 * M_PI));
           worst = std::max(worst, e / g.axis[d].step);
         }
         errors.push_back(worst);
-        ++compared;
       }
     }
   }
   std::sort(errors.begin(), errors.end());
-  const double mean = [&] { double s = 0; for (double e : errors) s += e; return s / errors.size(); }();
-  const double p99 = errors[errors.size() * 99 / 100], worst = errors.back();
-  MESSAGE("seed " << seed << ": " << compared << " transitions; error in cells: mean " << mean << ", p99 " << p99
-                  << ", max " << worst);
-  CHECK(compared > 4000);
-  CHECK(mean < 0.01);
-  CHECK(p99 < 0.1);
+  r.compared = static_cast<int>(errors.size());
+  for (double e : errors) r.mean += e;
+  r.mean /= static_cast<double>(errors.size());
+  r.p99 = errors[errors.size() * 99 / 100];
+  r.max = errors.back();
+  r.substeps = static_cast<double>(substeps) / static_cast<double>(holds);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("the float hold integrator matches a 2000-step double RK4 to a small fraction of a cell") {
+  const ProblemSpec spec = preset("acrobot");
+  const unsigned seed = 20261213;
+  const HoldAccuracy r = hold_accuracy(spec, seed);
+  MESSAGE("seed " << seed << ": " << r.compared << " transitions; error in cells: mean " << r.mean << ", p99 "
+                  << r.p99 << ", max " << r.max);
+  CHECK(r.compared > 4000);
+  CHECK(r.mean < 0.01);
+  CHECK(r.p99 < 0.1);
+}
+
+// [dynamics] integrator = "rk8" at the sizes docs/SOLVER.md measured (max_substep_angle
+// 0.6, substeps_min 1): on the same batches, well inside rk4's error at its defaults
+// (mean 9.7e-5, p99 0.0015, max 0.0041 cells) with about half the evaluations. The
+// same bounds refuse rk8 at four times the angle: they do measure the integration.
+TEST_CASE("the rk8 hold integrator matches the 2000-step double RK4 at least as well as rk4") {
+  ProblemSpec spec = preset("acrobot");
+  spec.integrator = Integrator::rk8;
+  spec.max_substep_angle = 0.6;
+  spec.substeps_min = 1;
+  const unsigned seed = 20261213;
+  const HoldAccuracy r = hold_accuracy(spec, seed);
+  MESSAGE("rk8, seed " << seed << ": " << r.compared << " transitions, " << r.substeps
+                       << " sub-steps per hold; error in cells: mean " << r.mean << ", p99 " << r.p99 << ", max "
+                       << r.max);
+  CHECK(r.compared > 4000);
+  CHECK(r.mean < 4e-5);
+  CHECK(r.p99 < 5e-4);
+  CHECK(r.max < 2e-3);
+  CHECK(r.substeps * 11 < 60);  // derivative evaluations per hold, every one counted (no re-integration)
+
+  spec.max_substep_angle = 2.4;
+  const HoldAccuracy coarse = hold_accuracy(spec, seed);
+  MESSAGE("rk8 at max_substep_angle 2.4: " << coarse.substeps << " sub-steps per hold; mean " << coarse.mean
+                                           << ", p99 " << coarse.p99 << ", max " << coarse.max);
+  CHECK_FALSE((coarse.mean < 4e-5 && coarse.p99 < 5e-4 && coarse.max < 2e-3));
+}
+
+// Accuracy survey behind docs/SOLVER.md's table, not run by default (about a minute):
+// ./tests/test_plant_dynamics -tc="*survey*" --no-skip
+TEST_CASE("hold integrator survey: rk4 and rk8 over presets and seeds" * doctest::skip()) {
+  for (const char* p : {"acrobot", "acrobot-small", "pendulum-4d"})
+    for (Integrator i : {Integrator::rk4, Integrator::rk8}) {
+      ProblemSpec spec = preset(p);
+      spec.integrator = i;
+      if (i == Integrator::rk8) spec.max_substep_angle = 0.6, spec.substeps_min = 1;
+      for (unsigned seed : {20261213u, 1u, 2u, 3u}) {
+        const HoldAccuracy r = hold_accuracy(spec, seed);
+        std::printf("%-14s %s seed %-9u %5d transitions, %5.1f evaluations per hold (as reported), error in cells: "
+                    "mean %.3g p99 %.3g max %.3g\n",
+                    p, integrator_name(i), seed, r.compared, r.substeps * integrator_stages(i), r.mean, r.p99, r.max);
+      }
+    }
+}
+
+// The tableau is 8th order: one double step of it on a pendulum, against a fine solution,
+// loses about 2^8 in error per halving of the step.
+TEST_CASE("the Cooper-Verner tableau converges at 8th order") {
+  using T = rk::CooperVerner8;
+  double sum_b = 0;
+  for (double w : T::b) sum_b += w;
+  CHECK(sum_b == doctest::Approx(1.0).epsilon(1e-15));
+  auto f = [](const double* y, double* dy) { dy[0] = y[1], dy[1] = -9.8 * std::sin(y[0]); };
+  auto run = [&](int steps, double* x) {
+    const double h = 2.0 / steps;
+    for (int s = 0; s < steps; ++s) {
+      double k[T::kStages][2];
+      for (int i = 0; i < T::kStages; ++i) {
+        double y[2] = {x[0], x[1]};
+        for (int j = 0; j < i; ++j) y[0] += h * T::a[i][j] * k[j][0], y[1] += h * T::a[i][j] * k[j][1];
+        f(y, k[i]);
+      }
+      for (int i = 0; i < T::kStages; ++i) x[0] += h * T::b[i] * k[i][0], x[1] += h * T::b[i] * k[i][1];
+    }
+  };
+  double fine[2] = {2.5, 1.0};
+  run(4096, fine);
+  auto error = [&](int steps) {
+    double x[2] = {2.5, 1.0};
+    run(steps, x);
+    return std::max(std::fabs(x[0] - fine[0]), std::fabs(x[1] - fine[1]));
+  };
+  const double e16 = error(16), e32 = error(32);
+  MESSAGE("16 steps " << e16 << ", 32 steps " << e32 << ": order " << std::log2(e16 / e32));
+  CHECK(std::log2(e16 / e32) > 7.5);
 }
 
 TEST_CASE("work done by constant joint torques equals the energy gained (both acrobot joints)") {

@@ -630,11 +630,19 @@ class Parser {
       number(*t, "torque", "actions.torque", s.torque);
     }
     if (const toml::table* t = table(root, "dynamics", "dynamics")) {
-      check_keys(*t, "dynamics", {"dt", "substeps_min", "substeps_max", "max_substep_angle"}, "keys");
+      check_keys(*t, "dynamics", {"dt", "substeps_min", "substeps_max", "max_substep_angle", "integrator"}, "keys");
       number(*t, "dt", "dynamics.dt", s.dt);
       count(*t, "substeps_min", "dynamics.substeps_min", s.substeps_min);
       count(*t, "substeps_max", "dynamics.substeps_max", s.substeps_max);
       number(*t, "max_substep_angle", "dynamics.max_substep_angle", s.max_substep_angle);
+      if (t->get("integrator")) {
+        const std::string v = string(*t, "integrator", "dynamics.integrator", false, "");
+        if (v == "rk4") s.integrator = Integrator::rk4;
+        else if (v == "rk8") s.integrator = Integrator::rk8;
+        else r_.fail("dynamics.integrator", "unknown integrator (got " + quote(v) + "); " +
+                                                suggest(v, {"rk4", "rk8"}, "integrators") +
+                                                " (\"rk4\": classical RK4, \"rk8\": Cooper-Verner 8th order)");
+      }
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
@@ -933,6 +941,8 @@ void fill_defaults(ProblemSpec& spec) {
 
 const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
 const char* robust_backup_name(RobustBackup b) { return b == RobustBackup::worst ? "worst" : "mean"; }
+const char* integrator_name(Integrator i) { return i == Integrator::rk8 ? "rk8" : "rk4"; }
+uint32_t integrator_stages(Integrator i) { return i == Integrator::rk8 ? 11 : 4; }
 
 void validate(const ProblemSpec& spec) { check_spec(spec, Reporter{"<spec>", nullptr}); }
 
@@ -1046,6 +1056,9 @@ std::string to_toml(const ProblemSpec& s) {
   line(out, "substeps_min = " + std::to_string(s.substeps_min));
   line(out, "substeps_max = " + std::to_string(s.substeps_max));
   line(out, "max_substep_angle = " + toml_float(s.max_substep_angle), "[rad]");
+  if (s.integrator != Integrator::rk4)  // only when set: every spec without it keeps its text and hash
+    line(out, std::string("integrator = ") + quote(integrator_name(s.integrator)),
+         "rk4 | rk8 (Cooper-Verner, sub-steps sized by speed and acceleration)");
   out += '\n';
   line(out, "[solver]");
   const bool steps = s.value == ValueKind::steps;

@@ -5,7 +5,9 @@
 //
 // PlantModel<M> holds a configured model M (already instantiated with GenMath):
 // continuous models get RK4 sub-steps over a batch of states, the sub-step count
-// chosen from the fastest bounded coordinate; discrete models get their own step().
+// chosen from the fastest bounded coordinate, or ([dynamics] integrator = "rk8")
+// Cooper-Verner 8th-order sub-steps sized before each one from the fastest bounded
+// coordinate and its derivative; discrete models get their own step().
 // After every sub-step (or the step) the goal and the exit axes are tested, the
 // saturating axes clipped, and a non-finite state ends the lane as bad.
 #pragma once
@@ -16,10 +18,12 @@
 #include <cstdio>
 #include <string>
 #include <utility>
+#include <type_traits>
 #include <vector>
 
 #include "tern/gen/fastmath.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/rk_tableaux.hpp"
 
 namespace tern::gen {
 
@@ -51,6 +55,7 @@ class PlantModel final : public Plant {
     alpha_ = static_cast<float>(spec.max_substep_angle);
     ns_min_ = spec.substeps_min;
     ns_max_ = spec.substeps_max;
+    method_ = spec.integrator;
     for (int d = 0; d < D; ++d) {
       const AxisSpec& a = spec.axes[static_cast<size_t>(d)];
       bounded_[d] = a.kind == AxisKind::bounded;
@@ -77,6 +82,7 @@ class PlantModel final : public Plant {
       for (int d = 0; d < D; ++d)
         if (bounded_[d])
           for (int l = 0; l < n; ++l) speed0 = std::max(speed0, std::fabs(b.x[d][l]));
+      if (method_ == Integrator::rk8) return integrate_rk<rk::CooperVerner8>(b, n, u, end, speed0);
       Batch start = b;
       uint32_t ns = substeps_for(speed0);
       for (;;) {
@@ -196,6 +202,100 @@ class PlantModel final : public Plant {
     return seen;
   }
 
+  // Sub-steps of the explicit Runge-Kutta method of tableau T (tern/gen/rk_tableaux.hpp)
+  // over the whole hold; returns the sub-steps taken. Their sizes: before each one, with
+  // v the fastest bounded coordinate of the running lanes and a the largest derivative
+  // of a bounded coordinate there (the stage k_0 = f(x), which does not depend on the
+  // sub-step), the rest of the hold is split into the fewest equal parts h with
+  // h * (v + 2 h a) <= max_substep_angle, and one part is taken: the speed the joint may
+  // reach within the sub-step, not only the one it has, bounds the angle it travels.
+  // The hold takes at least substeps_min and at most substeps_max sub-steps whatever
+  // the speeds. No hold is integrated twice.
+  template <class T>
+  uint32_t integrate_rk(Batch& b, int n, float u, HoldEnd* end, float speed) const {
+    constexpr int S = T::kStages;
+    alignas(64) float x[D][kLanes], k[S][D][kLanes];
+    alignas(64) int32_t state[kLanes];  // HoldEnd values
+    for (int l = 0; l < kLanes; ++l) {
+      state[l] = l < n ? 0 : 2;
+      for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
+    }
+    const float h_max = dt_ / static_cast<float>(ns_min_), h_min = dt_ / static_cast<float>(ns_max_);
+    float rest = dt_;
+    uint32_t taken = 0;
+    for (;;) {
+      stage_rk<T, 0>(x, k, 0.0f, u);
+      float accel = 0.0f;
+      for (int d = 0; d < D; ++d)
+        if (bounded_[d])
+          for (int l = 0; l < kLanes; ++l) accel = std::max(accel, state[l] == 0 ? std::fabs(k[0][d][l]) : 0.0f);
+      // The largest h with h * (v + 2 h a) <= alpha, written without a division by a.
+      const float fit = 2.0f * alpha_ / (speed + std::sqrt(speed * speed + 8.0f * accel * alpha_));
+      // The rest in parts of at most fit (and of at most h_max, at least h_min); the
+      // 0.99999 keeps a rest of exactly k * h_max from rounding up to k + 1 parts.
+      const float lo = std::ceil(rest / h_max * 0.99999f), hi = std::ceil(rest / h_min * 0.99999f);
+      const float parts = std::max(1.0f, std::min(hi, std::max(lo, std::ceil(rest / fit))));
+      const bool last = parts <= 1.0f;
+      const float h = last ? rest : rest / parts;
+      rest -= h;
+      ++taken;
+      stages<T>(x, k, h, u, std::make_integer_sequence<int, S>{});
+      float wb[S];
+      for (int i = 0; i < S; ++i) wb[i] = h * static_cast<float>(T::b[i]);
+      int running = 0;
+      float seen = 0.0f;
+#pragma omp simd reduction(max : seen) reduction(+ : running)
+      for (int l = 0; l < kLanes; ++l) {
+        const bool live = state[l] == 0;
+        float y[D];
+        for (int d = 0; d < D; ++d) {
+          float inc = 0.0f;
+          for (int i = 0; i < S; ++i)
+            if (T::b[i] != 0.0) inc += wb[i] * k[i][d][l];
+          y[d] = x[d][l] + inc;
+        }
+        float sp;
+        const int32_t now = settle(y, sp);
+        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
+        seen = std::max(seen, (live && now == 0) ? sp : 0.0f);
+        state[l] = live ? now : state[l];
+        running += (live && now == 0) ? 1 : 0;
+      }
+      if (running == 0 || last) break;
+      speed = seen;
+    }
+    for (int l = 0; l < n; ++l) {
+      end[l] = static_cast<HoldEnd>(state[l]);
+      for (int d = 0; d < D; ++d) b.x[d][l] = x[d][l];
+    }
+    return taken;
+  }
+
+  // Stages 1 .. S-1 of T (stage 0, f(x), is computed before the sub-step is sized).
+  template <class T, int... I>
+  void stages(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes], float h, float u,
+              std::integer_sequence<int, I...>) const {
+    ((I > 0 ? stage_rk<T, I>(x, k, h, u) : void()), ...);
+  }
+  // k_I = f(x + h * sum_{j < I} a_Ij k_j, u) for every lane; I is a constant, so the
+  // zero a_Ij drop out at compile time.
+  template <class T, int I>
+  void stage_rk(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes], float h, float u) const {
+    float w[I > 0 ? I : 1] = {};
+    for (int j = 0; j < I; ++j) w[j] = h * static_cast<float>(T::a[I][j]);
+    for (int l = 0; l < lanes_; ++l) {
+      float y[D], dy[D];
+      for (int d = 0; d < D; ++d) {
+        float sum = 0.0f;
+        for (int j = 0; j < I; ++j)
+          if (T::a[I][j] != 0.0) sum += w[j] * k[j][d][l];
+        y[d] = x[d][l] + sum;
+      }
+      if constexpr (!kDiscrete) m_.deriv(y, u, dy);
+      for (int d = 0; d < D; ++d) k[I][d][l] = dy[d];
+    }
+  }
+
   // out = f(x + a * k, u) for every lane.
   void stage(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
              float (&out)[D][kLanes]) const {
@@ -221,6 +321,7 @@ class PlantModel final : public Plant {
   int lanes_ = kLanes;
   float dt_ = 0.2f, alpha_ = 0.05f;
   uint32_t ns_min_ = 4, ns_max_ = 64;
+  Integrator method_ = Integrator::rk4;
   bool bounded_[D] = {}, saturate_[D] = {}, exit_[D] = {};
   float lo_[D] = {}, hi_[D] = {}, clip_lo_[D] = {}, clip_hi_[D] = {};
 };

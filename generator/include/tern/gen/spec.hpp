@@ -53,6 +53,22 @@ enum class ValueKind : uint8_t {
 };
 const char* value_kind_name(ValueKind k);  // "discounted", "steps"
 
+// The hold integrator (`[dynamics] integrator`, docs/SOLVER.md). rk4 is the default
+// and, being the default, is not written to a spec: older specs keep their text and hash.
+enum class Integrator : uint8_t {
+  // Classical RK4, 4 derivative evaluations per sub-step; sub-steps per batch
+  // clamp(ceil(dt * fastest_speed / max_substep_angle), substeps_min, substeps_max),
+  // the hold integrated again with more when the speed seen grew past 1.5 times that.
+  rk4,
+  // Cooper-Verner 8th order, 11 evaluations per sub-step; each sub-step sized before
+  // it is taken, from the fastest speed v and the largest acceleration a of the running
+  // lanes then: the rest of the hold in the fewest equal parts h with
+  // h * (v + 2 h a) <= max_substep_angle (and within substeps_min..substeps_max per hold).
+  rk8,
+};
+const char* integrator_name(Integrator i);  // "rk4", "rk8"
+uint32_t integrator_stages(Integrator i);   // derivative evaluations per sub-step: 4, 11
+
 // Model uncertainty the solve plans for (`[robust]`). Empty by default, and then not
 // written at all: nominal specs keep their text and hash.
 enum class RobustBackup : uint8_t {
@@ -90,11 +106,16 @@ struct ProblemSpec {
   double torque = 5.0;  // actions are {-torque, 0, +torque}
   double dt = 0.2;      // hold time of one action [s]
 
-  // RK4 sub-steps per hold: chosen per batch of states as
-  // clamp(ceil(dt * fastest_speed / max_substep_angle), substeps_min, substeps_max).
+  // Sub-steps per hold: with the default integrator (rk4) chosen per batch of states as
+  // clamp(ceil(dt * fastest_speed / max_substep_angle), substeps_min, substeps_max);
+  // rk8 sizes each sub-step instead (Integrator).
   uint32_t substeps_min = 4;
   uint32_t substeps_max = 64;
   double max_substep_angle = 0.1;  // [rad] travelled by the fastest joint in one sub-step
+  // rk4 (the default) or rk8: see Integrator. rk8 wants a larger max_substep_angle
+  // and substeps_min = 1 to pay off: 0.6 and 1 match rk4's accuracy at 0.1 and 4 on
+  // the acrobot presets with about half the derivative evaluations (docs/SOLVER.md).
+  Integrator integrator = Integrator::rk4;
 
   ValueKind value = ValueKind::discounted;
   // Steps mode only: a node that needs more than this many holds is as bad as leaving
