@@ -15,7 +15,7 @@ add_library(tern::plant_sdk ALIAS tern_plant_sdk)
 target_include_directories(tern_plant_sdk INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                     $<INSTALL_INTERFACE:include>)
 target_link_libraries(tern_plant_sdk INTERFACE tern_plants tern_runtime)
-set(TERN_PLANT_SDK_HEADERS plant.hpp plant_model.hpp plant_library.hpp spec.hpp fastmath.hpp)
+set(TERN_PLANT_SDK_HEADERS plant.hpp plant_model.hpp plant_library.hpp spec.hpp fastmath.hpp rk_tableaux.hpp)
 list(TRANSFORM TERN_PLANT_SDK_HEADERS PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/include/tern/gen/)
 set(TERN_PLANT_SDK_HEADERS ${TERN_PLANT_SDK_HEADERS} PARENT_SCOPE)
 
