@@ -214,7 +214,7 @@ class PlantModel final : public Plant {
   template <class T>
   uint32_t integrate_rk(Batch& b, int n, float u, HoldEnd* end, float speed) const {
     constexpr int S = T::kStages;
-    alignas(64) float x[D][kLanes], k[S][D][kLanes];
+    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes];
     alignas(64) int32_t state[kLanes];  // HoldEnd values
     for (int l = 0; l < kLanes; ++l) {
       state[l] = l < n ? 0 : 2;
@@ -224,7 +224,7 @@ class PlantModel final : public Plant {
     float rest = dt_;
     uint32_t taken = 0;
     for (;;) {
-      stage_rk<T, 0>(x, k, 0.0f, u);
+      stage(x, x, 0.0f, u, k[0]);
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
         if (bounded_[d])
@@ -239,21 +239,20 @@ class PlantModel final : public Plant {
       const float h = last ? rest : rest / parts;
       rest -= h;
       ++taken;
-      stages<T>(x, k, h, u, std::make_integer_sequence<int, S>{});
-      float wb[S];
-      for (int i = 0; i < S; ++i) wb[i] = h * static_cast<float>(T::b[i]);
+      // Stage i: k_i = f(x + sum_j h a_ij k_j); the sum built apart from x, as RK4's
+      // increment is, and one pass over the lanes per nonzero a_ij.
+      for (int i = 1; i < S; ++i) {
+        combine(acc, k, T::a[i], i, h);
+        stage(x, acc, 1.0f, u, k[i]);
+      }
+      combine(acc, k, T::b, S, h);
       int running = 0;
       float seen = 0.0f;
 #pragma omp simd reduction(max : seen) reduction(+ : running)
       for (int l = 0; l < kLanes; ++l) {
         const bool live = state[l] == 0;
         float y[D];
-        for (int d = 0; d < D; ++d) {
-          float inc = 0.0f;
-          for (int i = 0; i < S; ++i)
-            if (T::b[i] != 0.0) inc += wb[i] * k[i][d][l];
-          y[d] = x[d][l] + inc;
-        }
+        for (int d = 0; d < D; ++d) y[d] = x[d][l] + acc[d][l];
         float sp;
         const int32_t now = settle(y, sp);
         for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
@@ -271,29 +270,20 @@ class PlantModel final : public Plant {
     return taken;
   }
 
-  // Stages 1 .. S-1 of T (stage 0, f(x), is computed before the sub-step is sized).
-  template <class T, int... I>
-  void stages(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes], float h, float u,
-              std::integer_sequence<int, I...>) const {
-    ((I > 0 ? stage_rk<T, I>(x, k, h, u) : void()), ...);
-  }
-  // k_I = f(x + h * sum_{j < I} a_Ij k_j, u) for every lane; I is a constant, so the
-  // zero a_Ij drop out at compile time.
-  template <class T, int I>
-  void stage_rk(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes], float h, float u) const {
-    float w[I > 0 ? I : 1] = {};
-    for (int j = 0; j < I; ++j) w[j] = h * static_cast<float>(T::a[I][j]);
-    for (int l = 0; l < lanes_; ++l) {
-      float y[D], dy[D];
-      for (int d = 0; d < D; ++d) {
-        float sum = 0.0f;
-        for (int j = 0; j < I; ++j)
-          if (T::a[I][j] != 0.0) sum += w[j] * k[j][d][l];
-        y[d] = x[d][l] + sum;
-      }
-      if constexpr (!kDiscrete) m_.deriv(y, u, dy);
-      for (int d = 0; d < D; ++d) k[I][d][l] = dy[d];
+  // acc = sum_{j < count} h c_j k_j, skipping the zero c_j.
+  template <int S>
+  static void combine(float (&acc)[D][kLanes], const float (&k)[S][D][kLanes], const double* c, int count, float h) {
+    bool first = true;
+    for (int j = 0; j < count; ++j) {
+      if (c[j] == 0.0) continue;
+      const float w = h * static_cast<float>(c[j]);
+      if (first) axpy_init(acc, k[j], w);
+      else axpy(acc, k[j], w);
+      first = false;
     }
+    if (first)
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < kLanes; ++l) acc[d][l] = 0.0f;
   }
 
   // out = f(x + a * k, u) for every lane.
