@@ -73,12 +73,15 @@ struct HoldAccuracy {
   int compared = 0;
   double mean = 0, p99 = 0, max = 0;
   double substeps = 0;  // per hold, as hold() reports them (rk4: those of its last integration)
+  // With goals = true: lanes the hold ended in the goal, lanes whose 2000-step double RK4
+  // met the goal after some step (stopping there), and lanes both did.
+  int goal = 0, goal_ref = 0, goal_both = 0;
 };
 
 // Holds of 256 random batches of grid nodes (16 consecutive nodes each) under the
 // three actions, against a 2000-step double RK4 of the same hold: the largest error
 // over the coordinates, in cells (angles modulo 2 pi), over the lanes that stayed inside.
-HoldAccuracy hold_accuracy(const ProblemSpec& spec, unsigned seed) {
+HoldAccuracy hold_accuracy(const ProblemSpec& spec, unsigned seed, bool goals = false) {
   const auto plant = make_plant(spec);
   const GridSpec g = grid_of(spec);
   const uint32_t n = grid_size(g);
@@ -103,6 +106,13 @@ HoldAccuracy hold_accuracy(const ProblemSpec& spec, unsigned seed) {
       HoldEnd end[kLanes];
       substeps += plant->hold(cur, kLanes, u, end), ++holds;
       for (int l = 0; l < kLanes; ++l) {
+        if (goals) {
+          double x[4];
+          for (int d = 0; d < dims; ++d) x[d] = start.x[d][l];
+          bool met = false;
+          for (int s = 0; s < 2000 && !met; ++s) rk4_double(*plant, x, u, spec.dt / 2000, 1), met = plant->in_goal(x);
+          r.goal += end[l] == HoldEnd::goal, r.goal_ref += met, r.goal_both += met && end[l] == HoldEnd::goal;
+        }
         if (end[l] != HoldEnd::inside) continue;
         double x[4];
         for (int d = 0; d < dims; ++d) x[d] = start.x[d][l];
@@ -158,7 +168,9 @@ TEST_CASE("the rk8 hold integrator matches the 2000-step double RK4 at least as 
   CHECK(r.mean < 4e-5);
   CHECK(r.p99 < 5e-4);
   CHECK(r.max < 2e-3);
-  CHECK(r.substeps * 11 < 60);  // derivative evaluations per hold, every one counted (no re-integration)
+  // Derivative evaluations per hold, every one counted: 11 per sub-step, one more at the
+  // hold's end for the goal tests of the last sub-step, and no hold integrated twice.
+  CHECK(r.substeps * 11 + 1 < 60);
 
   spec.max_substep_angle = 2.4;
   const HoldAccuracy coarse = hold_accuracy(spec, seed);
@@ -176,10 +188,11 @@ TEST_CASE("hold integrator survey: rk4 and rk8 over presets and seeds" * doctest
       spec.integrator = i;
       if (i == Integrator::rk8) spec.max_substep_angle = 0.6, spec.substeps_min = 1;
       for (unsigned seed : {20261213u, 1u, 2u, 3u}) {
-        const HoldAccuracy r = hold_accuracy(spec, seed);
+        const HoldAccuracy r = hold_accuracy(spec, seed, true);
         std::printf("%-14s %s seed %-9u %5d transitions, %5.1f evaluations per hold (as reported), error in cells: "
-                    "mean %.3g p99 %.3g max %.3g\n",
-                    p, integrator_name(i), seed, r.compared, r.substeps * integrator_stages(i), r.mean, r.p99, r.max);
+                    "mean %.3g p99 %.3g max %.3g; goal %d, reference %d, both %d\n",
+                    p, integrator_name(i), seed, r.compared, r.substeps * integrator_stages(i), r.mean, r.p99, r.max,
+                    r.goal, r.goal_ref, r.goal_both);
       }
     }
 }

@@ -210,12 +210,13 @@ class PlantModel final : public Plant {
   // h * (v + 2 h a) <= max_substep_angle, and one part is taken: the speed the joint may
   // reach within the sub-step, not only the one it has, bounds the angle it travels.
   // The hold takes at least substeps_min and at most substeps_max sub-steps whatever
-  // the speeds. No hold is integrated twice.
+  // the speeds. No hold is integrated twice. The goal is tested inside every sub-step
+  // as well as after it (goal_between), which costs one more evaluation per hold.
   template <class T>
   uint32_t integrate_rk(Batch& b, int n, float u, HoldEnd* end, float speed) const {
     constexpr int S = T::kStages;
-    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes];
-    alignas(64) int32_t state[kLanes];  // HoldEnd values
+    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes], x0[D][kLanes], f0[D][kLanes];
+    alignas(64) int32_t state[kLanes], state0[kLanes];  // HoldEnd values, now and before the sub-step
     for (int l = 0; l < kLanes; ++l) {
       state[l] = l < n ? 0 : 2;
       for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
@@ -223,8 +224,10 @@ class PlantModel final : public Plant {
     const float h_max = dt_ / static_cast<float>(ns_min_), h_min = dt_ / static_cast<float>(ns_max_);
     float rest = dt_;
     uint32_t taken = 0;
+    float h_prev = 0.0f;
     for (;;) {
       stage(x, x, 0.0f, u, k[0]);
+      if (taken > 0) goal_between(x0, f0, x, k[0], h_prev, state0, state);
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
         if (bounded_[d])
@@ -239,6 +242,10 @@ class PlantModel final : public Plant {
       const float h = last ? rest : rest / parts;
       rest -= h;
       ++taken;
+      h_prev = h;
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < kLanes; ++l) x0[d][l] = x[d][l], f0[d][l] = k[0][d][l];
+      for (int l = 0; l < kLanes; ++l) state0[l] = state[l];
       // Stage i: k_i = f(x + sum_j h a_ij k_j); the sum built apart from x, as RK4's
       // increment is, and one pass over the lanes per nonzero a_ij.
       for (int i = 1; i < S; ++i) {
@@ -263,11 +270,35 @@ class PlantModel final : public Plant {
       if (running == 0 || last) break;
       speed = seen;
     }
+    stage(x, x, 0.0f, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
+    goal_between(x0, f0, x, k[0], h_prev, state0, state);
     for (int l = 0; l < n; ++l) {
       end[l] = static_cast<HoldEnd>(state[l]);
       for (int d = 0; d < D; ++d) b.x[d][l] = x[d][l];
     }
     return taken;
+  }
+
+  // The goal tested inside a sub-step of h from (xa, fa) to (xb, fb) too, at
+  // kGoalTests - 1 points of the cubic Hermite interpolant between them: a lane that was
+  // running before the sub-step and meets the goal there ends in the goal, whatever it
+  // did at the sub-step's end. RK4 tests the goal after each of its short sub-steps
+  // only; a long rk8 sub-step would step over goal boxes that RK4 lands in.
+  static constexpr int kGoalTests = 8;
+  void goal_between(const float (&xa)[D][kLanes], const float (&fa)[D][kLanes], const float (&xb)[D][kLanes],
+                    const float (&fb)[D][kLanes], float h, const int32_t (&before)[kLanes],
+                    int32_t (&state)[kLanes]) const {
+    alignas(64) int32_t hit[kLanes] = {};
+    for (int m = 1; m < kGoalTests; ++m) {
+      const float t = static_cast<float>(m) / kGoalTests, t2 = t * t, t3 = t2 * t;
+      const float ca = 2 * t3 - 3 * t2 + 1, da = h * (t3 - 2 * t2 + t), cb = 3 * t2 - 2 * t3, db = h * (t3 - t2);
+      for (int l = 0; l < lanes_; ++l) {
+        float y[D];
+        for (int d = 0; d < D; ++d) y[d] = ca * xa[d][l] + da * fa[d][l] + cb * xb[d][l] + db * fb[d][l];
+        hit[l] |= m_.in_goal(y) ? 1 : 0;
+      }
+    }
+    for (int l = 0; l < kLanes; ++l) state[l] = (before[l] == 0 && hit[l]) ? 1 : state[l];
   }
 
   // acc = sum_{j < count} h c_j k_j, skipping the zero c_j.
