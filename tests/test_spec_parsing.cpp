@@ -36,6 +36,7 @@ void check_equal(const ProblemSpec& a, const ProblemSpec& b) {
   CHECK(a.substeps_min == b.substeps_min);
   CHECK(a.substeps_max == b.substeps_max);
   CHECK(a.max_substep_angle == b.max_substep_angle);
+  CHECK(a.integrator == b.integrator);
   CHECK(a.gamma == b.gamma);
   CHECK(a.epsilon == b.epsilon);
   CHECK(a.max_sweeps == b.max_sweeps);
@@ -659,4 +660,24 @@ TEST_CASE("admissible_holds: parses, round-trips, is written only when set, and 
   both.admissible_delta = 50;
   CHECK_THROWS_WITH_AS(validate(both), doctest::Contains("<spec>: solver.admissible_holds: is set together with"),
                        SpecError);
+}
+
+TEST_CASE("dynamics.integrator: written only when not rk4, round-trips, refused when unknown with its key") {
+  ProblemSpec s = preset("acrobot");
+  const std::string before = to_toml(s);
+  CHECK(before.find("integrator") == std::string::npos);  // every older spec keeps its text and hash
+  CHECK(parse_spec(before, "t.toml").integrator == Integrator::rk4);
+  s.integrator = Integrator::rk8;
+  const std::string text = to_toml(s);
+  CHECK(text.find("integrator = \"rk8\"") != std::string::npos);
+  CHECK(parse_spec(text, "t.toml").integrator == Integrator::rk8);
+  CHECK(spec_hash(s) != spec_hash(preset("acrobot")));
+  std::string bad = text;
+  bad.replace(bad.find("\"rk8\""), 5, "\"rk5\"");
+  try {
+    parse_spec(bad, "t.toml");
+    FAIL("an unknown integrator was accepted");
+  } catch (const std::exception& e) {
+    CHECK(std::string(e.what()).find("dynamics.integrator") != std::string::npos);
+  }
 }

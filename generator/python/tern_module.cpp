@@ -588,6 +588,13 @@ PYBIND11_MODULE(_tern, m) {
       .def_readwrite("substeps_max", &gen::ProblemSpec::substeps_max)
       .def_readwrite("max_substep_angle", &gen::ProblemSpec::max_substep_angle)
       .def_property(
+          "integrator", [](const gen::ProblemSpec& s) { return std::string(gen::integrator_name(s.integrator)); },
+          [](gen::ProblemSpec& s, const std::string& v) {
+            if (v == "rk4") s.integrator = gen::Integrator::rk4;
+            else if (v == "rk8") s.integrator = gen::Integrator::rk8;
+            else throw py::value_error("integrator must be 'rk4' or 'rk8'");
+          })
+      .def_property(
           "value", [](const gen::ProblemSpec& s) { return std::string(gen::value_kind_name(s.value)); },
           [](gen::ProblemSpec& s, const std::string& v) {
             if (v == "discounted") s.value = gen::ValueKind::discounted;
