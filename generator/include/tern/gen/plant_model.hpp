@@ -5,7 +5,9 @@
 //
 // PlantModel<M> holds a configured model M (already instantiated with GenMath):
 // continuous models get RK4 sub-steps over a batch of states, the sub-step count
-// chosen from the fastest bounded coordinate; discrete models get their own step().
+// chosen from the fastest bounded coordinate, or ([dynamics] integrator = "rk8")
+// Cooper-Verner 8th-order sub-steps sized before each one from the fastest bounded
+// coordinate and its derivative; discrete models get their own step().
 // After every sub-step (or the step) the goal and the exit axes are tested, the
 // saturating axes clipped, and a non-finite state ends the lane as bad.
 #pragma once
@@ -16,10 +18,12 @@
 #include <cstdio>
 #include <string>
 #include <utility>
+#include <type_traits>
 #include <vector>
 
 #include "tern/gen/fastmath.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/rk_tableaux.hpp"
 
 namespace tern::gen {
 
@@ -51,6 +55,7 @@ class PlantModel final : public Plant {
     alpha_ = static_cast<float>(spec.max_substep_angle);
     ns_min_ = spec.substeps_min;
     ns_max_ = spec.substeps_max;
+    method_ = spec.integrator;
     for (int d = 0; d < D; ++d) {
       const AxisSpec& a = spec.axes[static_cast<size_t>(d)];
       bounded_[d] = a.kind == AxisKind::bounded;
@@ -77,6 +82,7 @@ class PlantModel final : public Plant {
       for (int d = 0; d < D; ++d)
         if (bounded_[d])
           for (int l = 0; l < n; ++l) speed0 = std::max(speed0, std::fabs(b.x[d][l]));
+      if (method_ == Integrator::rk8) return integrate_rk<rk::CooperVerner8>(b, n, u, end, speed0);
       Batch start = b;
       uint32_t ns = substeps_for(speed0);
       for (;;) {
@@ -196,6 +202,121 @@ class PlantModel final : public Plant {
     return seen;
   }
 
+  // Sub-steps of the explicit Runge-Kutta method of tableau T (tern/gen/rk_tableaux.hpp)
+  // over the whole hold; returns the sub-steps taken. Their sizes: before each one, with
+  // v the fastest bounded coordinate of the running lanes and a the largest derivative
+  // of a bounded coordinate there (the stage k_0 = f(x), which does not depend on the
+  // sub-step), the rest of the hold is split into the fewest equal parts h with
+  // h * (v + 2 h a) <= max_substep_angle, and one part is taken: the speed the joint may
+  // reach within the sub-step, not only the one it has, bounds the angle it travels.
+  // The hold takes at least substeps_min and at most substeps_max sub-steps whatever
+  // the speeds. No hold is integrated twice. The goal is tested inside every sub-step
+  // as well as after it (goal_between), which costs one more evaluation per hold.
+  template <class T>
+  uint32_t integrate_rk(Batch& b, int n, float u, HoldEnd* end, float speed) const {
+    constexpr int S = T::kStages;
+    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes], x0[D][kLanes], f0[D][kLanes];
+    alignas(64) int32_t state[kLanes], state0[kLanes];  // HoldEnd values, now and before the sub-step
+    for (int l = 0; l < kLanes; ++l) {
+      state[l] = l < n ? 0 : 2;
+      for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
+    }
+    const float h_max = dt_ / static_cast<float>(ns_min_), h_min = dt_ / static_cast<float>(ns_max_);
+    float rest = dt_;
+    uint32_t taken = 0;
+    float h_prev = 0.0f;
+    for (;;) {
+      stage(x, x, 0.0f, u, k[0]);
+      if (taken > 0) goal_between(x0, f0, x, k[0], h_prev, state0, state);
+      float accel = 0.0f;
+      for (int d = 0; d < D; ++d)
+        if (bounded_[d])
+          for (int l = 0; l < kLanes; ++l) accel = std::max(accel, state[l] == 0 ? std::fabs(k[0][d][l]) : 0.0f);
+      // The largest h with h * (v + 2 h a) <= alpha, written without a division by a.
+      const float fit = 2.0f * alpha_ / (speed + std::sqrt(speed * speed + 8.0f * accel * alpha_));
+      // The rest in parts of at most fit (and of at most h_max, at least h_min); the
+      // 0.99999 keeps a rest of exactly k * h_max from rounding up to k + 1 parts.
+      const float lo = std::ceil(rest / h_max * 0.99999f), hi = std::ceil(rest / h_min * 0.99999f);
+      const float parts = std::max(1.0f, std::min(hi, std::max(lo, std::ceil(rest / fit))));
+      const bool last = parts <= 1.0f;
+      const float h = last ? rest : rest / parts;
+      rest -= h;
+      ++taken;
+      h_prev = h;
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < kLanes; ++l) x0[d][l] = x[d][l], f0[d][l] = k[0][d][l];
+      for (int l = 0; l < kLanes; ++l) state0[l] = state[l];
+      // Stage i: k_i = f(x + sum_j h a_ij k_j); the sum built apart from x, as RK4's
+      // increment is, and one pass over the lanes per nonzero a_ij.
+      for (int i = 1; i < S; ++i) {
+        combine(acc, k, T::a[i], i, h);
+        stage(x, acc, 1.0f, u, k[i]);
+      }
+      combine(acc, k, T::b, S, h);
+      int running = 0;
+      float seen = 0.0f;
+#pragma omp simd reduction(max : seen) reduction(+ : running)
+      for (int l = 0; l < kLanes; ++l) {
+        const bool live = state[l] == 0;
+        float y[D];
+        for (int d = 0; d < D; ++d) y[d] = x[d][l] + acc[d][l];
+        float sp;
+        const int32_t now = settle(y, sp);
+        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
+        seen = std::max(seen, (live && now == 0) ? sp : 0.0f);
+        state[l] = live ? now : state[l];
+        running += (live && now == 0) ? 1 : 0;
+      }
+      if (running == 0 || last) break;
+      speed = seen;
+    }
+    stage(x, x, 0.0f, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
+    goal_between(x0, f0, x, k[0], h_prev, state0, state);
+    for (int l = 0; l < n; ++l) {
+      end[l] = static_cast<HoldEnd>(state[l]);
+      for (int d = 0; d < D; ++d) b.x[d][l] = x[d][l];
+    }
+    return taken;
+  }
+
+  // The goal tested inside a sub-step of h from (xa, fa) to (xb, fb) too, at
+  // kGoalTests - 1 points of the cubic Hermite interpolant between them: a lane that was
+  // running before the sub-step and meets the goal there ends in the goal, whatever it
+  // did at the sub-step's end. RK4 tests the goal after each of its short sub-steps
+  // only; a long rk8 sub-step would step over goal boxes that RK4 lands in.
+  static constexpr int kGoalTests = 8;
+  void goal_between(const float (&xa)[D][kLanes], const float (&fa)[D][kLanes], const float (&xb)[D][kLanes],
+                    const float (&fb)[D][kLanes], float h, const int32_t (&before)[kLanes],
+                    int32_t (&state)[kLanes]) const {
+    alignas(64) int32_t hit[kLanes] = {};
+    for (int m = 1; m < kGoalTests; ++m) {
+      const float t = static_cast<float>(m) / kGoalTests, t2 = t * t, t3 = t2 * t;
+      const float ca = 2 * t3 - 3 * t2 + 1, da = h * (t3 - 2 * t2 + t), cb = 3 * t2 - 2 * t3, db = h * (t3 - t2);
+      for (int l = 0; l < lanes_; ++l) {
+        float y[D];
+        for (int d = 0; d < D; ++d) y[d] = ca * xa[d][l] + da * fa[d][l] + cb * xb[d][l] + db * fb[d][l];
+        hit[l] |= m_.in_goal(y) ? 1 : 0;
+      }
+    }
+    for (int l = 0; l < kLanes; ++l) state[l] = (before[l] == 0 && hit[l]) ? 1 : state[l];
+  }
+
+  // acc = sum_{j < count} h c_j k_j, skipping the zero c_j.
+  template <int S>
+  static void combine(float (&acc)[D][kLanes], const float (&k)[S][D][kLanes], const double* c, int count, float h) {
+    bool first = true;
+    for (int j = 0; j < count; ++j) {
+      if (c[j] == 0.0) continue;
+      const float w = h * static_cast<float>(c[j]);
+      if (first) axpy_init(acc, k[j], w);
+      else axpy(acc, k[j], w);
+      first = false;
+    }
+    if (first)
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < kLanes; ++l) acc[d][l] = 0.0f;
+  }
+
   // out = f(x + a * k, u) for every lane.
   void stage(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
              float (&out)[D][kLanes]) const {
@@ -221,6 +342,7 @@ class PlantModel final : public Plant {
   int lanes_ = kLanes;
   float dt_ = 0.2f, alpha_ = 0.05f;
   uint32_t ns_min_ = 4, ns_max_ = 64;
+  Integrator method_ = Integrator::rk4;
   bool bounded_[D] = {}, saturate_[D] = {}, exit_[D] = {};
   float lo_[D] = {}, hi_[D] = {}, clip_lo_[D] = {}, clip_hi_[D] = {};
 };
