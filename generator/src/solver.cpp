@@ -657,8 +657,6 @@ std::vector<HoldSource> hold_sources(const ProblemSpec& spec, const std::vector<
   return sources;
 }
 
-
-
 }  // namespace
 
 Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, const SolveOptions& opt) {
