@@ -1115,11 +1115,11 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
   return profile;
 }
 
-// Bytes resident for `used` bytes of a HugeBuffer written from its start: whole 2 MiB
-// pages where the kernel backs it with huge pages.
-uint64_t huge_pages(uint64_t used) {
-  constexpr uint64_t kHuge = uint64_t{2} << 20;
-  return (used + kHuge - 1) / kHuge * kHuge;
+// Bytes resident for `used` bytes of a HugeBuffer of `size` bytes written from its
+// start: whole 2 MiB pages where it lives on huge pages.
+uint64_t resident(uint64_t used, uint64_t size) {
+  constexpr uint64_t kHuge = HugeBuffer<char>::kHugePage;
+  return HugeBuffer<char>::huge(size) ? (used + kHuge - 1) / kHuge * kHuge : used;
 }
 
 // The estimated swept nodes and sparse words of [first, last).
@@ -1155,7 +1155,8 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   auto owned_bytes = [&](NodeRange own) {
     const RangeEstimate r = range_estimate(profile, own, n);
     const uint64_t tables = sparse ? uint64_t{own.size()} * kActions * (sizeof(uint32_t) + sizeof(float)) + r.words * sizeof(uint32_t)
-                                   : sets * (huge_pages(r.swept * kActions * sizeof(Successor)) + wave_bytes(own.size()));
+                                   : sets * (resident(r.swept * kActions * sizeof(Successor), uint64_t{own.size()} * kActions * sizeof(Successor)) +
+                                             wave_bytes(own.size()));
     return tables + r.swept * (2 * sizeof(uint32_t) + held);
   };
   if (ranks > 1) {

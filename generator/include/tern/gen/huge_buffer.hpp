@@ -17,13 +17,21 @@ class HugeBuffer {
  public:
   HugeBuffer() = default;
   explicit HugeBuffer(size_t n) : n_(n) {
-    constexpr size_t kHuge = size_t{2} << 20;
-    const size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
-    if (bytes == 0) return;
-    p_ = static_cast<T*>(std::aligned_alloc(kHuge, bytes));
+    if (n == 0) return;
+    if (!huge(n * sizeof(T))) {  // small: whole huge pages would cost more than the TLB misses they save
+      p_ = static_cast<T*>(std::aligned_alloc(64, (n * sizeof(T) + 63) / 64 * 64));
+      if (!p_) throw std::bad_alloc();
+      return;
+    }
+    const size_t bytes = (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
+    p_ = static_cast<T*>(std::aligned_alloc(kHugePage, bytes));
     if (!p_) throw std::bad_alloc();
     madvise(p_, bytes, MADV_HUGEPAGE);  // advisory: ignored where unsupported
   }
+  static constexpr size_t kHugePage = size_t{2} << 20;
+  // Whether a buffer of this many bytes goes on huge pages (and so is resident in
+  // whole 2 MiB pages as it is written).
+  static constexpr bool huge(size_t bytes) { return bytes >= 8 * kHugePage; }
   HugeBuffer(const HugeBuffer&) = delete;
   HugeBuffer& operator=(const HugeBuffer&) = delete;
   HugeBuffer(HugeBuffer&& o) noexcept : p_(std::exchange(o.p_, nullptr)), n_(std::exchange(o.n_, 0)) {}
