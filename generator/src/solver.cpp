@@ -536,6 +536,23 @@ std::vector<std::unique_ptr<Plant>> make_set_plants(const ProblemSpec& spec) {
   return plants;
 }
 
+namespace {
+
+// The parameter sets' plants, and the plain pointers the transitions take.
+struct SetPlants {
+  std::vector<std::unique_ptr<Plant>> owned;
+  std::vector<const Plant*> ptrs;
+  explicit SetPlants(const ProblemSpec& spec) : owned(make_set_plants(spec)) {
+    for (const auto& p : owned) ptrs.push_back(p.get());
+  }
+};
+
+// Whether the stochastic holds are kept as merged sparse rows (else as deterministic
+// tables: one per parameter set, and per sample with per-sample rows).
+bool merged_rows(const ProblemSpec& spec) { return spec.samples_per_cell > 1 && !per_sample_rows(spec); }
+
+}  // namespace
+
 
 namespace {
 
@@ -1060,10 +1077,9 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
-  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
-  std::vector<const Plant*> ptrs;
-  for (const auto& p : plants) ptrs.push_back(p.get());
-  const bool sparse = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  const SetPlants plants(spec);
+  const std::vector<const Plant*>& ptrs = plants.ptrs;
+  const bool sparse = merged_rows(spec);
   const std::vector<float> offsets = sample_offsets(g.dims, spec.samples_per_cell);
   const std::vector<HoldSource> sources = hold_sources(spec, ptrs, offsets);
   const uint32_t item = sparse || per_sample_rows(spec) ? kSparseBlock : static_cast<uint32_t>(kLanes);  // nodes sampled per block
@@ -1143,7 +1159,7 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
-  const bool sparse = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  const bool sparse = merged_rows(spec);
   // Dense tables: one per parameter set, and per sample with per-sample rows.
   const uint64_t sets = uint64_t{std::max<uint32_t>(1, spec.robust.sets)} * (per_sample_rows(spec) ? spec.samples_per_cell : 1);
   const std::vector<BlockProfile> profile = block_profile(spec);
@@ -1187,11 +1203,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const GridSpec g = grid_of(spec);
   const ExtendedLayout e = extended_layout(g);
   const uint32_t n = grid_size(g);
-  const std::vector<std::unique_ptr<Plant>> plants = make_set_plants(spec);
-  std::vector<const Plant*> ptrs;
-  for (const auto& p : plants) ptrs.push_back(p.get());
-  // Merged sparse rows; per-sample rows are deterministic tables, one per (set, sample).
-  const bool stochastic = spec.samples_per_cell > 1 && !per_sample_rows(spec);
+  const SetPlants plants(spec);
+  const std::vector<const Plant*>& ptrs = plants.ptrs;
+  const bool stochastic = merged_rows(spec);
   const std::vector<float> offsets = sample_offsets(g.dims, spec.samples_per_cell);
   // Distributed (ex non-null): this rank computes and sweeps its own nodes only.
   Exchange* const ex = detail::distributed(opt);
