@@ -608,6 +608,15 @@ PYBIND11_MODULE(_tern, m) {
       .def_readwrite("reward_goal", &gen::ProblemSpec::reward_goal)
       .def_readwrite("reward_out", &gen::ProblemSpec::reward_out)
       .def_readwrite("samples_per_cell", &gen::ProblemSpec::samples_per_cell)
+      .def_property(
+          "stochastic_rows",
+          [](const gen::ProblemSpec& s) { return std::string(gen::stochastic_rows_name(s.stochastic_rows)); },
+          [](gen::ProblemSpec& s, const std::string& v) {
+            if (v == "automatic") s.stochastic_rows = gen::StochasticRows::automatic;
+            else if (v == "merged") s.stochastic_rows = gen::StochasticRows::merged;
+            else if (v == "samples") s.stochastic_rows = gen::StochasticRows::samples;
+            else throw py::value_error("stochastic_rows must be 'automatic', 'merged' or 'samples'");
+          })
       .def_readwrite("admissible_delta", &gen::ProblemSpec::admissible_delta)
       .def("nodes", [](const gen::ProblemSpec& s, const std::string& half) { return node_states(s, half); },
            py::arg("half") = "stored")
