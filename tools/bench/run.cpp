@@ -517,6 +517,9 @@ Report run(const Options& in) {
   if (!o.embedded.empty()) {
     try {
       r.embedded = read_embedded(o.embedded, &r.embedded_source);
+      // Named from the source tree when it lies there, so that a report names no path of this machine.
+      const std::string tree = std::string(TERN_BENCH_SOURCE_DIR) + "/";
+      if (tree.size() > 1 && r.embedded_source.rfind(tree, 0) == 0) r.embedded_source.erase(0, tree.size());
       if (r.embedded_source.empty())
         r.notes.push_back("no embedded numbers: neither " + o.embedded + "/bench.json nor " + o.embedded +
                           "/results.txt (nor the file " + o.embedded + ") exists");
