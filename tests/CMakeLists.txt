@@ -245,3 +245,9 @@ add_test(NAME tradeoff_margin_reaches_the_table
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tradeoff_margin_reaches_the_table.sh $<TARGET_FILE:tern>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tradeoff)
 set_tests_properties(tradeoff_margin_reaches_the_table PROPERTIES SKIP_RETURN_CODE 77)
+
+# tools/bank.py (issue #16's bank of policies, one per model): each model solved, the bank runs.
+add_test(NAME bank_tool_solves_each_model
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bank_tool_solves_each_model.sh $<TARGET_FILE:tern>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/bank)
+set_tests_properties(bank_tool_solves_each_model PROPERTIES SKIP_RETURN_CODE 77)

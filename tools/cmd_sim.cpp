@@ -30,6 +30,7 @@ struct SimArgs {
   bool quiet = false;
   std::optional<double> require_success;
   std::string sweep, sweep_values, sweep_csv;  // --sweep / --sweep-values NAME=LO:HI:N
+  std::vector<std::string> bank;  // --bank: policies solved for other models of the plant
 };
 
 // One point of a sweep: the factor on the nominal value (--sweep) or the value set
@@ -142,7 +143,36 @@ void run(const SimArgs& args) {
     configs.push_back(base);
   }
 
-  const sim::Simulator sim(a.spec);
+  sim::Simulator sim(a.spec);
+  // --bank: each artifact's policy (in the same --format) and its spec's model.
+  std::vector<gen::Artifact> bank_artifacts;
+  std::vector<std::unique_ptr<sim::PolicyImage>> bank_images;
+  std::vector<gen::EncodedTable> bank_tables;
+  bank_artifacts.reserve(args.bank.size());
+  bank_tables.reserve(args.bank.size());
+  for (const std::string& path : args.bank) {
+    bank_artifacts.push_back(load_artifact(path));
+    const gen::Artifact& b = bank_artifacts.back();
+    bank_images.push_back(std::make_unique<sim::PolicyImage>(load_policy_image(b, path)));
+    PolicyView bv = bank_images.back()->view();
+    if (!args.format.empty()) {
+      try {
+        bank_tables.push_back(gen::encode_table(bank_images.back()->grid, b.policy,
+                                                gen::action_masks(b.policy, b.admissible, args.lossless),
+                                                *gen::parse_table_format(args.format)));
+      } catch (const std::exception& e) {
+        throw CommandError{kBadInput, path + ": " + e.what()};
+      }
+      const gen::EncodedTable& t = bank_tables.back();
+      bv = PolicyView{&bank_images.back()->grid, bank_images.back()->torque, t.encoding, t.bytes.data(),
+                      static_cast<uint32_t>(t.bytes.size())};
+    }
+    try {
+      sim.add_bank_policy(bv, b.spec);
+    } catch (const std::invalid_argument& e) {
+      throw CommandError{kBadInput, path + ": " + e.what()};
+    }
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<sim::RunResult> results;
   try {
@@ -156,6 +186,17 @@ void run(const SimArgs& args) {
 
   std::printf("tern sim %s\n%s\n", args.artifact.c_str(),
               sim::settings_line(a.spec, base, results[0].plant_step_used).c_str());
+  if (!args.bank.empty()) {
+    uint64_t switches = 0, trials = 0;
+    std::vector<uint32_t> finals(sim.bank_size(), 0);
+    for (const sim::RunResult& r : results)
+      for (const sim::TrialResult& t : r.trials) switches += t.bank_switches, ++trials, ++finals[t.bank_final];
+    std::printf("  bank: %zu policies (the artifact's, then --bank in order), each tick the one whose model best "
+                "predicted the last tick (memory %g s); %.1f switches per trial; policy in use at the end:",
+                sim.bank_size(), base.bank_memory, trials ? static_cast<double>(switches) / static_cast<double>(trials) : 0.0);
+    for (size_t i = 0; i < finals.size(); ++i) std::printf(" %zu:%u", i, finals[i]);
+    std::printf("\n");
+  }
   if (sweep_name.empty()) {
     std::printf("%s", sim::summary_table(a.spec, runs).c_str());
   } else {
@@ -233,6 +274,9 @@ void add_sim(CLI::App& app) {
   c->add_option("--sweep-values", args->sweep_values,
                 "Robustness sweep NAME=LO:HI:N over values: the true plant's parameter NAME set to N values from LO "
                 "to HI (for parameters whose nominal value is 0, e.g. friction b1=0:0.1:11)");
+  c->add_option("--bank", args->bank,
+                "A bank of policies: also carry this artifact's policy (solved for another model of the plant; "
+                "repeat for more) and use, each tick, the policy of the model that best predicted the last tick");
   c->add_option("--sweep-csv", args->sweep_csv, "With --sweep: write the table as CSV (plot: tools/plot.py sweep)");
   c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
   c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");

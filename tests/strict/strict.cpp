@@ -9,6 +9,8 @@
 // The static_asserts below also prove that lookup() is a constant expression and,
 // for the golden grid, that it returns the table's action at every node of both
 // halves (the mirrored node with the action negated), at compile time.
+#include "tern/fw/controller.hpp"
+#include "tern/fw/model_bank.hpp"
 #include "tern/fw/predictor.hpp"
 #include "tern/tern.hpp"
 
@@ -121,4 +123,13 @@ extern "C" float tern_strict_predict(uint64_t now_ns, float command, float x0, f
     x[1] += u * h;
   });
   return s[0];
+}
+// The model selector of a bank of policies, as a firmware runs it: errors in, the
+// policy to use out; with the controller switching to it.
+extern "C" float tern_strict_bank(const float* errors, const float* state) {
+  static tern::fw::ModelSelector<4> selector(2u, 0.98f);
+  static tern::fw::Controller controller(tern_policy_tiny::kView);
+  const tern::PolicyView views[2] = {tern_policy_tiny::kView, tern_policy_tiny::kView};
+  controller.use_policy(views[selector.update(errors)]);
+  return controller.step(state);
 }

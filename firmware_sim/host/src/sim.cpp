@@ -11,6 +11,7 @@
 #include <deque>
 #include <stdexcept>
 
+#include "tern/fw/model_bank.hpp"
 #include "tern/fw/predictor.hpp"
 #include "tern/fw/rng.hpp"
 #include "tern/gen/encode.hpp"
@@ -23,6 +24,7 @@
 namespace tern::sim {
 namespace {
 
+constexpr size_t kMaxBankPolicies = 64;
 constexpr double kPiD = 3.14159265358979323846;
 constexpr double kTwoPiD = 2.0 * kPiD;
 
@@ -131,6 +133,8 @@ void check_settings(const SimSettings& s, const gen::ProblemSpec& spec) {
     bad("--predict-ms: at most " + std::to_string(kMaxDelayTicks) + " control periods of commands in flight");
   if (s.predict > 0 && v && v->discrete)
     bad("--predict-ms: prediction integrates the model's deriv(); plant '" + spec.plant + "' is discrete");
+  if (!(s.bank_memory > 0) || !std::isfinite(s.bank_memory)) bad("--bank-memory must be finite and > 0 s");
+  if (!(s.bank_hysteresis > 0) || s.bank_hysteresis > 1) bad("--bank-hysteresis must be in (0, 1]");
   if (!(s.budget > 0)) bad("the step budget must be > 0");
   if (!(s.disturbance_rate >= 0) || !std::isfinite(s.disturbance_rate) || s.disturbance_rate > 1e3)
     bad("--disturbance-rate must be in [0, 1000] pulses/s");
@@ -229,6 +233,30 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
 
 Simulator::~Simulator() = default;
 
+void Simulator::check_bank(const SimSettings& s) const {
+  if (!bank_.empty() && (s.delay_ticks > 0 || s.delay > 0 || s.predict > 0 || s.rate_frac_bits >= 0))
+    throw std::invalid_argument("a bank of policies predicts each tick from the last reading and command: it does "
+                                "not combine with an actuation delay, --predict-ms or --fixed-point yet");
+}
+
+void Simulator::add_bank_policy(const PolicyView& policy, const gen::ProblemSpec& model) {
+  if (model.plant != spec_.plant || model.axes.size() != spec_.axes.size())
+    throw std::invalid_argument("bank policy '" + model.name + "': plant '" + model.plant + "' with " +
+                                std::to_string(model.axes.size()) + " axes, but the simulated policy's is '" +
+                                spec_.plant + "' with " + std::to_string(spec_.axes.size()) +
+                                "; a bank holds policies for models of one plant");
+  if (check_view(policy) != Status::ok)
+    throw std::invalid_argument("bank policy '" + model.name + "': the runtime cannot use its grid (check_view)");
+  const gen::PlantInfo* info = gen::find_plant(spec_.plant);
+  const gen::PlantVariant* v = info ? info->variant(spec_.axes.size()) : nullptr;
+  if (v && v->discrete)
+    throw std::invalid_argument("a bank of policies predicts with each model's deriv(); plant '" + spec_.plant +
+                                "' is discrete");
+  if (bank_.size() + 1 >= kMaxBankPolicies)
+    throw std::invalid_argument("a bank holds at most " + std::to_string(kMaxBankPolicies) + " policies");
+  bank_.push_back(BankPolicy{policy, std::shared_ptr<const gen::Plant>(gen::make_plant(model))});
+}
+
 double Simulator::plant_step_for(const SimSettings& s) const {
   const double period = static_cast<double>(fw::period_ns_from_hz(s.rate_hz)) * 1e-9;
   const double n = std::ceil(period / s.plant_step - 1e-9);
@@ -320,6 +348,40 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   const uint64_t predict_ns = static_cast<uint64_t>(std::llround(s.predict * 1e9));
   fw::DelayPredictor<kMaxDelayTicks + 1> predictor(predict_ns, static_cast<uint64_t>(std::llround(h * 1e9)));
   float y[kMaxAxes] = {0, 0, 0, 0};
+  // A bank of policies: each model predicts this tick's reading from the last one under
+  // the torque applied in between; the selector picks the best predictor's policy.
+  const size_t models = bank_.size() + 1;
+  check_bank(s);
+  fw::ModelSelector<kMaxBankPolicies> selector(static_cast<uint32_t>(models),
+                                               static_cast<float>(std::exp(-period / s.bank_memory)),
+                                               static_cast<float>(s.bank_hysteresis));
+  float y_last[kMaxAxes] = {0, 0, 0, 0};
+  float u_last = 0.0f;
+  bool have_last = false;
+  uint32_t in_use = 0;
+  auto select_policy = [&] {
+    if (models == 1) return;
+    if (have_last) {
+      float errors[kMaxBankPolicies];
+      for (size_t i = 0; i < models; ++i) {
+        const gen::Plant& m = i == 0 ? *plant_ : *bank_[i - 1].model;
+        double xp[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < dims; ++d) xp[d] = y_last[d];
+        for (uint64_t q = 0; q < per_tick; ++q) rk4(m, dims, xp, u_last, h);
+        double e = 0;
+        for (uint32_t d = 0; d < dims; ++d) {
+          const double diff = angle[d] ? wrap_pi(xp[d] - y[d]) : xp[d] - y[d];
+          const double cells = diff / policy.grid->axis[d].step;
+          e += cells * cells;
+        }
+        errors[i] = static_cast<float>(e);
+      }
+      const uint32_t pick = selector.update(errors);
+      if (pick != in_use) ++r.bank_switches;
+      in_use = pick;
+    }
+    controller.use_policy(in_use == 0 ? policy : bank_[in_use - 1].view);
+  };
 
   auto note = [&](double t, const double* xs) {
     const bool in = plant.in_goal(xs);
@@ -368,7 +430,11 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         scheduler.poll(now_ns, yp, &command);
         predictor.issued(now_ns, command);
       } else {
+        select_policy();
         scheduler.poll(now_ns, y, &command);
+        for (uint32_t d = 0; d < dims; ++d) y_last[d] = y[d];
+        u_last = command;
+        have_last = true;
       }
       if (fixed_path) {  // check_settings refuses --fixed-point with --predict-ms
         const Action a = fixed::lookup(policy, fixed_grid, counts), b = controller.last_action();
@@ -415,6 +481,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
     traj->push_back(ts);
   }
   for (uint32_t d = 0; d < dims; ++d) r.x_end[d] = x[d];
+  r.bank_final = in_use;
   r.ticks = controller.steps();
   r.invalid = controller.invalid_inputs();
   r.clamped = controller.clamped_inputs();
@@ -429,6 +496,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
 
 RunResult Simulator::run(const PolicyView& policy, const SimSettings& s) const {
   check_settings(s, spec_);
+  check_bank(s);  // here, not inside the trials' parallel loop
   if (s.rate_frac_bits >= 0) {  // refused here, before the parallel loop (trial() would throw in it)
     std::vector<uint32_t> storage(4u * 1024u * 1024u);
     fixed::FixedGrid fg{};

@@ -59,6 +59,12 @@ struct SimSettings {
   // with the nominal model and the commands in flight, then looks the action up at the
   // predicted state. Defaults to the spec's [robust] delay (0: none).
   double predict = 0.0;
+  // With a bank of policies (Simulator::add_bank_policy): how long the model selector
+  // remembers prediction errors [s] (errors fade by exp(-period / bank_memory) per tick).
+  double bank_memory = 1.0;
+  // and by how much a model must predict better to take over: its score below this share
+  // of the current model's (fw::ModelSelector's hysteresis; 1: always the best).
+  double bank_hysteresis = 1.0;
   double budget = 100.0e-6;       // deadline for one control step's wall time [s]
   double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
   // Disturbance: torque pulses of +-disturbance_torque [N m] lasting disturbance_duration [s],
@@ -123,6 +129,9 @@ struct TrialResult {
   // With rate_frac_bits >= 0: steps where the fixed-point lookup's Action differed from the
   // float lookup's of the twin (0 by construction: tern/fixed.hpp).
   uint32_t fixed_mismatches = 0;
+  // With a bank of policies: ticks on which the selector changed policy, and the policy
+  // in use at the end (0: the artifact's own).
+  uint32_t bank_switches = 0, bank_final = 0;
   // Scheduler timing (wall clock: varies from run to run).
   uint32_t missed_releases = 0, overruns = 0;
   double max_step_s = 0, total_step_s = 0;
@@ -182,6 +191,15 @@ class Simulator {
   // All trials (OpenMP over trials; results in trial order whatever the threads).
   RunResult run(const PolicyView& policy, const SimSettings& s) const;
 
+  // A bank of policies (tern/fw/model_bank.hpp): besides the policy passed to trial()
+  // and run() (model 0, this simulator's spec), `policy`, solved for `model` (the same
+  // plant with other parameters). Each tick the controller predicts the last tick's
+  // motion with every model and uses the policy of the one that predicted best.
+  // `policy` must outlive the simulator. Throws std::invalid_argument for another plant
+  // or state dimension.
+  void add_bank_policy(const PolicyView& policy, const gen::ProblemSpec& model);
+  size_t bank_size() const { return bank_.size() + 1; }
+
  private:
   gen::ProblemSpec spec_;
   std::unique_ptr<gen::Plant> plant_;
@@ -194,6 +212,12 @@ class Simulator {
   bool saturate_[kMaxAxes] = {false, false, false, false};
   double clip_lo_[kMaxAxes] = {0, 0, 0, 0}, clip_hi_[kMaxAxes] = {0, 0, 0, 0};
   std::vector<bool> scaled_;  // per plant parameter: drawn off by --param-error
+  struct BankPolicy {
+    PolicyView view;
+    std::shared_ptr<const gen::Plant> model;
+  };
+  std::vector<BankPolicy> bank_;
+  void check_bank(const SimSettings& s) const;  // std::invalid_argument for what a bank cannot do yet  // models 1..; model 0 is (the trial's policy, plant_)
 };
 
 Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold, bool has_limits = false);

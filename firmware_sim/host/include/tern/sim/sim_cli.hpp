@@ -35,6 +35,8 @@ struct SimCliOptions {
   std::vector<std::string> param_value;  // NAME=VALUE
   double delay_ms = 0;
   std::optional<double> predict_ms;  // default: the spec's [robust] delay
+  double bank_memory_s = 1.0;
+  double bank_hysteresis = 1.0;
 };
 
 // "NAME=NUMBER" -> (NAME, NUMBER); throws std::invalid_argument naming the option for
@@ -79,6 +81,13 @@ inline void add_sim_options(CLI::App* c, SimCliOptions& o) {
   c->add_option("--predict-ms", o.predict_ms,
                 "Delay compensation: look the action up at the state predicted this far ahead by the nominal model "
                 "and the commands in flight [ms] (default: the spec's [robust] delay; 0: off)");
+  c->add_option("--bank-memory", o.bank_memory_s,
+                "With a bank of policies (tern sim --bank): how long the model selector remembers prediction errors [s]")
+      ->capture_default_str();
+  c->add_option("--bank-hysteresis", o.bank_hysteresis,
+                "With --bank: another model takes over only when its score is below this share of the current one's "
+                "(0..1]; 1: always the best")
+      ->capture_default_str();
   c->add_option("--threads", o.threads, "Threads (default: all cores); results do not depend on it");
   c->add_option("--plant-step-ms", o.plant_step_ms,
                  "Largest RK4 step of the plant [ms] (<= 1; default 1); a discrete plant: its step (default one hold)");
@@ -124,6 +133,8 @@ inline SimSettings resolve_sim_options(const SimCliOptions& o, const gen::Proble
   for (const std::string& t : o.param_value) s.param_value.push_back(parse_named_number(t, "--param", "VALUE", "b1=0.05"));
   s.delay = o.delay_ms * 1e-3;
   if (o.predict_ms) s.predict = *o.predict_ms * 1e-3;
+  s.bank_memory = o.bank_memory_s;
+  s.bank_hysteresis = o.bank_hysteresis;
   return s;
 }
 
