@@ -3,7 +3,8 @@
 // the smallest; in closed loop on a pendulum 50% heavier than the nominal model, a
 // bank that holds a policy solved for the heavy model identifies it and reaches the
 // goal sooner than the nominal policy, while a bank whose other model is wrong (a
-// light pendulum) keeps the nominal policy and its trials exactly.
+// light pendulum) keeps the nominal policy and its trials exactly (the simulator's
+// defaults: 3 s memory, hysteresis 0.2).
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -48,6 +49,19 @@ TEST_CASE("ModelSelector: the smallest faded error wins, ties and the start go t
   wide.update(e);
   CHECK(wide.score(0) == 1.0f);  // no memory
   CHECK(fw::ModelSelector<2>(0, 0.5f).models() == 1);
+}
+
+TEST_CASE("ModelSelector: with hysteresis another model takes over only when clearly better") {
+  fw::ModelSelector<2> s(2, 1.0f, 0.5f);  // no fading: the scores are sums
+  const float first[2] = {2.0f, 1.5f};
+  CHECK(s.update(first) == 0);  // 1.5 is not below half of 2
+  const float second[2] = {2.0f, 0.0f};
+  CHECK(s.update(second) == 1);  // 1.5 < 0.5 * 4
+  const float third[2] = {0.0f, 3.0f};
+  CHECK(s.update(third) == 1);  // 4 against 4.5: model 0 is now the smaller, but not by half
+  const float fourth[2] = {0.0f, 6.0f};
+  CHECK(s.update(fourth) == 0);  // 4 < 0.5 * 10.5
+  CHECK(fw::ModelSelector<2>(2, 1.0f, 0.0f).update(first) == 1);  // a hysteresis outside (0, 1] is 1
 }
 
 namespace {

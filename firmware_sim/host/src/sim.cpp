@@ -25,6 +25,7 @@ namespace tern::sim {
 namespace {
 
 constexpr size_t kMaxBankPolicies = 64;
+constexpr double kBankStep = 0.01;  // [s] the longest step of a bank model's prediction
 constexpr double kPiD = 3.14159265358979323846;
 constexpr double kTwoPiD = 2.0 * kPiD;
 
@@ -352,6 +353,10 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   // the torque applied in between; the selector picks the best predictor's policy.
   const size_t models = bank_.size() + 1;
   check_bank(s);
+  // The models predict with RK4 steps of at most 10 ms (a firmware's budget, not the
+  // plant's 1 ms): each tick costs a bank of N models N times a few steps.
+  const uint64_t bank_steps = static_cast<uint64_t>(std::max(1.0, std::ceil(period / kBankStep - 1e-9)));
+  const double bank_h = period / static_cast<double>(bank_steps);
   fw::ModelSelector<kMaxBankPolicies> selector(static_cast<uint32_t>(models),
                                                static_cast<float>(std::exp(-period / s.bank_memory)),
                                                static_cast<float>(s.bank_hysteresis));
@@ -367,7 +372,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         const gen::Plant& m = i == 0 ? *plant_ : *bank_[i - 1].model;
         double xp[kMaxAxes] = {0, 0, 0, 0};
         for (uint32_t d = 0; d < dims; ++d) xp[d] = y_last[d];
-        for (uint64_t q = 0; q < per_tick; ++q) rk4(m, dims, xp, u_last, h);
+        for (uint64_t q = 0; q < bank_steps; ++q) rk4(m, dims, xp, u_last, bank_h);
         double e = 0;
         for (uint32_t d = 0; d < dims; ++d) {
           const double diff = angle[d] ? wrap_pi(xp[d] - y[d]) : xp[d] - y[d];

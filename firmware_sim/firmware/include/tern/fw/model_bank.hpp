@@ -11,8 +11,8 @@
 // the selector keeps each model's squared prediction error, faded by `decay` per tick,
 // and picks the smallest (model 0, the nominal one, on ties and before any error).
 //
-//   static tern::fw::ModelSelector<9> bank(9, /*decay=*/0.98f);
-//   float errors[9];  // model i's squared error of the last tick, in grid cells
+//   static tern::fw::ModelSelector<27> bank(27, /*decay=*/0.9934f, /*hysteresis=*/0.2f);  // 50 Hz, 3 s
+//   float errors[27];  // model i's squared error of the last tick, in grid cells
 //   ...
 //   const uint32_t i = bank.update(errors);
 //   controller.use_policy(kPolicies[i]);

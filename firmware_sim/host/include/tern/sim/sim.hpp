@@ -61,10 +61,10 @@ struct SimSettings {
   double predict = 0.0;
   // With a bank of policies (Simulator::add_bank_policy): how long the model selector
   // remembers prediction errors [s] (errors fade by exp(-period / bank_memory) per tick).
-  double bank_memory = 1.0;
+  double bank_memory = 3.0;
   // and by how much a model must predict better to take over: its score below this share
   // of the current model's (fw::ModelSelector's hysteresis; 1: always the best).
-  double bank_hysteresis = 1.0;
+  double bank_hysteresis = 0.2;
   double budget = 100.0e-6;       // deadline for one control step's wall time [s]
   double hold_angle = 0.17453292519943295;  // reach-and-hold band around upright [rad] (10 deg)
   // Disturbance: torque pulses of +-disturbance_torque [N m] lasting disturbance_duration [s],

@@ -35,8 +35,8 @@ struct SimCliOptions {
   std::vector<std::string> param_value;  // NAME=VALUE
   double delay_ms = 0;
   std::optional<double> predict_ms;  // default: the spec's [robust] delay
-  double bank_memory_s = 1.0;
-  double bank_hysteresis = 1.0;
+  double bank_memory_s = 3.0;
+  double bank_hysteresis = 0.2;
 };
 
 // "NAME=NUMBER" -> (NAME, NUMBER); throws std::invalid_argument naming the option for
