@@ -350,6 +350,7 @@ struct SimRequest {
   sim::SimCliOptions cli;
   std::string format;
   bool lossless = false;
+  std::vector<ArtifactPtr> bank;  // `tern sim --bank`: policies solved for other models of the plant
 };
 
 SimRequest sim_request(const py::kwargs& kw) {
@@ -383,7 +384,15 @@ SimRequest sim_request(const py::kwargs& kw) {
       } else {
         o.param_scale = py::cast<std::vector<std::string>>(v);
       }
-    } else if (k == "format") q.format = py::cast<std::string>(v);
+    } else if (k == "bank") {
+      for (auto b : py::reinterpret_borrow<py::iterable>(v)) {
+        if (!py::isinstance<PyArtifact>(b))
+          throw py::type_error("tern.sim: bank takes a list of artifacts (tern.load or tern.solve)");
+        q.bank.push_back(py::cast<ArtifactPtr>(b));
+      }
+    } else if (k == "bank_memory") o.bank_memory_s = py::cast<double>(v);
+    else if (k == "bank_hysteresis") o.bank_hysteresis = py::cast<double>(v);
+    else if (k == "format") q.format = py::cast<std::string>(v);
     else if (k == "lossless") q.lossless = py::cast<bool>(v);
     else
       throw py::type_error("tern.sim: unknown option '" + k + "' (the options of `tern sim`, dashes as underscores)");
@@ -429,14 +438,22 @@ py::dict sim_run(const ArtifactPtr& art, const py::kwargs& kw) {
   const SimRequest q = sim_request(kw);
   const auto pol = sim_policy(a, q);
   const sim::SimSettings s = sim_settings(a, q);
+  std::vector<std::unique_ptr<SimPolicy>> bank;
+  for (const ArtifactPtr& b : q.bank) bank.push_back(sim_policy(b->a, q));
   sim::RunResult r;
-  std::string json;
+  std::string json, refused;
   {
     py::gil_scoped_release nogil;
-    const sim::Simulator simulator(a.spec);
-    r = simulator.run(pol->view, s);
-    json = sim::summary_json(a.spec, art->source, {&r});
+    sim::Simulator simulator(a.spec);
+    try {
+      for (size_t i = 0; i < bank.size(); ++i) simulator.add_bank_policy(bank[i]->view, q.bank[i]->a.spec);
+      r = simulator.run(pol->view, s);
+    } catch (const std::invalid_argument& e) {
+      refused = e.what();
+    }
+    if (refused.empty()) json = sim::summary_json(a.spec, art->source, {&r});
   }
+  if (!refused.empty()) throw py::value_error(refused);
   // The metrics exactly as `tern sim --json` writes them, parsed.
   py::dict out = py::module_::import("json").attr("loads")(json);
   const size_t n = r.trials.size(), dims = a.spec.axes.size();
@@ -470,6 +487,13 @@ py::dict sim_run(const ArtifactPtr& art, const py::kwargs& kw) {
   per["clamped_lookups"] = clamped;
   per["left_limits"] = left_limits;
   per["x_end"] = x_end;
+  if (!bank.empty()) {  // which policy of the bank each trial ended on (0: the artifact's), and its switches
+    py::array_t<uint32_t> final_policy(n), switches(n);
+    for (size_t i = 0; i < n; ++i)
+      final_policy.mutable_at(i) = r.trials[i].bank_final, switches.mutable_at(i) = r.trials[i].bank_switches;
+    per["bank_final"] = final_policy;
+    per["bank_switches"] = switches;
+  }
   out["per_trial"] = per;
   if (!q.format.empty()) out["table"] = py::make_tuple(pol->encoded.layout, pol->encoded.bytes.size());
   return out;

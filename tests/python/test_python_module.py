@@ -283,6 +283,25 @@ class SimEqualsCli(unittest.TestCase):
                    dict(seed=3, trials=40, lookup="vote", rate=50, noise_angle=0.5, format="blocks",
                         param_scale={"m2": 1.1}, duration=6))
 
+    def test_bank_equals_tern_sim_bank(self):
+        # A bank (tern sim --bank): the nominal pendulum policy and one solved for a 50%
+        # heavier pendulum, on a heavy plant; the same metrics, and each trial's final policy.
+        d = fresh_dir("bank")
+        heavy_spec = tern.Spec.preset("pendulum")
+        params = heavy_spec.plant_params
+        params["m"] = params["m"] * 1.5
+        heavy_spec.plant_params = params
+        heavy = tern.solve(heavy_spec)
+        hpath = os.path.join(d, "heavy.tern")
+        heavy.save(hpath)
+        py = self.check("pendulum", ["--seed", "4", "--trials", "30", "--param-scale", "m=1.5", "--bank", hpath],
+                        dict(seed=4, trials=30, param_scale={"m": 1.5}, bank=[tern.load(hpath)]))
+        self.assertEqual(list(py["per_trial"]["bank_final"]), [1] * 30)  # the heavy model predicts best
+        with self.assertRaises(ValueError):
+            tern.sim(solved("pendulum"), trials=2, bank=[heavy], delay_ticks=1)
+        with self.assertRaises(TypeError):
+            tern.sim(solved("pendulum"), trials=2, bank=["heavy.tern"])
+
     def test_trajectory_equals_tern_sim_trajectory(self):
         d = fresh_dir("traj")
         art = os.path.join(d, "p.tern")
