@@ -144,15 +144,13 @@ void run(const SimArgs& args) {
   }
 
   sim::Simulator sim(a.spec);
-  // --bank: each artifact's policy (in the same --format) and its spec's model.
-  std::vector<gen::Artifact> bank_artifacts;
+  // --bank: each artifact's policy (in the same --format) and its spec's model; the
+  // artifact itself (values, admissible sets) is dropped once its table is made.
   std::vector<std::unique_ptr<sim::PolicyImage>> bank_images;
   std::vector<gen::EncodedTable> bank_tables;
-  bank_artifacts.reserve(args.bank.size());
   bank_tables.reserve(args.bank.size());
   for (const std::string& path : args.bank) {
-    bank_artifacts.push_back(load_artifact(path));
-    const gen::Artifact& b = bank_artifacts.back();
+    const gen::Artifact b = load_artifact(path);
     bank_images.push_back(std::make_unique<sim::PolicyImage>(load_policy_image(b, path)));
     PolicyView bv = bank_images.back()->view();
     if (!args.format.empty()) {
