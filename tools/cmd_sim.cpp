@@ -74,23 +74,30 @@ void write_text(const std::string& path, const std::string& text) {
   }
 }
 
+// The view a run looks up: the artifact's packed2 image, or with --format the bytes
+// `tern compile --format F` would write (kept in *encoded), viewed in memory.
+PolicyView table_view(const gen::Artifact& a, const sim::PolicyImage& image, const SimArgs& args,
+                      const std::string& path, gen::EncodedTable* encoded) {
+  if (args.format.empty()) return image.view();
+  const std::optional<gen::TableFormat> f = gen::parse_table_format(args.format);
+  if (!f) throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto"};
+  try {
+    *encoded = gen::encode_table(image.grid, a.policy, gen::action_masks(a.policy, a.admissible, args.lossless), *f);
+  } catch (const std::exception& e) {
+    throw CommandError{kBadInput, path + ": " + e.what()};
+  }
+  return PolicyView{&image.grid, image.torque, encoded->encoding, encoded->bytes.data(),
+                    static_cast<uint32_t>(encoded->bytes.size())};
+}
+
 void run(const SimArgs& args) {
   if (args.trajectory.has_value() != !args.trajectory_csv.empty())
     throw CommandError{kUsage, "--trajectory TRIAL and --trajectory-csv FILE go together"};
   const gen::Artifact a = load_artifact(args.artifact);
   const sim::PolicyImage image = load_policy_image(a, args.artifact);
-  PolicyView view = image.view();
-  gen::EncodedTable encoded;  // --format: the bytes `tern compile --format F` would write, viewed in memory
+  gen::EncodedTable encoded;
+  const PolicyView view = table_view(a, image, args, args.artifact, &encoded);
   if (!args.format.empty()) {
-    const std::optional<gen::TableFormat> f = gen::parse_table_format(args.format);
-    if (!f) throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto"};
-    try {
-      encoded = gen::encode_table(image.grid, a.policy, gen::action_masks(a.policy, a.admissible, args.lossless), *f);
-    } catch (const std::exception& e) {
-      throw CommandError{kBadInput, args.artifact + ": " + e.what()};
-    }
-    view = PolicyView{&image.grid, image.torque, encoded.encoding, encoded.bytes.data(),
-                      static_cast<uint32_t>(encoded.bytes.size())};
     if (!args.quiet)
       std::printf("table: %s, %zu bytes%s\n", encoded.layout.c_str(), encoded.bytes.size(),
                   encoded.exact ? "" : " (determinised: admissible actions)");
@@ -147,24 +154,12 @@ void run(const SimArgs& args) {
   // --bank: each artifact's policy (in the same --format) and its spec's model; the
   // artifact itself (values, admissible sets) is dropped once its table is made.
   std::vector<std::unique_ptr<sim::PolicyImage>> bank_images;
-  std::vector<gen::EncodedTable> bank_tables;
-  bank_tables.reserve(args.bank.size());
+  std::vector<std::unique_ptr<gen::EncodedTable>> bank_tables;
   for (const std::string& path : args.bank) {
     const gen::Artifact b = load_artifact(path);
     bank_images.push_back(std::make_unique<sim::PolicyImage>(load_policy_image(b, path)));
-    PolicyView bv = bank_images.back()->view();
-    if (!args.format.empty()) {
-      try {
-        bank_tables.push_back(gen::encode_table(bank_images.back()->grid, b.policy,
-                                                gen::action_masks(b.policy, b.admissible, args.lossless),
-                                                *gen::parse_table_format(args.format)));
-      } catch (const std::exception& e) {
-        throw CommandError{kBadInput, path + ": " + e.what()};
-      }
-      const gen::EncodedTable& t = bank_tables.back();
-      bv = PolicyView{&bank_images.back()->grid, bank_images.back()->torque, t.encoding, t.bytes.data(),
-                      static_cast<uint32_t>(t.bytes.size())};
-    }
+    bank_tables.push_back(std::make_unique<gen::EncodedTable>());
+    const PolicyView bv = table_view(b, *bank_images.back(), args, path, bank_tables.back().get());
     try {
       sim.add_bank_policy(bv, b.spec);
     } catch (const std::invalid_argument& e) {
@@ -190,8 +185,9 @@ void run(const SimArgs& args) {
     for (const sim::RunResult& r : results)
       for (const sim::TrialResult& t : r.trials) switches += t.bank_switches, ++trials, ++finals[t.bank_final];
     std::printf("  bank: %zu policies (the artifact's, then --bank in order), each tick the one whose model best "
-                "predicted the last tick (memory %g s); %.1f switches per trial; policy in use at the end:",
-                sim.bank_size(), base.bank_memory, trials ? static_cast<double>(switches) / static_cast<double>(trials) : 0.0);
+                "predicted the last tick (memory %g s, hysteresis %g); %.1f switches per trial; policy in use at "
+                "the end:",
+                sim.bank_size(), base.bank_memory, base.bank_hysteresis, trials ? static_cast<double>(switches) / static_cast<double>(trials) : 0.0);
     for (size_t i = 0; i < finals.size(); ++i) std::printf(" %zu:%u", i, finals[i]);
     std::printf("\n");
   }

@@ -69,13 +69,13 @@ class Controller {
     return last_.torque;
   }
 
-  // Zeroes the counters and the last action (the policy and mode stay).
   // Looks up another policy from the next step on (a bank of policies, one per plant
   // model: tern/fw/model_bank.hpp). A compiled controller keeps its own.
   constexpr void use_policy(const PolicyView& policy) noexcept {
     if (lookup_ == &generic_lookup) policy_ = policy;
   }
 
+  // Zeroes the counters and the last action (the policy and mode stay).
   constexpr void reset() noexcept {
     last_ = Action{0, 0.0f, Status::ok};
     steps_ = invalid_ = clamped_ = reserved_ = 0u;

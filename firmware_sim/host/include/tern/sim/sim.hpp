@@ -216,8 +216,8 @@ class Simulator {
     PolicyView view;
     std::shared_ptr<const gen::Plant> model;
   };
-  std::vector<BankPolicy> bank_;
-  void check_bank(const SimSettings& s) const;  // std::invalid_argument for what a bank cannot do yet  // models 1..; model 0 is (the trial's policy, plant_)
+  std::vector<BankPolicy> bank_;  // models 1..; model 0 is (the trial's policy, plant_)
+  void check_bank(const SimSettings& s) const;  // std::invalid_argument for what a bank cannot do yet
 };
 
 Summary summarize(const std::vector<TrialResult>& trials, bool has_height, bool has_hold, bool has_limits = false);
