@@ -24,7 +24,9 @@ std::string num9(double v) { return std::isfinite(v) ? fmt("%.9g", v) : "null"; 
 std::string time_or_empty(double t) { return t >= 0 ? fmt("%.9g", t) : ""; }
 std::string time_or_null(double t) { return t >= 0 ? fmt("%.9g", t) : "null"; }
 
-std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, double plant_step) {
+std::string settings_json(const gen::ProblemSpec& spec, const RunResult& r) {
+  const SimSettings& s = r.settings;
+  const double plant_step = r.plant_step_used;
   std::string j = "{";
   j += "\"trials\": " + std::to_string(s.trials);
   j += ", \"seed\": " + std::to_string(s.seed);
@@ -40,6 +42,13 @@ std::string settings_json(const gen::ProblemSpec& spec, const SimSettings& s, do
   j += ", \"delay_ticks\": " + std::to_string(s.delay_ticks);
   if (s.delay > 0) j += ", \"delay_s\": " + num9(s.delay);
   if (s.predict > 0) j += ", \"predict_s\": " + num9(s.predict);
+  if (r.bank_policies > 1) {  // a bank of policies (tern sim --bank): only then, so other runs keep their text
+    uint64_t switches = 0;
+    for (const TrialResult& t : r.trials) switches += t.bank_switches;
+    j += ", \"bank\": {\"policies\": " + std::to_string(r.bank_policies) + ", \"memory_s\": " + num9(s.bank_memory) +
+         ", \"hysteresis\": " + num9(s.bank_hysteresis) + ", \"switches_per_trial\": " +
+         num9(r.trials.empty() ? 0.0 : static_cast<double>(switches) / static_cast<double>(r.trials.size())) + "}";
+  }
   j += ", \"budget_us\": " + num9(s.budget * 1e6);
   j += ", \"disturbance_rate_hz\": " + num9(s.disturbance_rate);
   j += ", \"disturbance_torque_nm\": " + num9(s.disturbance_torque);
@@ -106,6 +115,11 @@ std::string trials_csv(const gen::ProblemSpec& spec, const std::vector<const Run
   for (size_t d = 0; d < n; ++d) out += ",x0_" + spec.axes[d].name;
   out += ",success,t_goal,height_only,t_height,hold,start_in_goal,control_steps,clamped_lookups";
   for (size_t d = 0; d < n; ++d) out += ",end_" + spec.axes[d].name;
+  // With a bank of policies: the policy each trial ended on and its switches (only then:
+  // other runs keep their columns).
+  bool bank = false;
+  for (const RunResult* r : runs) bank = bank || r->bank_policies > 1;
+  if (bank) out += ",bank_final,bank_switches";
   out += '\n';
   for (const RunResult* r : runs) {
     const bool hh = r->summary.has_height, hd = r->summary.has_hold;
@@ -121,6 +135,7 @@ std::string trials_csv(const gen::ProblemSpec& spec, const std::vector<const Run
       out += t.start_in_goal ? ",1" : ",0";
       out += "," + std::to_string(t.ticks) + "," + std::to_string(t.clamped);
       for (size_t d = 0; d < n; ++d) out += "," + fmt("%.17g", t.x_end[d]);
+      if (bank) out += "," + std::to_string(t.bank_final) + "," + std::to_string(t.bank_switches);
       out += '\n';
     }
   }
@@ -157,13 +172,13 @@ std::string summary_json(const gen::ProblemSpec& spec, const std::string& source
        "\"t_goal\": \"median and 90th percentile over successful trials (linear interpolation)\", "
        "\"missed_deadlines\": \"control steps over the wall-time budget plus releases skipped\"},\n";
   if (!runs.empty()) {
-    j += "  \"settings\": " + settings_json(spec, runs[0]->settings, runs[0]->plant_step_used) + ",\n";
+    j += "  \"settings\": " + settings_json(spec, *runs[0]) + ",\n";
     j += metrics_json(runs[0]->summary, "  ") + ",\n";
   }
   j += "  \"runs\": [";
   for (size_t i = 0; i < runs.size(); ++i) {
     j += i ? ",\n    {\n" : "\n    {\n";
-    j += "      \"settings\": " + settings_json(spec, runs[i]->settings, runs[i]->plant_step_used) + ",\n";
+    j += "      \"settings\": " + settings_json(spec, *runs[i]) + ",\n";
     j += metrics_json(runs[i]->summary, "      ") + "\n    }";
   }
   j += runs.empty() ? "]\n}\n" : "\n  ]\n}\n";

@@ -513,6 +513,7 @@ RunResult Simulator::run(const PolicyView& policy, const SimSettings& s) const {
   RunResult out;
   out.settings = s;
   out.plant_step_used = plant_step_for(s);
+  out.bank_policies = static_cast<uint32_t>(bank_size());
   out.trials.resize(s.trials);
   const int64_t n = s.trials;
 #ifdef _OPENMP

@@ -164,6 +164,7 @@ struct Summary {
 struct RunResult {
   SimSettings settings;
   double plant_step_used = 0;  // [s]
+  uint32_t bank_policies = 1;  // with a bank (Simulator::add_bank_policy): the artifact's and the bank's
   std::vector<TrialResult> trials;
   Summary summary;
 };
