@@ -5,8 +5,8 @@
         --vary l1,l2,lc2 --factors 0.8,1,1.2 --out out/bank [--tern build/tools/tern] [--threads N]
 
 Writes OUT/NAME.toml for every combination of the factors on the varied plant
-parameters (the preset's spec with those parameters scaled, `--solver KEY=VALUE`
-lines replaced in its [solver] section), solves each with `tern solve` (an artifact
+parameters (the preset's spec with those parameters scaled, and for each `--solver
+KEY=VALUE` its line `KEY = ...` replaced, e.g. samples_per_cell=1), solves each with `tern solve` (an artifact
 already there for the same spec text is kept), and prints the `tern sim` command that
 runs the nominal policy (every factor 1) with the others as its bank. The firmware side
 is tern/fw/model_bank.hpp.
@@ -24,7 +24,7 @@ def main():
     ap.add_argument("--preset", required=True)
     ap.add_argument("--vary", required=True, help="plant parameters to scale, comma-separated (e.g. l1,l2,lc2)")
     ap.add_argument("--factors", required=True, help="scale factors, comma-separated (e.g. 0.8,1,1.2)")
-    ap.add_argument("--solver", action="append", default=[], help="KEY=VALUE for the [solver] section")
+    ap.add_argument("--solver", action="append", default=[], help="KEY=VALUE: replace the spec's line KEY = ... (e.g. samples_per_cell=1)")
     ap.add_argument("--out", default="out/bank")
     ap.add_argument("--tern", default="build/tools/tern")
     ap.add_argument("--threads", type=int, default=0)

@@ -433,20 +433,30 @@ sim::SimSettings sim_settings(const gen::Artifact& a, const SimRequest& q) {
   }
 }
 
+// bank=[...]: each artifact's policy in the request's format, added to the simulator
+// with its spec's model (std::invalid_argument for a policy that cannot join).
+std::vector<std::unique_ptr<SimPolicy>> bank_policies(const SimRequest& q) {
+  std::vector<std::unique_ptr<SimPolicy>> bank;
+  for (const ArtifactPtr& b : q.bank) bank.push_back(sim_policy(b->a, q));
+  return bank;
+}
+void add_bank(sim::Simulator& simulator, const SimRequest& q, const std::vector<std::unique_ptr<SimPolicy>>& bank) {
+  for (size_t i = 0; i < bank.size(); ++i) simulator.add_bank_policy(bank[i]->view, q.bank[i]->a.spec);
+}
+
 py::dict sim_run(const ArtifactPtr& art, const py::kwargs& kw) {
   const gen::Artifact& a = art->a;
   const SimRequest q = sim_request(kw);
   const auto pol = sim_policy(a, q);
   const sim::SimSettings s = sim_settings(a, q);
-  std::vector<std::unique_ptr<SimPolicy>> bank;
-  for (const ArtifactPtr& b : q.bank) bank.push_back(sim_policy(b->a, q));
+  const auto bank = bank_policies(q);
   sim::RunResult r;
   std::string json, refused;
   {
     py::gil_scoped_release nogil;
     sim::Simulator simulator(a.spec);
     try {
-      for (size_t i = 0; i < bank.size(); ++i) simulator.add_bank_policy(bank[i]->view, q.bank[i]->a.spec);
+      add_bank(simulator, q, bank);
       r = simulator.run(pol->view, s);
     } catch (const std::invalid_argument& e) {
       refused = e.what();
@@ -504,13 +514,21 @@ py::dict sim_trajectory(const ArtifactPtr& art, uint32_t index, const py::kwargs
   const SimRequest q = sim_request(kw);
   const auto pol = sim_policy(a, q);
   const sim::SimSettings s = sim_settings(a, q);
+  const auto bank = bank_policies(q);
   std::vector<sim::TrajectorySample> samples;
   sim::TrialResult t;
+  std::string refused;
   {
     py::gil_scoped_release nogil;
-    const sim::Simulator simulator(a.spec);
-    t = simulator.trial(pol->view, s, index, &samples);
+    sim::Simulator simulator(a.spec);
+    try {
+      add_bank(simulator, q, bank);
+      t = simulator.trial(pol->view, s, index, &samples);
+    } catch (const std::invalid_argument& e) {
+      refused = e.what();
+    }
   }
+  if (!refused.empty()) throw py::value_error(refused);
   const size_t n = samples.size(), dims = a.spec.axes.size();
   py::array_t<double> tt(n), x({n, dims}), tip(n);
   py::array_t<float> measured({n, dims}), torque(n);

@@ -297,6 +297,12 @@ class SimEqualsCli(unittest.TestCase):
         py = self.check("pendulum", ["--seed", "4", "--trials", "30", "--param-scale", "m=1.5", "--bank", hpath],
                         dict(seed=4, trials=30, param_scale={"m": 1.5}, bank=[tern.load(hpath)]))
         self.assertEqual(list(py["per_trial"]["bank_final"]), [1] * 30)  # the heavy model predicts best
+        # tern.trajectory takes the bank too: the same trial as tern.sim's, with or without it.
+        nominal = tern.load(os.path.join(WORK, "sim", "pendulum.tern"))
+        banked = tern.trajectory(nominal, 3, seed=4, param_scale={"m": 1.5}, bank=[heavy])
+        alone = tern.trajectory(nominal, 3, seed=4, param_scale={"m": 1.5})
+        self.assertEqual(banked["t_goal"], py["per_trial"]["t_goal"][3])
+        self.assertFalse(np.array_equal(banked["torque"], alone["torque"]))
         with self.assertRaises(ValueError):
             tern.sim(solved("pendulum"), trials=2, bank=[heavy], delay_ticks=1)
         with self.assertRaises(TypeError):
