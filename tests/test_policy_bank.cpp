@@ -4,7 +4,8 @@
 // bank that holds a policy solved for the heavy model identifies it and reaches the
 // goal sooner than the nominal policy, while a bank whose other model is wrong (a
 // light pendulum) keeps the nominal policy and its trials exactly (the simulator's
-// defaults: 3 s memory, hysteresis 0.2).
+// defaults: 3 s memory, hysteresis 0.2). Under an actuation delay the models replay the
+// commands in flight, and the model in use predicts over the delay.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -142,6 +143,45 @@ TEST_CASE("a bank identifies a heavier pendulum and uses the policy solved for i
   }
 }
 
+// Under an actuation delay of one hold, the torque acting during a tick is the command
+// sent a tick earlier: the models must replay what was in flight (DelayPredictor::advance)
+// to predict the reading, and the chosen model predicts over the delay before the lookup.
+TEST_CASE("a bank under an actuation delay identifies the heavier pendulum and predicts over the delay with it") {
+  const Solved nominal(1.0), heavy(1.5), light(0.6);
+  sim::SimSettings s = heavy_truth(nominal.spec);
+  s.delay_ticks = 1;
+  s.predict = nominal.spec.dt;  // the controller knows its delay: one hold
+
+  const sim::Simulator alone(nominal.spec);
+  const sim::RunResult base = alone.run(nominal.image.view(), s);
+  sim::Simulator right(nominal.spec);
+  right.add_bank_policy(heavy.image.view(), heavy.spec);
+  right.add_bank_policy(light.image.view(), light.spec);
+  const sim::RunResult banked = right.run(nominal.image.view(), s);
+  MESSAGE("one hold of delay, predicted: nominal policy on the heavy pendulum " << base.summary.successes << "/"
+                                                                              << s.trials << ", median "
+                                                                              << base.summary.t_goal_median
+                                                                              << " s; bank " << banked.summary.successes
+                                                                              << ", median " << banked.summary.t_goal_median
+                                                                              << " s, " << finals(banked, 1)
+                                                                              << " trials end on the heavy policy");
+  CHECK(finals(banked, 1) >= s.trials * 9 / 10);
+  CHECK(finals(banked, 2) == 0);
+  CHECK(banked.summary.successes >= base.summary.successes - 2);
+  CHECK(banked.summary.t_goal_median < 0.95 * base.summary.t_goal_median);
+
+  // On the nominal plant the bank keeps the nominal policy: the same trials as prediction alone.
+  sim::SimSettings at_nominal = s;
+  at_nominal.param_scale.clear();
+  const sim::RunResult one = alone.run(nominal.image.view(), at_nominal);
+  const sim::RunResult kept = right.run(nominal.image.view(), at_nominal);
+  CHECK(finals(kept, 0) == s.trials);
+  for (size_t i = 0; i < one.trials.size(); ++i) {
+    CAPTURE(i);
+    CHECK(sim::same_outcome(one.trials[i], kept.trials[i]));
+  }
+}
+
 TEST_CASE("a bank on the nominal plant keeps the nominal policy; bad banks are refused") {
   const Solved nominal(1.0), heavy(1.5);
   sim::SimSettings s = sim::default_settings(nominal.spec);
@@ -154,10 +194,11 @@ TEST_CASE("a bank on the nominal plant keeps the nominal policy; bad banks are r
   CHECK(finals(r, 0) == s.trials);
   CHECK(r.summary.successes == s.trials);
 
-  // Delays and prediction are not combined with a bank yet: a clear refusal.
-  sim::SimSettings delayed = s;
-  delayed.delay_ticks = 1;
-  CHECK_THROWS_WITH_AS(bank.run(nominal.image.view(), delayed), doctest::Contains("does not combine"),
+  // The fixed-point path looks the encoder counts up with one table: no bank.
+  sim::SimSettings fixed = s;
+  fixed.rate_frac_bits = 10;
+  fixed.encoder_counts = 4096;
+  CHECK_THROWS_WITH_AS(bank.run(nominal.image.view(), fixed), doctest::Contains("does not combine with --fixed-point"),
                        std::invalid_argument);
   // A policy for another plant cannot join.
   gen::ProblemSpec acro = gen::preset("acrobot-small");

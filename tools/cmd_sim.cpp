@@ -270,7 +270,8 @@ void add_sim(CLI::App& app) {
                 "to HI (for parameters whose nominal value is 0, e.g. friction b1=0:0.1:11)");
   c->add_option("--bank", args->bank,
                 "A bank of policies: also carry this artifact's policy (solved for another model of the plant; "
-                "repeat for more) and use, each tick, the policy of the model that best predicted the last tick");
+                "repeat for more) and use, each tick, the policy of the model that best predicted the last tick "
+                "(under the commands it knows were in flight: with --predict-ms, that model also predicts over the delay)");
   c->add_option("--sweep-csv", args->sweep_csv, "With --sweep: write the table as CSV (plot: tools/plot.py sweep)");
   c->add_option("--trajectory", args->trajectory, "Also dump this trial's time series (with --trajectory-csv)");
   c->add_option("--trajectory-csv", args->trajectory_csv, "Where to write the trajectory (t, state, torque, in_goal)");

@@ -303,8 +303,12 @@ class SimEqualsCli(unittest.TestCase):
         alone = tern.trajectory(nominal, 3, seed=4, param_scale={"m": 1.5})
         self.assertEqual(banked["t_goal"], py["per_trial"]["t_goal"][3])
         self.assertFalse(np.array_equal(banked["torque"], alone["torque"]))
+        # Under an actuation delay the bank's models replay the commands in flight: still tern sim's trials.
+        self.check("pendulum", ["--seed", "4", "--trials", "30", "--param-scale", "m=1.5", "--delay-ticks", "1",
+                                "--bank", hpath],
+                   dict(seed=4, trials=30, param_scale={"m": 1.5}, delay_ticks=1, bank=[tern.load(hpath)]))
         with self.assertRaises(ValueError):
-            tern.sim(solved("pendulum"), trials=2, bank=[heavy], delay_ticks=1)
+            tern.sim(solved("pendulum"), trials=2, bank=[heavy], bank_hysteresis=0)
         with self.assertRaises(TypeError):
             tern.sim(solved("pendulum"), trials=2, bank=["heavy.tern"])
 

@@ -25,7 +25,7 @@ namespace tern::sim {
 namespace {
 
 constexpr size_t kMaxBankPolicies = 64;
-constexpr double kBankStep = 0.01;  // [s] the longest step of a bank model's prediction
+constexpr uint64_t kBankStepNs = 10000000;  // the longest step of a bank model's prediction: 10 ms
 constexpr double kPiD = 3.14159265358979323846;
 constexpr double kTwoPiD = 2.0 * kPiD;
 
@@ -235,9 +235,9 @@ Simulator::Simulator(const gen::ProblemSpec& spec) : spec_(spec), plant_(gen::ma
 Simulator::~Simulator() = default;
 
 void Simulator::check_bank(const SimSettings& s) const {
-  if (!bank_.empty() && (s.delay_ticks > 0 || s.delay > 0 || s.predict > 0 || s.rate_frac_bits >= 0))
-    throw std::invalid_argument("a bank of policies predicts each tick from the last reading and command: it does "
-                                "not combine with an actuation delay, --predict-ms or --fixed-point yet");
+  if (!bank_.empty() && s.rate_frac_bits >= 0)
+    throw std::invalid_argument("a bank of policies predicts each tick with every model in floating point: it does "
+                                "not combine with --fixed-point");
 }
 
 void Simulator::add_bank_policy(const PolicyView& policy, const gen::ProblemSpec& model) {
@@ -350,29 +350,32 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
   fw::DelayPredictor<kMaxDelayTicks + 1> predictor(predict_ns, static_cast<uint64_t>(std::llround(h * 1e9)));
   float y[kMaxAxes] = {0, 0, 0, 0};
   // A bank of policies: each model predicts this tick's reading from the last one under
-  // the torque applied in between; the selector picks the best predictor's policy.
+  // the torques the controller knows acted in between (the predictor's timeline: with a
+  // delay, the commands in flight land inside the tick); the selector picks the best
+  // predictor's policy, and with --predict-ms that model also predicts over the delay.
   const size_t models = bank_.size() + 1;
   check_bank(s);
-  // The models predict with RK4 steps of at most 10 ms (a firmware's budget, not the
-  // plant's 1 ms): each tick costs a bank of N models N times a few steps.
-  const uint64_t bank_steps = static_cast<uint64_t>(std::max(1.0, std::ceil(period / kBankStep - 1e-9)));
-  const double bank_h = period / static_cast<double>(bank_steps);
   fw::ModelSelector<kMaxBankPolicies> selector(static_cast<uint32_t>(models),
                                                static_cast<float>(std::exp(-period / s.bank_memory)),
                                                static_cast<float>(s.bank_hysteresis));
+  const bool timeline = predict_ns > 0 || models > 1;  // the predictor keeps the commands sent
   float y_last[kMaxAxes] = {0, 0, 0, 0};
-  float u_last = 0.0f;
+  uint64_t t_last = 0;
   bool have_last = false;
   uint32_t in_use = 0;
-  auto select_policy = [&] {
+  auto model_of = [&](uint32_t i) -> const gen::Plant& { return i == 0 ? *plant_ : *bank_[i - 1].model; };
+  auto select_policy = [&](uint64_t now_ns) {
     if (models == 1) return;
     if (have_last) {
+      // The models predict with RK4 steps of at most 10 ms (a firmware's budget, not the
+      // plant's 1 ms): each tick costs a bank of N models N times a few steps.
       float errors[kMaxBankPolicies];
       for (size_t i = 0; i < models; ++i) {
-        const gen::Plant& m = i == 0 ? *plant_ : *bank_[i - 1].model;
+        const gen::Plant& m = model_of(static_cast<uint32_t>(i));
         double xp[kMaxAxes] = {0, 0, 0, 0};
         for (uint32_t d = 0; d < dims; ++d) xp[d] = y_last[d];
-        for (uint64_t q = 0; q < bank_steps; ++q) rk4(m, dims, xp, u_last, bank_h);
+        predictor.advance(t_last, now_ns, kBankStepNs, xp,
+                          [&](double* state, double torque, double step_s) { rk4(m, dims, state, torque, step_s); });
         double e = 0;
         for (uint32_t d = 0; d < dims; ++d) {
           const double diff = angle[d] ? wrap_pi(xp[d] - y[d]) : xp[d] - y[d];
@@ -424,23 +427,23 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         }
       }
       float command = 0.0f;
-      if (predict_ns > 0) {  // the nominal model (the controller's) from the reading, over the delay
+      select_policy(now_ns);
+      if (predict_ns > 0) {  // the model in use (the nominal one without a bank) from the reading, over the delay
+        const gen::Plant& m = model_of(in_use);
         double xp[kMaxAxes] = {0, 0, 0, 0};
         for (uint32_t d = 0; d < dims; ++d) xp[d] = y[d];
         predictor.predict(now_ns, xp, [&](double* state, double torque, double step_s) {
-          rk4(*plant_, dims, state, torque, step_s);
+          rk4(m, dims, state, torque, step_s);
         });
         float yp[kMaxAxes] = {0, 0, 0, 0};
         for (uint32_t d = 0; d < dims; ++d) yp[d] = static_cast<float>(angle[d] ? wrap_two_pi(xp[d]) : xp[d]);
         scheduler.poll(now_ns, yp, &command);
-        predictor.issued(now_ns, command);
       } else {
-        select_policy();
         scheduler.poll(now_ns, y, &command);
-        for (uint32_t d = 0; d < dims; ++d) y_last[d] = y[d];
-        u_last = command;
-        have_last = true;
       }
+      for (uint32_t d = 0; d < dims; ++d) y_last[d] = y[d];
+      t_last = now_ns;
+      have_last = true;
       if (fixed_path) {  // check_settings refuses --fixed-point with --predict-ms
         const Action a = fixed::lookup(policy, fixed_grid, counts), b = controller.last_action();
         uint32_t ab = 0, bb = 0;
@@ -449,6 +452,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
         if (a.sign != b.sign || ab != bb || a.status != b.status) ++r.fixed_mismatches;
         command = a.torque;
       }
+      if (timeline) predictor.issued(now_ns, command);
       in_flight.emplace_back(now_ns + delay_ns, command);
       take_arrived(now_ns);
     }

@@ -59,14 +59,24 @@ class DelayPredictor {
   // most max_step. T is the caller's scalar (float on a Cortex-M4F, double on a host).
   template <class T, class Step>
   void predict(uint64_t now_ns, T* x, Step&& step) const noexcept {
-    const uint64_t end_ns = now_ns + delay_;
+    advance(now_ns, now_ns + delay_, max_step_, x, step);
+  }
+
+  // Carries x, measured at from_ns, to to_ns under the torques the controller knows
+  // acted or will act then (from_ns no earlier than the last issued(): the torque acting
+  // then until each command in flight lands), in steps of at most max_step_ns (0: 1 ns).
+  // With from_ns the last tick and to_ns this one, it replays the tick just past: what
+  // each model of a bank (ModelSelector) predicts this tick's reading with, under any delay.
+  template <class T, class Step>
+  void advance(uint64_t from_ns, uint64_t to_ns, uint64_t max_step_ns, T* x, Step&& step) const noexcept {
+    const uint64_t max_step = max_step_ns == 0 ? 1 : max_step_ns;
     float torque = acting_;
     uint32_t next = 0;
-    for (uint64_t t = now_ns; t < end_ns;) {
+    for (uint64_t t = from_ns; t < to_ns;) {
       while (next < count_ && at(next).apply_ns <= t) torque = at(next++).command;
-      const uint64_t until = next < count_ && at(next).apply_ns < end_ns ? at(next).apply_ns : end_ns;
+      const uint64_t until = next < count_ && at(next).apply_ns < to_ns ? at(next).apply_ns : to_ns;
       const uint64_t span = until - t;
-      const uint64_t n = (span + max_step_ - 1) / max_step_;
+      const uint64_t n = (span + max_step - 1) / max_step;
       const T h = static_cast<T>(static_cast<T>(span) * static_cast<T>(1e-9) / static_cast<T>(n));
       for (uint64_t i = 0; i < n; ++i) step(x, static_cast<T>(torque), h);
       t = until;
