@@ -1,4 +1,4 @@
-// The compressed table formats (base3, blocks, blocks-flat; tern/formats.hpp and
+// The compressed table formats (base3, blocks, blocks-flat, runs; tern/formats.hpp and
 // generator/src/encode_*.cpp):
 //   - exhaustive: for solved policies (the pendulum preset, a coarse 4-D grid) and for
 //     synthetic admissible sets on grids of 1 to 4 axes, every node of both halves,
@@ -8,6 +8,8 @@
 //     decode to exactly the packed2 table;
 //   - bounded lookup: a blocks lookup reads at most `levels` (<= 16) entries, whatever
 //     the table holds;
+//   - runs: the fewest runs per row that the admissible sets allow (a greedy count,
+//     which is optimal, checks it), and among those the most nodes on the policy;
 //   - corrupt or short tables: check_view refuses them (bad_table), and lookup over
 //     them stays in bounds and answers (Status::reserved_code or a plain action);
 //   - generated headers in each format compile under firmware flags, their
@@ -337,6 +339,114 @@ TEST_CASE("corrupt and short blocks tables: check_view refuses them, lookup stay
   }
 }
 
+namespace {
+// The fewest runs of one admissible action per row along the last axis: a run grows
+// while the intersection of its nodes' sets is not empty (greedy, which is optimal).
+uint64_t fewest_runs(const GridSpec& g, const std::vector<uint8_t>& masks) {
+  const uint32_t last = g.axis[g.dims - 1].count;
+  uint64_t runs = 0;
+  for (size_t r = 0; r < masks.size() / last; ++r) {
+    uint8_t common = 0;
+    for (uint32_t j = 0; j < last; ++j) {
+      const uint8_t m = masks[r * last + j];
+      common = j > 0 && (common & m) != 0 ? static_cast<uint8_t>(common & m) : (++runs, m);
+    }
+  }
+  return runs;
+}
+
+uint64_t runs_of(const GridSpec& g, const std::vector<int8_t>& actions) {
+  const uint32_t last = g.axis[g.dims - 1].count;
+  uint64_t runs = 0;
+  for (size_t i = 0; i < actions.size(); ++i) runs += i % last == 0 || actions[i] != actions[i - 1];
+  return runs;
+}
+}  // namespace
+
+TEST_CASE("runs: the fewest runs the admissible sets allow, the most nodes on the policy, the size it says") {
+  std::vector<Case> cases = {pendulum(), coarse_4d()};
+  for (uint64_t seed = 1; seed <= 4; ++seed) cases.push_back(synthetic({9, 7, 30}, seed));
+  for (const Case& c : cases) {
+    const std::vector<uint8_t> free = action_masks(c.policy, c.admissible, false);
+    const EncodedTable t = encode_table(c.grid, c.policy, free, TableFormat::runs);
+    const std::vector<int8_t> back = decode_table(c.grid, Encoding::runs, t.bytes);
+    const uint64_t runs = runs_of(c.grid, back), rows = grid_size(c.grid) / c.grid.axis[c.grid.dims - 1].count;
+    INFO(c.name);
+    CHECK(runs == fewest_runs(c.grid, free));
+    // Header, rows + 1 offsets, 2 bits a row and L + 1 bits a later run: nothing else.
+    const uint32_t L = fmt::runs_position_bits(c.grid.axis[c.grid.dims - 1].count), B = t.bytes[3];
+    CHECK(t.bytes.size() == (32u + (rows + 1u) * B + 2u * rows + (runs - rows) * (L + 1u) + 7u) / 8u);
+    // The most nodes on the policy among tables of that many runs, checked where it
+    // shows node by node: no node off its own (admissible) action could take it without
+    // adding a run.
+    size_t own = 0;
+    for (size_t i = 0; i < back.size(); ++i) own += back[i] == c.policy[i];
+    for (size_t i = 0; i < back.size(); ++i) {
+      if (back[i] == c.policy[i] || (free[i] & bit_of(c.policy[i])) == 0) continue;
+      std::vector<int8_t> moved = back;
+      moved[i] = c.policy[i];
+      CHECK(runs_of(c.grid, moved) > runs);
+    }
+    MESSAGE(c.name << ": runs " << t.bytes.size() << " B, " << runs << " runs over " << rows << " rows, "
+                   << own << " of " << back.size() << " nodes on the policy's action");
+  }
+  // The pendulum's lossless table: its own runs, and smaller than packed2.
+  const Case& p = pendulum();
+  const EncodedTable e = encode_table(p.grid, p.policy, action_masks(p.policy, p.admissible, true), TableFormat::runs);
+  CHECK(e.exact);
+  CHECK(e.bytes.size() < encode_packed2(p.policy).size());
+}
+
+TEST_CASE("corrupt and short runs tables: check_view refuses them, lookup stays in bounds") {
+  const Case& c = coarse_4d();
+  const EncodedTable t = encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::runs);
+  const std::vector<uint8_t>& good = t.bytes;
+  auto view = [&](const std::vector<uint8_t>& b, size_t n) {
+    return PolicyView{&c.grid, 1.0f, Encoding::runs, b.data(), static_cast<uint32_t>(n)};
+  };
+  REQUIRE(check_view(view(good, good.size())) == Status::ok);
+  CHECK(encoded_table_bytes(view(good, good.size())) == good.size());
+  auto every_lookup_defined = [&](const PolicyView& v, uint32_t from, uint32_t stride) {
+    for (uint32_t i = from; i < grid_size(c.grid); i += stride) {
+      float x[kMaxAxes], mx[kMaxAxes];
+      node_states(c.grid, i, x, mx);
+      for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
+        const Action a = lookup(v, x, mode);
+        CHECK((a.sign >= -1 && a.sign <= 1));
+        CHECK((a.status == Status::invalid || a.status == Status::reserved_code || a.status == Status::ok));
+      }
+    }
+  };
+  for (size_t n = 0; n < good.size(); ++n) {
+    std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
+    if (cut.empty()) cut.push_back(0);
+    const PolicyView v = view(cut, n);
+    CHECK(check_view(v) == Status::bad_table);
+    every_lookup_defined(v, static_cast<uint32_t>(n % 37), 37);
+  }
+  struct Edit {
+    size_t at;
+    uint8_t value;
+    const char* what;
+  };
+  const Edit edits[] = {{0, 'B', "magic"}, {1, 2, "version"}, {2, 0, "position bits 0"}, {2, 5, "position bits"},
+                        {3, 0, "offset bits 0"}, {3, 33, "offset bits 33"}, {4, 0xFF, "first offset not 0"}};
+  for (const Edit& e : edits) {
+    std::vector<uint8_t> b = good;
+    b[e.at] = e.value;
+    INFO(e.what);
+    CHECK(check_view(view(b, b.size())) == Status::bad_table);
+  }
+  // Random damage anywhere (offsets that decrease or point past the end included):
+  // every lookup stays in bounds (ASan builds check it) and answers -1, 0 or +1.
+  std::mt19937_64 rng(9);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<uint8_t> b = good;
+    for (int k = 0; k < 4; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+    every_lookup_defined(view(b, b.size()), static_cast<uint32_t>(trial), 97);
+  }
+}
+
 #ifdef TERN_CXX
 namespace {
 std::string quote(const std::string& s) { return "'" + s + "'"; }
@@ -360,10 +470,14 @@ TEST_CASE("generated headers of every format compile under firmware flags, stati
   const Artifact a = artifact_of(c);
   const std::string dir = std::string(TERN_BINARY_DIR) + "/tests/compressed_headers";
   std::system(("mkdir -p " + quote(dir)).c_str());
-  for (TableFormat f : {TableFormat::base3, TableFormat::blocks, TableFormat::blocks_flat}) {
+  for (TableFormat f : {TableFormat::base3, TableFormat::blocks, TableFormat::blocks_flat, TableFormat::runs}) {
     for (TableStorage form : {TableStorage::array, TableStorage::string}) {
       CompileOptions o;
-      o.name = std::string("c4_") + (f == TableFormat::base3 ? "base3" : f == TableFormat::blocks ? "blocks" : "flat") +
+      o.name = std::string("c4_") +
+               (f == TableFormat::base3    ? "base3"
+                : f == TableFormat::blocks ? "blocks"
+                : f == TableFormat::runs   ? "runs"
+                                           : "flat") +
                (form == TableStorage::array ? "_a" : "_s");
       o.format = f;
       o.table_storage = form;

@@ -84,7 +84,7 @@ void run(const CompileArgs& args) {
   if (!form) throw CommandError{kUsage, "--table-form must be auto, array, string or incbin (got \"" + args.table_storage + "\")"};
   const std::optional<gen::TableFormat> format = gen::parse_table_format(args.format);
   if (!format)
-    throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto (got \"" + args.format + "\")"};
+    throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat, runs or auto (got \"" + args.format + "\")"};
   if (!args.name.empty()) {
     try {
       gen::validate_policy_name(args.name);
@@ -140,7 +140,8 @@ void add_compile(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--format", args->format,
                 "Table encoding: packed2 (2 bits per node), base3 (5 nodes per byte), blocks (multi-level block "
-                "dictionary), blocks-flat (one-level block dictionary), or auto (the smallest)")
+                "dictionary), blocks-flat (one-level block dictionary), runs (rows along the last axis as runs of one "
+                "action: small 2-D tables), or auto (the smallest)")
       ->capture_default_str();
   c->add_flag("--lossless", args->lossless,
               "Store the artifact's own actions (default: any admissible action, chosen to compress)");

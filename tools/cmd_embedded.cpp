@@ -399,9 +399,10 @@ void run_check(const EmbeddedArgs& args) {
   if (!problems.empty()) throw CommandError{kFailure, "the firmware image's trials disagree with the host (see above)"};
 }
 
-// The deepest paths of a blocks table: the node states whose lookup reads the most
-// levels, spread over them, each also mirrored (-x: the reflected half's branch), for the
-// bench image's worst-case set. Other formats decode every node alike: no states.
+// The deepest paths of a blocks table (the node states whose lookup reads the most levels)
+// or of a runs table (the most run entries), spread over them, each also mirrored (-x: the
+// reflected half's branch), for the bench image's worst-case set. Other formats decode
+// every node alike: no states.
 std::string spec_hash_text(uint64_t h) {
   char b[24];
   std::snprintf(b, sizeof b, "0x%016" PRIx64, h);
@@ -424,6 +425,11 @@ void run_worst(const EmbeddedArgs& args) {
     levels = *std::max_element(depth.begin(), depth.end());
     for (uint32_t i = 0; i < depth.size(); ++i)
       if (depth[i] == levels) deepest.push_back(i);
+  } else if (view.encoding == Encoding::runs) {
+    const std::vector<uint32_t> reads = gen::runs_entries_read(grid, bytes);
+    levels = *std::max_element(reads.begin(), reads.end());
+    for (uint32_t i = 0; i < reads.size(); ++i)
+      if (reads[i] == levels) deepest.push_back(i);
   }
   const bool mirror = mirror_axis(grid) >= 0;
   const size_t per = mirror ? static_cast<size_t>(args.count) / 2u : static_cast<size_t>(args.count);
@@ -445,12 +451,13 @@ void run_worst(const EmbeddedArgs& args) {
   std::string h = "// The worst-case lookup states of a table (`tern embedded worst`, tools/embedded.sh): generated,\n"
                   "// do not edit. Spec hash " + spec_hash_text(a.spec_hash) + ", format " + args.format +
                   (args.lossless ? " --lossless" : "") + ", " + std::to_string(bytes.size()) + " table bytes.\n";
-  if (view.encoding == Encoding::blocks)
-    h += "// The nodes whose blocks lookup reads the most levels (" + std::to_string(levels) + "; " +
-         std::to_string(deepest.size()) + " such nodes), " + std::to_string(take) + " of them spread evenly" +
-         (mirror ? ", each also mirrored" : "") + ".\n";
+  if (view.encoding == Encoding::blocks || view.encoding == Encoding::runs)
+    h += std::string("// The nodes whose ") +
+         (view.encoding == Encoding::blocks ? "blocks lookup reads the most levels (" : "runs lookup reads the most run entries (") +
+         std::to_string(levels) + "; " + std::to_string(deepest.size()) + " such nodes), " + std::to_string(take) +
+         " of them spread evenly" + (mirror ? ", each also mirrored" : "") + ".\n";
   else
-    h += "// Not a blocks table: every node decodes alike, so no states (the edge set covers the index math).\n";
+    h += "// Not a blocks or runs table: every node decodes alike, so no states (the edge set covers the index math).\n";
   h += "#pragma once\nnamespace tern_bench_worst {\n";
   h += "inline constexpr unsigned kLevels = " + std::to_string(levels) + "u;\n";
   h += "inline constexpr unsigned kCount = " + std::to_string(n) + "u;\n";

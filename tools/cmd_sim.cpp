@@ -80,7 +80,7 @@ PolicyView table_view(const gen::Artifact& a, const sim::PolicyImage& image, con
                       const std::string& path, gen::EncodedTable* encoded) {
   if (args.format.empty()) return image.view();
   const std::optional<gen::TableFormat> f = gen::parse_table_format(args.format);
-  if (!f) throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat or auto"};
+  if (!f) throw CommandError{kUsage, "--format must be packed2, base3, blocks, blocks-flat, runs or auto"};
   try {
     *encoded = gen::encode_table(image.grid, a.policy, gen::action_masks(a.policy, a.admissible, args.lossless), *f);
   } catch (const std::exception& e) {
@@ -259,7 +259,7 @@ void add_sim(CLI::App& app) {
   c->add_option("--json", args->json, "Write the metrics as JSON (success_rate, successes, trials, times, settings)");
   c->add_option("--csv", args->csv, "Write one row per trial (initial state, success, t_goal, height_only, ...)");
   c->add_option("--format", args->format,
-                "Run over the table encoded as `tern compile --format F` would (packed2, base3, blocks, blocks-flat, auto)");
+                "Run over the table encoded as `tern compile --format F` would (packed2, base3, blocks, blocks-flat, runs, auto)");
   c->add_flag("--lossless", args->lossless, "With --format: the artifact's own actions, no admissible freedom");
   c->add_flag("--compare", args->compare, "Run nearest/vote x {policy rate, 50 Hz} and print one table");
   c->add_option("--sweep", args->sweep,

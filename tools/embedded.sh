@@ -11,7 +11,7 @@
 #                 table format (array form) and, for packed2, the string and incbin forms;
 #                 `tern embedded config` writes the plant and trial protocol
 #                 (--acrobot: that artifact too, incbin form; tables over 3.5 MiB go to the
-#                 AN386's PSRAM and are reported as not fitting its flash); for blocks tables
+#                 AN386's PSRAM and are reported as not fitting its flash); for blocks and runs tables
 #                 `tern embedded worst` writes the deepest-path states the bench also measures
 #   2. build      embedded/ with cmake/arm-none-eabi.cmake: per core (m4f: mps2-an386,
 #                 m0plus: micro:bit-like memory) and policy, the firmware image, the
@@ -38,7 +38,7 @@ out="$here/build/embedded"
 trials=20
 seed=1
 lookup=nearest
-formats="packed2 base3 blocks blocks-flat"
+formats="packed2 base3 blocks blocks-flat runs"
 acrobot=""
 acrobot_trials=4
 host_fma=auto
@@ -128,8 +128,8 @@ compile() {  # compile ARTIFACT NAME FORMAT FORM (reuses a fresh header: the acr
     echo "   tern compile --format $3 --table-form $4 failed (skipped): $(tail -1 "$log")"
   fi
 }
-worst() {  # worst ARTIFACT NAME FORMAT [BIN]: the bench's worst-case states (blocks: deepest paths)
-  case "$3" in blocks*) ;; *) rm -f "$pol/worst_$2.hpp"; return 0 ;; esac
+worst() {  # worst ARTIFACT NAME FORMAT [BIN]: the bench's worst-case states (blocks, runs: deepest paths)
+  case "$3" in blocks*|runs) ;; *) rm -f "$pol/worst_$2.hpp"; return 0 ;; esac
   "$tern" embedded worst "$1" -o "$pol/worst_$2.hpp" --format "$3" ${4:+--table "$4"} | sed 's/^/   /'
 }
 for f in $formats; do

@@ -20,7 +20,7 @@ tern="$(cd "$build" && pwd)/tools/tern"
 [ -x "$tern" ] || { echo "snapshot: no $tern (build first)" >&2; exit 2; }
 mkdir -p "$out"
 : > "$out/times.txt"
-formats=(packed2 base3 blocks blocks-flat auto)
+formats=(packed2 base3 blocks blocks-flat runs auto)
 forms=(array string incbin)
 for p in "${presets[@]}"; do
   d="$out/$p"

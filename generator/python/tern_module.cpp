@@ -66,7 +66,7 @@ LookupMode parse_mode(const std::string& m) {
 
 gen::TableFormat parse_format(const std::string& f) {
   const std::optional<gen::TableFormat> t = gen::parse_table_format(f);
-  if (!t) throw py::value_error("format must be packed2, base3, blocks, blocks-flat or auto (got '" + f + "')");
+  if (!t) throw py::value_error("format must be packed2, base3, blocks, blocks-flat, runs or auto (got '" + f + "')");
   return *t;
 }
 
@@ -188,7 +188,8 @@ Encoding parse_encoding(const std::string& e) {
   if (e == "packed2") return Encoding::packed2;
   if (e == "base3") return Encoding::base3;
   if (e == "blocks") return Encoding::blocks;
-  throw py::value_error("encoding must be packed2, base3 or blocks (got '" + e + "')");
+  if (e == "runs") return Encoding::runs;
+  throw py::value_error("encoding must be packed2, base3, blocks or runs (got '" + e + "')");
 }
 
 // Runs fn(i, tern::lookup(view, row i, mode)) over the rows of an (..., dims) float32

@@ -117,6 +117,9 @@ std::string table_comment(Encoding e) {
     case Encoding::blocks:
       return "// blocks: header, level descriptors, then each level's entries (tern/formats.hpp); entries\n"
              "// 0 = 0, 1 = +1, 2 = -1 for a uniform sub-box, 3 + k for record k of the next level.\n";
+    case Encoding::runs:
+      return "// runs: header, row offsets, then per row along the last axis its first code (0 = 0, 1 = +1,\n"
+             "// 2 = -1) and each later run's start and turn (tern/formats.hpp).\n";
   }
   throw CompileError("internal error: unknown encoding");
 }
@@ -362,9 +365,9 @@ std::string body(const Artifact& a, const CompiledPolicy& c, const GridSpec& g, 
     h += "inline constexpr tern::PolicyView kView = {&kGrid, kTorque, kEncoding, kTable, kTableBytes};\n\n";
   }
   h += "static_assert(tern::grid_size(kGrid) == kNodes, \"" + ns + ": kGrid and kNodes disagree; regenerate this header\");\n";
-  // A blocks table declares its size in its own header, which a static_assert can read
-  // only when the table is in this header (not incbin).
-  const bool reads_table = c.encoding == Encoding::blocks;
+  // A blocks or runs table declares its size in its own header, which a static_assert
+  // can read only when the table is in this header (not incbin).
+  const bool reads_table = c.encoding == Encoding::blocks || c.encoding == Encoding::runs;
   if (!reads_table) {
     h += "static_assert(tern::table_bytes_for(kEncoding, kNodes) == kTableBytes,\n";
     h += "              \"" + ns + ": kTableBytes does not fit kNodes; regenerate this header\");\n";

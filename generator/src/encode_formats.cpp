@@ -19,12 +19,13 @@ const char* table_format_name(TableFormat f) {
     case TableFormat::base3: return "base3";
     case TableFormat::blocks: return "blocks";
     case TableFormat::blocks_flat: return "blocks-flat";
+    case TableFormat::runs: return "runs";
   }
   return "unknown";
 }
 
 std::vector<TableFormat> concrete_table_formats() {
-  return {TableFormat::packed2, TableFormat::base3, TableFormat::blocks_flat, TableFormat::blocks};
+  return {TableFormat::packed2, TableFormat::base3, TableFormat::blocks_flat, TableFormat::blocks, TableFormat::runs};
 }
 
 std::optional<TableFormat> parse_table_format(std::string_view text) {
@@ -40,6 +41,7 @@ Encoding encoding_of(TableFormat f) {
     case TableFormat::base3: return Encoding::base3;
     case TableFormat::blocks:
     case TableFormat::blocks_flat: return Encoding::blocks;
+    case TableFormat::runs: return Encoding::runs;
     case TableFormat::automatic: break;
   }
   throw std::invalid_argument("encoding_of: the automatic format has no encoding of its own");
@@ -147,6 +149,10 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
       t.layout = std::string(table_format_name(format)) + ": " + describe(shape, g.dims);
       break;
     }
+    case TableFormat::runs:
+      t.bytes = encode_runs(g, policy, free);
+      t.layout = "runs: rows of " + std::to_string(g.axis[g.dims - 1].count) + " nodes along the last axis";
+      break;
     case TableFormat::automatic: break;
   }
   size_t bad = 0;
@@ -195,6 +201,13 @@ std::vector<uint8_t> blocks_path_lengths(const GridSpec& g, const std::vector<ui
     }
   }
   return depth;
+}
+
+std::vector<uint32_t> runs_entries_read(const GridSpec& g, const std::vector<uint8_t>& t) {
+  const uint32_t n = grid_size(g), last = g.axis[g.dims - 1].count;
+  std::vector<uint32_t> reads(n, 0);
+  for (uint32_t i = 0; i < n; ++i) fmt::runs_code(t.data(), t.size(), n / last, last, i / last, i % last, &reads[i]);
+  return reads;
 }
 
 }  // namespace tern::gen

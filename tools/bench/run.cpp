@@ -352,7 +352,8 @@ Report run(const Options& in) {
           std::string other;
           uint64_t other_bytes = 0;
           for (const Symbol& y : syms)
-            if (y.name.find("blocks_") != std::string::npos || y.name.find("base3") != std::string::npos ||
+            if (y.name.find("blocks_") != std::string::npos || y.name.find("runs_") != std::string::npos ||
+                y.name.find("base3") != std::string::npos ||
                 y.name.find("Base3") != std::string::npos) {
               other += (other.empty() ? "" : ", ") + std::string("`") + y.name + "` " + std::to_string(y.size);
               other_bytes += y.size;

@@ -2,15 +2,19 @@
 //
 // tern/policy.hpp dispatches on PolicyView::encoding to the decoders here. Each
 // decoder is allocation-free, reads only inside [table, table + table_bytes) and
-// runs in bounded time (no loop over the data: base3 reads one byte; blocks walks
-// at most kBlocksMaxLevels = 16 levels, each one entry read, plus for a tagged level
-// a 5-step binary search and a second read), whatever the table holds: a corrupt
+// runs in bounded time (base3 reads one byte; blocks walks at most kBlocksMaxLevels =
+// 16 levels, each one entry read, plus for a tagged level a 5-step binary search and a
+// second read; runs reads at most one entry per run of the node's row, and never more
+// than the row's nodes), whatever the table holds: a corrupt
 // table gives the reserved code (action 0, Status::reserved_code), never undefined
 // behaviour. check_view() also validates a blocks table's header and class tables.
 //
 //   base3   5 actions per byte (lossless, 1.6 bits per node).
 //   blocks  a multi-level block dictionary: a 2^k-ary tree over the 4-D grid whose
 //           identical subtrees are stored once (a DAG), uniform subtrees cut off.
+//   runs    each row of the grid along its last axis as runs of one action: a row
+//           index, then per row the first code and each later run's start position.
+//           A lookup reads the row's runs up to the node (at most the row's run count).
 // docs/COMPRESSION.md explains the formats and the encoder's choices.
 //
 // Freestanding C++17: only <stdint.h>/<stddef.h>; no heap, no exceptions, no libm.
@@ -598,6 +602,105 @@ template <const BlocksPlan& P, uint32_t kBytes>
 inline constexpr uint32_t blocks_code_planned(const uint8_t* t, const uint32_t* idx) {
   if constexpr (detail::plan_walkable(P, kBytes)) return detail::planned_walk<P, kBytes, 0u>(t, idx, 0u);
   else return blocks_code(t, kBytes, idx);
+}
+
+// ---------------------------------------------------------------------------------
+// runs: the grid's rows along its last axis (count_last nodes each, rows = nodes /
+// count_last, in node order), each as runs of one code. Bits are packed LSB first
+// from byte 0; a field of w bits at bit b is bits b .. b + w - 1.
+//   0  'R', version 1, L, B: L = bits of a position in a row (the bit width of
+//      count_last - 1, at least 1), B = bits of a row offset (1..32)
+//   4  rows + 1 row offsets of B bits each, into the runs that follow (bit 32 + (rows + 1) B
+//      is offset 0): offset[0] = 0, row r's runs are [offset[r], offset[r + 1]), and
+//      offset[rows] is where the table ends (the last byte padded with 0)
+//   row r: its first run's 2-bit code (0, 1, 2), then for each later run an (L + 1)-bit
+//      entry: its first position s (L bits, increasing along the row, 0 < s < count_last)
+//      and one bit t: its code is (previous code + 1 + t) % 3 (runs alternate, so a
+//      code that repeats the previous one is never stored).
+// A node at position p of row r takes the code of the last run starting at or before p.
+// ---------------------------------------------------------------------------------
+inline constexpr uint32_t kRunsHeader = 4u;
+inline constexpr uint32_t kRunsVersion = 1u;
+
+// The bits a position along an axis of `count` nodes takes (at least 1).
+inline constexpr uint32_t runs_position_bits(uint32_t count) {
+  uint32_t b = 1;
+  while (b < 31u && (count - 1u) >> b != 0u) ++b;
+  return b;
+}
+
+namespace detail {
+// w (1..32) bits at bit `bit` (the caller checks they lie inside the table).
+inline constexpr uint32_t runs_read(const uint8_t* t, uint64_t bit, uint32_t w) {
+  const uint64_t first = bit >> 3;
+  const uint32_t shift = static_cast<uint32_t>(bit & 7u);
+  const uint32_t n = (shift + w + 7u) >> 3;  // <= 5 bytes
+  uint64_t v = 0;
+  for (uint32_t k = 0; k < n; ++k) v |= static_cast<uint64_t>(t[first + k]) << (8u * k);
+  return static_cast<uint32_t>((v >> shift) & ((uint64_t{1} << w) - 1u));
+}
+
+// Where row r's runs start and end (bits from the table's start), after the header's
+// checks; false when the header or the offsets do not fit `bytes`.
+struct RunsRow {
+  uint64_t begin, end;
+  uint32_t position_bits;
+};
+inline constexpr bool runs_row(const uint8_t* t, uint64_t bytes, uint32_t rows, uint32_t count_last, uint32_t r,
+                               RunsRow* row) {
+  if (t == nullptr || bytes < kRunsHeader || t[0] != 'R' || t[1] != kRunsVersion) return false;
+  const uint32_t L = t[2], B = t[3];
+  if (L != runs_position_bits(count_last) || B < 1u || B > 32u || r >= rows) return false;
+  const uint64_t stream = 32u + (static_cast<uint64_t>(rows) + 1u) * B;
+  if (stream > bytes * 8u) return false;
+  const uint64_t a = runs_read(t, 32u + static_cast<uint64_t>(r) * B, B);
+  const uint64_t b = runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * B, B);
+  row->begin = stream + a;
+  row->end = stream + b;
+  row->position_bits = L;
+  return a + 2u <= b && row->end <= bytes * 8u;
+}
+}  // namespace detail
+
+// The bytes a runs table declares (the end of its last row, rounded up), or 0 when its
+// header is not one for this grid (rows x count_last nodes) or its offsets do not fit:
+// what check_view() reads, beside offset[0] = 0. Row offsets that decrease or point past
+// the end are caught per lookup (the reserved code).
+inline constexpr uint64_t runs_declared_bytes(const uint8_t* t, uint64_t bytes, uint64_t nodes, uint32_t count_last) {
+  if (t == nullptr || count_last == 0u || nodes == 0u || nodes % count_last != 0u) return 0u;
+  const uint64_t rows = nodes / count_last;
+  if (bytes < kRunsHeader || t[0] != 'R' || t[1] != kRunsVersion || t[2] != runs_position_bits(count_last))
+    return 0u;
+  const uint32_t B = t[3];
+  if (B < 1u || B > 32u) return 0u;
+  const uint64_t stream = 32u + (rows + 1u) * B;
+  if (stream > bytes * 8u || detail::runs_read(t, 32u, B) != 0u) return 0u;
+  return (stream + detail::runs_read(t, 32u + rows * B, B) + 7u) / 8u;
+}
+
+// The code of position p of row r (rows rows of count_last nodes). Bounded: one entry
+// read per run of the row up to p, and the one after, at most count_last; every read
+// inside `bytes`. *reads (if given) gets the number of entries read.
+inline constexpr uint32_t runs_code(const uint8_t* t, uint64_t bytes, uint32_t rows, uint32_t count_last, uint32_t r,
+                                    uint32_t p, uint32_t* reads = nullptr) {
+  detail::RunsRow row{0u, 0u, 0u};
+  if (!detail::runs_row(t, bytes, rows, count_last, r, &row)) return kCodeBad;
+  uint32_t code = detail::runs_read(t, row.begin, 2u);
+  if (code == kCodeBad) return kCodeBad;
+  const uint32_t L = row.position_bits, mask = (1u << L) - 1u;
+  uint64_t at = row.begin + 2u;
+  uint32_t i = 0;
+  for (; i < count_last && at + L + 1u <= row.end; ++i, at += L + 1u) {
+    const uint32_t e = detail::runs_read(t, at, L + 1u);
+    if ((e & mask) > p) {
+      ++i;
+      break;
+    }
+    code += 1u + (e >> L);
+    code = code >= 3u ? code - 3u : code;
+  }
+  if (reads != nullptr) *reads = i;
+  return code;
 }
 
 }  // namespace tern::fmt

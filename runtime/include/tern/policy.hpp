@@ -55,11 +55,18 @@ enum class Encoding : uint8_t {
   // A multi-level block dictionary: a tree over the grid, uniform sub-boxes cut off,
   // identical sub-boxes stored once; self-describing header (tern/formats.hpp).
   blocks = 3,
+  // Each row along the last axis as runs of one action: a row index, then per row
+  // the first code and each later run's start (tern/formats.hpp).
+  runs = 4,
 };
 
-// The encoding's enumerator name ("packed2", "base3", "blocks"), or "unknown".
+// The encoding's enumerator name ("packed2", "base3", "blocks", "runs"), or "unknown".
 inline constexpr const char* encoding_name(Encoding e) {
-  return e == Encoding::packed2 ? "packed2" : e == Encoding::base3 ? "base3" : e == Encoding::blocks ? "blocks" : "unknown";
+  return e == Encoding::packed2 ? "packed2"
+         : e == Encoding::base3 ? "base3"
+         : e == Encoding::blocks ? "blocks"
+         : e == Encoding::runs   ? "runs"
+                                 : "unknown";
 }
 
 // The packed2 codes and bit positions, shared by the generator's encoder.
@@ -71,13 +78,14 @@ inline constexpr uint8_t packed2_code(int8_t sign) {
 }
 
 // Bytes a table of `nodes` actions takes in an encoding (0 for an unknown encoding).
-// For blocks, whose size depends on the policy, the least a table can take (its
-// header declares the full size: see encoded_table_bytes below).
+// For blocks and runs, whose size depends on the policy, the least a table can take
+// (its header declares the full size: see encoded_table_bytes below).
 inline constexpr uint64_t table_bytes_for(Encoding e, uint64_t nodes) {
   switch (e) {
     case Encoding::packed2: return (nodes + 3u) / 4u;
     case Encoding::base3: return fmt::base3_bytes(nodes);
     case Encoding::blocks: return nodes != 0u ? fmt::kBlocksMinBytes : 0u;
+    case Encoding::runs: return nodes != 0u ? fmt::kRunsHeader + 1u : 0u;
   }
   return 0u;
 }
@@ -209,14 +217,21 @@ inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserve
       }
       return sign_of_code(fmt::blocks_code(v.table, v.table_bytes, idx), reserved);
     }
+    case Encoding::runs: {
+      const uint32_t last = v.grid->axis[v.grid->dims - 1u].count;
+      return sign_of_code(fmt::runs_code(v.table, v.table_bytes, grid_size(*v.grid) / last, last, node / last, node % last),
+                          reserved);
+    }
   }
   *reserved = true;  // unreachable for a usable view
   return 0;
 }
 
-// The size the table says it has (blocks: from its header; 0 when that is invalid).
+// The size the table says it has (blocks, runs: from its header; 0 when that is invalid).
 inline constexpr uint64_t declared_bytes(const PolicyView& v) {
   const GridSpec& g = *v.grid;
+  if (v.encoding == Encoding::runs)
+    return fmt::runs_declared_bytes(v.table, v.table_bytes, grid_size(g), g.axis[g.dims - 1u].count);
   if (v.encoding != Encoding::blocks) return table_bytes_for(v.encoding, grid_size(g));
   return fmt::blocks_declared_bytes(v.table, v.table_bytes, g.dims, axis_counts(g).n);
 }
@@ -236,8 +251,8 @@ inline constexpr Action no_action(Status status) { return Action{0, 0.0f, status
 // or a span over two turns; there is more than one mirror axis; the grid breaks
 // the mirror contract of grid.hpp (tolerance 1e-3 step); the node count exceeds
 // 2^32 - 1; the encoding is unknown; table_bytes is below what the grid needs; a
-// blocks table's header is not valid for the grid or declares more bytes than
-// table_bytes (see fmt::blocks_declared_bytes); a view carries a blocks plan that is not
+// blocks or runs table's header is not valid for the grid or declares more bytes than
+// table_bytes (see fmt::blocks_declared_bytes, fmt::runs_declared_bytes); a view carries a blocks plan that is not
 // its blocks table's own (fmt::blocks_plan_matches), or a plan with another encoding.
 // lookup() itself re-checks only what memory safety needs (not the contract): its
 // decoders check every read against table_bytes, so a corrupt table gives

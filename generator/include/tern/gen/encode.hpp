@@ -26,12 +26,16 @@ namespace tern::gen {
 //   blocks-flat  the same encoding with two levels only: one index of block ids over the
 //                grid and a dictionary of distinct packed blocks (the classic block
 //                dictionary; kept for comparison).
+//   runs         each row along the last axis as runs of one action (Encoding::runs): a
+//                row index, then per row the first action and each later run's start; the
+//                fewest runs the admissible sets allow, then the most nodes on the policy's
+//                own action. Small 2-D tables (the pendulum's), not 4-D ones.
 //   auto         the smallest of the above.
 // Unless lossless is asked for, every encoder may give a node any action of its
 // admissible set (the artifact's kAdmit* bits: Q within admissible_delta of the best),
 // and picks the ones that compress best ("determinisation"); base3 and packed2 store
 // the policy's own actions.
-enum class TableFormat : uint8_t { automatic = 0, packed2 = 1, base3 = 2, blocks = 3, blocks_flat = 4 };
+enum class TableFormat : uint8_t { automatic = 0, packed2 = 1, base3 = 2, blocks = 3, blocks_flat = 4, runs = 5 };
 
 const char* table_format_name(TableFormat f);                     // "auto", "packed2", ...
 std::optional<TableFormat> parse_table_format(std::string_view text);
@@ -64,7 +68,7 @@ struct EncodedTable {
 
 // Encodes and then decodes every node with the runtime's decoder, checking that it
 // gives the policy's action (packed2, base3) or an action of masks[node] (blocks,
-// blocks-flat; seam nodes, on theta1 = 0 or pi, keep the policy's action so that the
+// blocks-flat, runs; seam nodes, on theta1 = 0 or pi, keep the policy's action so that the
 // mirror contract holds): a failure is an internal error (std::logic_error).
 // automatic: the smallest format.
 EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, const std::vector<uint8_t>& masks,
@@ -79,6 +83,10 @@ std::vector<uint8_t> encode_blocks(const GridSpec& g, const std::vector<uint8_t>
 std::vector<uint8_t> encode_blocks_best(const GridSpec& g, const std::vector<uint8_t>& masks, bool flat,
                                         BlocksShape* shape_out = nullptr);
 
+// runs: per row along the last axis, the fewest runs of one action with every node's
+// action in masks[node], and among those the most nodes on policy[node].
+std::vector<uint8_t> encode_runs(const GridSpec& g, const std::vector<int8_t>& policy, const std::vector<uint8_t>& masks);
+
 // Every node's action through the runtime's decoder (tern/policy.hpp), for any encoding.
 // *bad counts nodes that decode to the reserved code (a corrupt table).
 std::vector<int8_t> decode_table(const GridSpec& g, Encoding e, const std::vector<uint8_t>& bytes,
@@ -88,6 +96,8 @@ std::vector<int8_t> decode_table(const GridSpec& g, Encoding e, const std::vecto
 size_t zstd_size(const std::vector<uint8_t>& bytes, int level);
 // Per node, how many levels a blocks lookup reads (1 .. levels), for timing the worst case.
 std::vector<uint8_t> blocks_path_lengths(const GridSpec& g, const std::vector<uint8_t>& table);
+// Per node, how many run entries a runs lookup reads (the runtime's own loop), likewise.
+std::vector<uint32_t> runs_entries_read(const GridSpec& g, const std::vector<uint8_t>& table);
 
 // packed2: node i at byte i/4, bits 2*(i%4) (LSB first); 00 = 0, 01 = +1, 10 = -1.
 // Throws std::invalid_argument for a value other than -1, 0, +1.
