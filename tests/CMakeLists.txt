@@ -44,7 +44,7 @@ add_custom_command(
   COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_incbin.hpp
           --name pendulum_incbin --table-form incbin
   DEPENDS tern ${TERN_PENDULUM_TERN} VERBATIM)
-foreach(format base3 blocks)  # the compressed formats, for test_compiled_lookup_matches_generic
+foreach(format base3 blocks runs)  # the compressed formats, for test_compiled_lookup_matches_generic
   add_custom_command(OUTPUT ${TERN_GENERATED_DIR}/policy_pendulum_${format}.hpp
     COMMAND tern compile ${TERN_PENDULUM_TERN} -o ${TERN_GENERATED_DIR}/policy_pendulum_${format}.hpp
             --name pendulum_${format} --format ${format}

@@ -3,7 +3,7 @@
 // status, for every node of both halves (centre, and half a step up on every axis),
 // the rounding edges between nodes along each axis (and one ulp either side), random
 // states over several turns and beyond the velocity range, and every edge input.
-// Grids: the pendulum solved at build time in packed2, base3 and blocks (generated
+// Grids: the pendulum solved at build time in packed2, base3, blocks and runs (generated
 // headers), and synthetic packed2 tables (reserved codes included) over an
 // acrobot-like 4-D grid, a full-circle grid without a mirror, a mirror grid with
 // nodes on 0 and pi, and a 1-D velocity grid (also with torques -0, < 0 and NaN).
@@ -17,6 +17,7 @@
 
 #include "policy_pendulum_base3.hpp"
 #include "policy_pendulum_blocks.hpp"
+#include "policy_pendulum_runs.hpp"
 #include "policy_pendulum.hpp"
 #include "tern/tern.hpp"
 
@@ -218,6 +219,10 @@ TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, base3") {
 
 TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, blocks") {
   check_tally(compare_everywhere<tern_policy_pendulum_blocks::kView>(50000u), false);
+}
+
+TEST_CASE("compiled lookup equals the generic lookup: solved pendulum, runs") {
+  check_tally(compare_everywhere<tern_policy_pendulum_runs::kView>(50000u), false);
 }
 
 TEST_CASE("compiled lookup equals the generic lookup: acrobot-like 4-D grid with reserved codes") {

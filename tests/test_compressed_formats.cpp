@@ -373,9 +373,11 @@ TEST_CASE("runs: the fewest runs the admissible sets allow, the most nodes on th
     const uint64_t runs = runs_of(c.grid, back), rows = grid_size(c.grid) / c.grid.axis[c.grid.dims - 1].count;
     INFO(c.name);
     CHECK(runs == fewest_runs(c.grid, free));
-    // Header, rows + 1 offsets, 2 bits a row and L + 1 bits a later run: nothing else.
+    // Header, rows + 1 index records, then L + 1 bits a run after a row's first: nothing else.
     const uint32_t L = fmt::runs_position_bits(c.grid.axis[c.grid.dims - 1].count), B = t.bytes[3];
-    CHECK(t.bytes.size() == (32u + (rows + 1u) * B + 2u * rows + (runs - rows) * (L + 1u) + 7u) / 8u);
+    CHECK(t.bytes.size() == fmt::runs_entries_at(rows, B) + ((runs - rows) * (L + 1u) + 7u) / 8u);
+    CHECK(((runs - rows) >> B) == 0u);
+    CHECK(B == fmt::runs_entry_bits(t.bytes.size(), L + 1u));  // what a compiled lookup derives from the size
     // The most nodes on the policy among tables of that many runs, checked where it
     // shows node by node: no node off its own (admissible) action could take it without
     // adding a run.
@@ -430,7 +432,7 @@ TEST_CASE("corrupt and short runs tables: check_view refuses them, lookup stays 
     const char* what;
   };
   const Edit edits[] = {{0, 'B', "magic"}, {1, 2, "version"}, {2, 0, "position bits 0"}, {2, 5, "position bits"},
-                        {3, 0, "offset bits 0"}, {3, 33, "offset bits 33"}, {4, 0xFF, "first offset not 0"}};
+                        {3, 0, "entry bits 0"}, {3, 31, "entry bits 31"}, {4, 0xFF, "first entry not 0"}};
   for (const Edit& e : edits) {
     std::vector<uint8_t> b = good;
     b[e.at] = e.value;

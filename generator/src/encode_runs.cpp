@@ -84,27 +84,40 @@ std::vector<uint8_t> encode_runs(const GridSpec& g, const std::vector<int8_t>& p
                                   std::to_string(i) + " is not -1, 0 or +1");
     own[i] = packed2_code(policy[i]);
   }
-  BitWriter runs;
-  std::vector<uint64_t> offset(static_cast<size_t>(rows) + 1, 0);
+  // Per row its first code, and an entry per later run: (start | turn << L).
+  std::vector<uint8_t> first(rows);
+  std::vector<uint32_t> entries;
+  std::vector<uint64_t> begin(static_cast<size_t>(rows) + 1, 0);
   for (uint32_t r = 0; r < rows; ++r) {
-    const size_t first = static_cast<size_t>(r) * last;
-    const std::vector<uint8_t> codes = row_codes(&masks[first], &own[first], last);
-    runs.put(codes[0], 2);
+    const size_t at = static_cast<size_t>(r) * last;
+    const std::vector<uint8_t> codes = row_codes(&masks[at], &own[at], last);
+    first[r] = codes[0];
     for (uint32_t j = 1; j < last; ++j)
-      if (codes[j] != codes[j - 1]) runs.put(j | static_cast<uint64_t>(codes[j] == (codes[j - 1] + 1u) % 3u ? 0u : 1u) << L, L + 1);
-    offset[r + 1] = runs.bits;
+      if (codes[j] != codes[j - 1]) entries.push_back(j | (codes[j] == (codes[j - 1] + 1u) % 3u ? 0u : 1u) << L);
+    begin[r + 1] = entries.size();
   }
+  // B is the bit width of the most entries the table's bytes could hold (the runtime's
+  // runs_entry_bits of the final size): grow it from the entries' own width until the
+  // size it gives asks for no more (sizes grow with B, so this ends within a few steps).
+  const uint32_t W = L + 1;
   uint32_t B = 1;
-  while (B < 32 && (runs.bits >> B) != 0) ++B;
-  if ((runs.bits >> B) != 0)
-    throw std::invalid_argument("encode_runs: " + std::to_string(runs.bits) + " bits of runs do not fit 32-bit row offsets");
+  while (B < 30 && (entries.size() >> B) != 0) ++B;
+  for (;;) {
+    const uint64_t size = fmt::runs_entries_at(rows, B) + (entries.size() * W + 7) / 8;
+    const uint32_t need = fmt::runs_entry_bits(size, W);
+    if (need <= B) break;
+    B = need;
+  }
+  if ((entries.size() >> B) != 0 || B != fmt::runs_entry_bits(fmt::runs_entries_at(rows, B) + (entries.size() * W + 7) / 8, W))
+    throw std::invalid_argument("encode_runs: " + std::to_string(entries.size()) + " runs do not fit 30-bit entry numbers");
   BitWriter t;
   t.put('R', 8);
   t.put(fmt::kRunsVersion, 8);
   t.put(L, 8);
   t.put(B, 8);
-  for (uint64_t o : offset) t.put(o, B);
-  for (uint64_t b = 0; b < runs.bits; ++b) t.put((runs.bytes[b >> 3] >> (b & 7u)) & 1u, 1);
+  for (uint32_t r = 0; r <= rows; ++r) t.put(begin[r] | static_cast<uint64_t>(r < rows ? first[r] : 0u) << B, B + 2);
+  t.put(0, static_cast<uint32_t>((8 - t.bits % 8) % 8));  // the entries start on a byte
+  for (uint32_t e : entries) t.put(e, L + 1);
   return t.bytes;
 }
 

@@ -606,17 +606,21 @@ inline constexpr uint32_t blocks_code_planned(const uint8_t* t, const uint32_t* 
 
 // ---------------------------------------------------------------------------------
 // runs: the grid's rows along its last axis (count_last nodes each, rows = nodes /
-// count_last, in node order), each as runs of one code. Bits are packed LSB first
-// from byte 0; a field of w bits at bit b is bits b .. b + w - 1.
+// count_last, in node order), each as runs of one code. Fields are packed LSB first;
+// a field of w bits at bit b holds bits b .. b + w - 1 (bit b is bit b % 8 of byte b / 8).
 //   0  'R', version 1, L, B: L = bits of a position in a row (the bit width of
-//      count_last - 1, at least 1), B = bits of a row offset (1..32)
-//   4  rows + 1 row offsets of B bits each, into the runs that follow (bit 32 + (rows + 1) B
-//      is offset 0): offset[0] = 0, row r's runs are [offset[r], offset[r + 1]), and
-//      offset[rows] is where the table ends (the last byte padded with 0)
-//   row r: its first run's 2-bit code (0, 1, 2), then for each later run an (L + 1)-bit
-//      entry: its first position s (L bits, increasing along the row, 0 < s < count_last)
-//      and one bit t: its code is (previous code + 1 + t) % 3 (runs alternate, so a
-//      code that repeats the previous one is never stored).
+//      count_last - 1, at least 1; an entry is W = L + 1 bits), B = bits of an entry
+//      number: the bit width of the most W-bit entries the table's bytes could hold
+//      (runs_entry_bits: a function of the table's size, so that a compiled lookup
+//      knows it from kTableBytes alone, whatever form the table takes)
+//   4  the row index: rows + 1 records of B + 2 bits, record r = row r's first entry
+//      (B bits) and the code of its first run (2 bits above them, 0, 1 or 2); record
+//      rows holds the number of entries (its code bits 0)
+//   E  (the first byte after the index) the entries, W bits each from bit 8 E: an entry
+//      is a run after a row's first, its first position s (L bits, increasing along the
+//      row, 0 < s < count_last) and one bit t above it: its code is (previous code + 1 +
+//      t) % 3 (runs alternate, so a code that repeats the previous one is never stored).
+//      Row r's entries are [record r, record r + 1). The table ends after the last entry.
 // A node at position p of row r takes the code of the last run starting at or before p.
 // ---------------------------------------------------------------------------------
 inline constexpr uint32_t kRunsHeader = 4u;
@@ -627,6 +631,20 @@ inline constexpr uint32_t runs_position_bits(uint32_t count) {
   uint32_t b = 1;
   while (b < 31u && (count - 1u) >> b != 0u) ++b;
   return b;
+}
+
+// B of a runs table of `bytes` bytes and W-bit entries: the bit width of bytes * 8 / W
+// (at least 1, at most 30).
+inline constexpr uint32_t runs_entry_bits(uint64_t bytes, uint32_t W) {
+  const uint64_t most = bytes * 8u / (W == 0u ? 1u : W);
+  uint32_t b = 1;
+  while (b < 30u && (most >> b) != 0u) ++b;
+  return b;
+}
+
+// The byte where the entries of a runs table of `rows` rows with B-bit entry numbers start.
+inline constexpr uint64_t runs_entries_at(uint64_t rows, uint32_t B) {
+  return (32u + (rows + 1u) * (B + 2u) + 7u) / 8u;
 }
 
 namespace detail {
@@ -640,42 +658,49 @@ inline constexpr uint32_t runs_read(const uint8_t* t, uint64_t bit, uint32_t w) 
   return static_cast<uint32_t>((v >> shift) & ((uint64_t{1} << w) - 1u));
 }
 
-// Where row r's runs start and end (bits from the table's start), after the header's
-// checks; false when the header or the offsets do not fit `bytes`.
-struct RunsRow {
-  uint64_t begin, end;
-  uint32_t position_bits;
-};
-inline constexpr bool runs_row(const uint8_t* t, uint64_t bytes, uint32_t rows, uint32_t count_last, uint32_t r,
-                               RunsRow* row) {
+// The header's L and B when they are a runs table's for a row of count_last nodes and
+// its index fits `bytes`; false otherwise.
+inline constexpr bool runs_header(const uint8_t* t, uint64_t bytes, uint64_t rows, uint32_t count_last, uint32_t* L,
+                                  uint32_t* B) {
   if (t == nullptr || bytes < kRunsHeader || t[0] != 'R' || t[1] != kRunsVersion) return false;
-  const uint32_t L = t[2], B = t[3];
-  if (L != runs_position_bits(count_last) || B < 1u || B > 32u || r >= rows) return false;
-  const uint64_t stream = 32u + (static_cast<uint64_t>(rows) + 1u) * B;
-  if (stream > bytes * 8u) return false;
-  const uint64_t a = runs_read(t, 32u + static_cast<uint64_t>(r) * B, B);
-  const uint64_t b = runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * B, B);
-  row->begin = stream + a;
-  row->end = stream + b;
-  row->position_bits = L;
-  return a + 2u <= b && row->end <= bytes * 8u;
+  *L = t[2];
+  *B = t[3];
+  return *L == runs_position_bits(count_last) && *B >= 1u && *B <= 30u && runs_entries_at(rows, *B) <= bytes;
+}
+
+// The row's code at position p from its first code and entries [begin, end) (entry k at
+// bit 8 at + k W); read(k) gives entry k. Bounded by count_last entries.
+template <class Read>
+TERN_ALWAYS_INLINE constexpr uint32_t runs_scan(uint32_t code, uint32_t begin, uint32_t end, uint32_t L,
+                                                uint32_t count_last, uint32_t p, Read&& read, uint32_t* reads) {
+  const uint32_t mask = (1u << L) - 1u;
+  uint32_t n = 0;
+  for (uint32_t k = begin; k < end && n < count_last; ++k) {
+    const uint32_t e = read(k);
+    ++n;
+    if ((e & mask) > p) break;
+    code += 1u + (e >> L);
+    code = code >= 3u ? code - 3u : code;
+  }
+  if (reads != nullptr) *reads = n;
+  return code;
 }
 }  // namespace detail
 
-// The bytes a runs table declares (the end of its last row, rounded up), or 0 when its
-// header is not one for this grid (rows x count_last nodes) or its offsets do not fit:
-// what check_view() reads, beside offset[0] = 0. Row offsets that decrease or point past
-// the end are caught per lookup (the reserved code).
+// The bytes a runs table declares (through its last entry), or 0 when its header is not
+// one for this grid (rows x count_last nodes) or its index does not fit `bytes` or
+// does not start at entry 0: what check_view() reads. Records that decrease or point
+// past the end are caught per lookup (the reserved code).
 inline constexpr uint64_t runs_declared_bytes(const uint8_t* t, uint64_t bytes, uint64_t nodes, uint32_t count_last) {
-  if (t == nullptr || count_last == 0u || nodes == 0u || nodes % count_last != 0u) return 0u;
+  if (count_last == 0u || nodes == 0u || nodes % count_last != 0u) return 0u;
   const uint64_t rows = nodes / count_last;
-  if (bytes < kRunsHeader || t[0] != 'R' || t[1] != kRunsVersion || t[2] != runs_position_bits(count_last))
-    return 0u;
-  const uint32_t B = t[3];
-  if (B < 1u || B > 32u) return 0u;
-  const uint64_t stream = 32u + (rows + 1u) * B;
-  if (stream > bytes * 8u || detail::runs_read(t, 32u, B) != 0u) return 0u;
-  return (stream + detail::runs_read(t, 32u + rows * B, B) + 7u) / 8u;
+  uint32_t L = 0, B = 0;
+  if (!detail::runs_header(t, bytes, rows, count_last, &L, &B)) return 0u;
+  const uint32_t R = B + 2u, maskB = (1u << B) - 1u;
+  const uint32_t first = detail::runs_read(t, 32u, R), last = detail::runs_read(t, 32u + rows * R, R);
+  if ((first & maskB) != 0u || (first >> B) >= 3u || (last >> B) != 0u) return 0u;
+  const uint64_t declared = runs_entries_at(rows, B) + (static_cast<uint64_t>(last) * (L + 1u) + 7u) / 8u;
+  return B == runs_entry_bits(declared, L + 1u) ? declared : 0u;
 }
 
 // The code of position p of row r (rows rows of count_last nodes). Bounded: one entry
@@ -683,24 +708,46 @@ inline constexpr uint64_t runs_declared_bytes(const uint8_t* t, uint64_t bytes, 
 // inside `bytes`. *reads (if given) gets the number of entries read.
 inline constexpr uint32_t runs_code(const uint8_t* t, uint64_t bytes, uint32_t rows, uint32_t count_last, uint32_t r,
                                     uint32_t p, uint32_t* reads = nullptr) {
-  detail::RunsRow row{0u, 0u, 0u};
-  if (!detail::runs_row(t, bytes, rows, count_last, r, &row)) return kCodeBad;
-  uint32_t code = detail::runs_read(t, row.begin, 2u);
-  if (code == kCodeBad) return kCodeBad;
-  const uint32_t L = row.position_bits, mask = (1u << L) - 1u;
-  uint64_t at = row.begin + 2u;
-  uint32_t i = 0;
-  for (; i < count_last && at + L + 1u <= row.end; ++i, at += L + 1u) {
-    const uint32_t e = detail::runs_read(t, at, L + 1u);
-    if ((e & mask) > p) {
-      ++i;
-      break;
+  uint32_t L = 0, B = 0;
+  if (r >= rows || !detail::runs_header(t, bytes, rows, count_last, &L, &B)) return kCodeBad;
+  const uint32_t R = B + 2u, W = L + 1u, maskB = (1u << B) - 1u;
+  const uint32_t a = detail::runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);
+  const uint32_t b = detail::runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;
+  const uint64_t at = runs_entries_at(rows, B), fit = (bytes - at) * 8u / W;  // entries inside the table
+  const uint32_t code = a >> B, begin = a & maskB;
+  if (code >= 3u || begin > b || b > fit) return kCodeBad;
+  return detail::runs_scan(code, begin, b, L, count_last, p,
+                           [&](uint32_t k) { return detail::runs_read(t, at * 8u + static_cast<uint64_t>(k) * W, W); },
+                           reads);
+}
+
+// runs_code() for a table of kBytes bytes, the size known at compile time (a generated
+// header's kTableBytes, in any table form): L and B follow from the grid and kBytes and
+// are folded in (the table's own are checked to match), entries of 8 bits are read as
+// bytes. The same code as runs_code() for every node of a table check_view() accepts.
+template <uint32_t kRows, uint32_t kCountLast, uint32_t kBytes>
+TERN_ALWAYS_INLINE constexpr uint32_t runs_code_planned(const uint8_t* t, uint32_t r, uint32_t p) {
+  constexpr uint32_t L = runs_position_bits(kCountLast), W = L + 1u, B = runs_entry_bits(kBytes, W);
+  if constexpr (runs_entries_at(kRows, B) > kBytes) {
+    return kCodeBad;  // too short to be a runs table for this grid (check_view says so too)
+  } else {
+    constexpr uint32_t R = B + 2u, maskB = (1u << B) - 1u;
+    if (t[2] != L || t[3] != B) return kCodeBad;  // kBytes >= the index: inside the table
+    constexpr uint32_t at = static_cast<uint32_t>(runs_entries_at(kRows, B)), fit = (kBytes - at) * 8u / W;
+    if (r >= kRows) return kCodeBad;
+    const uint32_t a = detail::runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);  // inside the index
+    const uint32_t b = detail::runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;
+    const uint32_t code = a >> B, begin = a & maskB;
+    if (code >= 3u || begin > b || b > fit) return kCodeBad;
+    if constexpr (W == 8u) {
+      return detail::runs_scan(code, begin, b, L, kCountLast, p, [&](uint32_t k) { return uint32_t{t[at + k]}; },
+                               nullptr);
+    } else {
+      return detail::runs_scan(code, begin, b, L, kCountLast, p,
+                               [&](uint32_t k) { return detail::runs_read(t, at * 8u + static_cast<uint64_t>(k) * W, W); },
+                               nullptr);
     }
-    code += 1u + (e >> L);
-    code = code >= 3u ? code - 3u : code;
   }
-  if (reads != nullptr) *reads = i;
-  return code;
 }
 
 }  // namespace tern::fmt

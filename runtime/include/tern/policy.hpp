@@ -399,6 +399,11 @@ TERN_ALWAYS_INLINE constexpr int8_t decode_static(uint32_t node, const uint32_t*
     return sign_of_code(code, reserved);
   } else if constexpr (V.encoding == Encoding::base3) {
     return sign_of_code(fmt::base3_code(V.table, node), reserved);
+  } else if constexpr (V.encoding == Encoding::runs) {
+    constexpr uint32_t last = V.grid->axis[V.grid->dims - 1u].count;
+    return sign_of_code(fmt::runs_code_planned<grid_size(*V.grid) / last, last, V.table_bytes>(
+                            V.table, node / last, node % last),
+                        reserved);
   } else if constexpr (V.blocks != nullptr) {
     return sign_of_code(fmt::blocks_code_planned<*V.blocks, V.table_bytes>(V.table, idx), reserved);
   } else {
