@@ -733,7 +733,8 @@ TERN_ALWAYS_INLINE constexpr uint32_t runs_code_planned(const uint8_t* t, uint32
   } else {
     constexpr uint32_t R = B + 2u, maskB = (1u << B) - 1u;
     if (t[2] != L || t[3] != B) return kCodeBad;  // kBytes >= the index: inside the table
-    constexpr uint32_t at = static_cast<uint32_t>(runs_entries_at(kRows, B)), fit = (kBytes - at) * 8u / W;
+    constexpr uint32_t at = static_cast<uint32_t>(runs_entries_at(kRows, B));
+    constexpr uint64_t fit = (static_cast<uint64_t>(kBytes) - at) * 8u / W;  // entries inside the table
     if (r >= kRows) return kCodeBad;
     const uint32_t a = detail::runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);  // inside the index
     const uint32_t b = detail::runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;

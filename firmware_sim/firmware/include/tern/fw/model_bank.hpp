@@ -7,7 +7,9 @@
 // control tick uses the one whose model best predicted the motion of the last tick:
 // multiple-model selection. Each model predicts the state measured now from the one
 // measured a tick ago under the torque applied in between (the caller integrates:
-// the firmware's plant model with that model's parameters, as for DelayPredictor);
+// the firmware's plant model with that model's parameters, as for DelayPredictor; under
+// an actuation delay, DelayPredictor::advance(last tick, now, ...) replays the commands
+// that landed in between);
 // the selector keeps each model's squared prediction error, faded by `decay` per tick,
 // and picks the smallest (model 0, the nominal one, on ties and before any error).
 //
