@@ -178,8 +178,13 @@ foreach(name ${TERN_EMBEDDED_POLICIES})
       list(APPEND bench_defs TERN_BENCH_WORST_HEADER="worst_${name}.hpp")
     endif()
     if(NOT pendfix)
+      set(bench_libs)
+      if(name STREQUAL "pendulum_packed2")  # once per core: a model step's cost (predict records)
+        list(APPEND bench_defs TERN_BENCH_PREDICT)
+        set(bench_libs m)
+      endif()
       tern_embedded_image(tern_bench_${core}_${name} ${core} SOURCES src/bench_main.cpp ${extra}
-        DEFINES ${bench_defs} OPTIONS ${TERN_STRICT_FLAGS})
+        DEFINES ${bench_defs} OPTIONS ${TERN_STRICT_FLAGS} -fno-math-errno LIBS ${bench_libs})
     endif()
     # The same firmware image linked for an STM32F405's memory map (1 MB / 128 KB, the
     # M4F's code): built and size-checked, not run (ld/stm32f405.ld). The pendulum's packed2

@@ -37,6 +37,12 @@
 // `qemu -singlestep -d exec,nochain` (tools/embedded.sh cross-checks both ways);
 // the synthetic acrobot table is then neither filled nor traced.
 //
+// Optional TERN_BENCH_PREDICT (one image per core, with newlib's libm): what a firmware's
+// model prediction costs (tern::fw::DelayPredictor over a delay, each model of a bank of
+// policies per tick): one RK4 step of the pendulum's and the acrobot's model
+// (tern/plants/dynamics.hpp, tern::plants::rk4) in float (the M4F's FPU) and double
+// (soft-float on the M4F), on seeded 4-D states; "predict" records.
+//
 // Optional TERN_BENCH_SYNTHETIC_ACROBOT: a second policy with the acrobot's grid
 // (18 x 36 x 144 x 324 nodes) and a random packed2 table (7.5 MB) in PSRAM, filled at
 // start-up, for the instruction counts at the acrobot's geometry when no solved
@@ -53,6 +59,12 @@
 #include "tern/tern.hpp"
 
 namespace policy = TERN_POLICY_NS;
+
+#ifdef TERN_BENCH_PREDICT
+#include <math.h>
+
+#include "tern/plants/dynamics.hpp"
+#endif
 
 // The table's deepest lookup paths (`tern embedded worst`), when tools/embedded.sh wrote them.
 #ifdef TERN_BENCH_WORST_HEADER
@@ -228,6 +240,52 @@ __attribute__((noinline, used)) void tern_bench_step(const float* s, void* out) 
   *static_cast<float*>(out) = g_bench_controller.step(s);
 }
 
+#ifdef TERN_BENCH_PREDICT
+}  // extern "C"
+namespace predict {
+// newlib's libm, float and double overloads (the model's Math policy).
+struct LibmMath {
+  static float sin(float x) { return ::sinf(x); }
+  static double sin(double x) { return ::sin(x); }
+  static float cos(float x) { return ::cosf(x); }
+  static double cos(double x) { return ::cos(x); }
+  static void sincos(float x, float& s, float& c) { s = ::sinf(x), c = ::cosf(x); }
+  static void sincos(double x, double& s, double& c) { s = ::sin(x), c = ::cos(x); }
+  static float fabs(float x) { return ::fabsf(x); }
+  static double fabs(double x) { return ::fabs(x); }
+  static float floor(float x) { return ::floorf(x); }
+  static double floor(double x) { return ::floor(x); }
+  template <class T>
+  static T fnma(T a, T b, T c) { return c - a * b; }
+};
+// The presets' parameters (tern spec show acrobot / pendulum), friction 0.
+constexpr tern::plants::Acrobot<LibmMath> kAcrobot{1.0, 1.0, 0.5, 1.0, 2.0, 1.0, 9.8, 0.0, 0.0, 0.0, 0.0, 2.0, 10.0};
+constexpr float kStep = 0.01f;  // 10 ms, the simulator's bank step
+// Seeded states over the acrobot preset's ranges (angles over two turns either side of 0).
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr tern::GridSpec kGrid = {4u, {
+    {static_cast<float>(5 * kDeg), static_cast<float>(10 * kDeg), 18u, tern::AxisKind::mirror},
+    {static_cast<float>(5 * kDeg), static_cast<float>(10 * kDeg), 36u, tern::AxisKind::periodic},
+    {static_cast<float>(-715 * kDeg), static_cast<float>(10 * kDeg), 144u, tern::AxisKind::bounded},
+    {static_cast<float>(-1615 * kDeg), static_cast<float>(10 * kDeg), 324u, tern::AxisKind::bounded},
+}};
+
+template <class T, class P>
+void step(const P& p, const float* s, void* out) {
+  T x[4] = {static_cast<T>(s[0]), static_cast<T>(s[1]), static_cast<T>(s[2]), static_cast<T>(s[3])};
+  tern::plants::rk4([&](const T* y, T* k) { p.deriv(y, T(5), k); }, 4u, x, static_cast<T>(kStep));
+  for (uint32_t d = 0; d < 4u; ++d) static_cast<T*>(out)[d] = x[d];
+}
+}  // namespace predict
+extern "C" {
+__attribute__((noinline, used)) void tern_bench_predict_acrobot_float(const float* s, void* out) {
+  predict::step<float>(predict::kAcrobot, s, out);
+}
+__attribute__((noinline, used)) void tern_bench_predict_acrobot_double(const float* s, void* out) {
+  predict::step<double>(predict::kAcrobot, s, out);
+}
+#endif
+
 __attribute__((noinline, used)) void tern_mark_begin(uint32_t id) { __asm__ volatile("" ::"r"(id)); }
 __attribute__((noinline, used)) void tern_mark_end(void) { __asm__ volatile(""); }
 
@@ -347,7 +405,7 @@ inline const float* arg_of(const IntSet<N>& s, uint32_t i) { return reinterpret_
 // SysTick counts for K calls of fn on one state. noipa: one body for every fn (no
 // clones specialised per function), so the loop's own instructions are the same.
 __attribute__((noinline, noipa)) uint32_t counts_for(BenchFn fn, const float* state) {
-  alignas(8) uint8_t out[16];
+  alignas(8) uint8_t out[32];  // the largest output: 4 doubles (predict)
   const uint32_t t0 = tern::emb::systick->cvr;
   for (uint32_t k = 0; k < kRepeat; ++k) fn(state, out);
   const uint32_t t1 = tern::emb::systick->cvr;
@@ -370,7 +428,7 @@ template <typename States>
 __attribute__((noinline)) uint32_t stack_use(BenchFn fn, const States& states, uint32_t dims) {
   constexpr uint32_t kWords = 512;  // 2 KiB probed below the stack pointer
   constexpr uint32_t kPaint = 0xDEC0ADDEu;
-  alignas(8) uint8_t out[16];
+  alignas(8) uint8_t out[32];  // the largest output: 4 doubles (predict)
   volatile uint32_t* sp = stack_pointer();
   volatile uint32_t* lo = sp - kWords;
   for (volatile uint32_t* p = lo; p < sp - 8; ++p) *p = kPaint;  // below the frame, above what painting uses
@@ -438,8 +496,38 @@ void report(const char* record, const char* pname, const tern::PolicyView& view,
   sh_puts("\n");
 }
 
+#ifdef TERN_BENCH_PREDICT
+// A "predict" record: one model step's instructions over the states, and its stack.
+void report_predict(const char* model, const char* scalar, BenchFn fn, const StateSet& states) {
+  uint32_t lo = 0xFFFFFFFFu, hi = 0, sum = 0;
+  for (uint32_t i = 0; i < StateSet::kSize; ++i) {
+    const uint32_t n = instructions(fn, states.v[i]);
+    lo = n < lo ? n : lo;
+    hi = n > hi ? n : hi;
+    sum += n;
+  }
+  const uint32_t stack = stack_use(fn, states, 4u);
+  sh_puts("@result predict board=" TERN_BOARD_NAME " cpu=" TERN_CPU_NAME " model=");
+  sh_puts(model);
+  sh_puts(" scalar=");
+  sh_puts(scalar);
+  sh_puts(" step=rk4 h_ms=10 states=");
+  sh_putu(StateSet::kSize);
+  sh_puts(" instr_min=");
+  sh_putu(lo);
+  sh_puts(" instr_mean=");
+  sh_putu(sum / StateSet::kSize);
+  sh_puts(" instr_max=");
+  sh_putu(hi);
+  sh_puts(" stack=");
+  sh_putu(stack);
+  sh_puts("\n");
+}
+constexpr StateSet kPredictStates = make_states(predict::kGrid, 0x9E3779B9ull);
+#endif
+
 __attribute__((noinline, noipa)) void trace(BenchFn fn, const StateSet& states, uint32_t id) {
-  alignas(8) uint8_t out[16];
+  alignas(8) uint8_t out[32];  // the largest output: 4 doubles (predict)
   for (uint32_t i = 0; i < kTraceStates; ++i) {
     tern_mark_begin(id * 16u + i);
     fn(states.v[i], out);
@@ -629,6 +717,10 @@ int main() {
     report("lookup_worst", policy::kName, policy::kView, "compiled_vote", tern_bench_compiled_vote, kWorstStates);
     report("lookup_worst", policy::kName, policy::kView, "fixed", tern_bench_fixed, kWorstInts);
   }
+#endif
+#ifdef TERN_BENCH_PREDICT
+  report_predict("acrobot", "float", tern_bench_predict_acrobot_float, kPredictStates);
+  report_predict("acrobot", "double", tern_bench_predict_acrobot_double, kPredictStates);
 #endif
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
   report("lookup", "synthetic_acrobot_packed2", synthetic::kView, "nearest", tern_bench_acrobot_nearest, kAcrobotStates);

@@ -247,20 +247,21 @@ using Integrator1 = Integrator<1, Math>;
 template <class Math>
 using Integrator2 = Integrator<2, Math>;
 
-// One classical RK4 step of h for the n-dimensional state x, the input held:
+// One classical RK4 step of h for the n-dimensional state x (n <= 4), the input held:
 // f(s, k) writes the derivative at s into k. The simulator's plant step and the
-// firmware image's, in one place (same operations, same order).
-template <class F>
-void rk4(F&& f, uint32_t n, double* x, double h) {
-  double k1[4], k2[4], k3[4], k4[4], y[4];
+// firmware image's, in one place (same operations, same order); T is the scalar (double
+// there, float for a firmware's prediction on a single-precision FPU).
+template <class T, class F>
+void rk4(F&& f, uint32_t n, T* x, T h) {
+  T k1[4], k2[4], k3[4], k4[4], y[4] = {T(0), T(0), T(0), T(0)};  // y past n: defined, unused
   f(x, k1);
-  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k1[d];
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + T(0.5) * h * k1[d];
   f(y, k2);
-  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + 0.5 * h * k2[d];
+  for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + T(0.5) * h * k2[d];
   f(y, k3);
   for (uint32_t d = 0; d < n; ++d) y[d] = x[d] + h * k3[d];
   f(y, k4);
-  for (uint32_t d = 0; d < n; ++d) x[d] += h / 6.0 * (k1[d] + 2.0 * k2[d] + 2.0 * k3[d] + k4[d]);
+  for (uint32_t d = 0; d < n; ++d) x[d] += h / T(6) * (k1[d] + T(2) * k2[d] + T(2) * k3[d] + k4[d]);
 }
 
 }  // namespace tern::plants
