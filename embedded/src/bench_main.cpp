@@ -39,9 +39,9 @@
 //
 // Optional TERN_BENCH_PREDICT (one image per core, with newlib's libm): what a firmware's
 // model prediction costs (tern::fw::DelayPredictor over a delay, each model of a bank of
-// policies per tick): one RK4 step of the pendulum's and the acrobot's model
-// (tern/plants/dynamics.hpp, tern::plants::rk4) in float (the M4F's FPU) and double
-// (soft-float on the M4F), on seeded 4-D states; "predict" records.
+// policies per tick): one RK4 step of the acrobot's model (tern/plants/dynamics.hpp,
+// tern::plants::rk4) in float (the M4F's FPU) with libm's and with tern/plants/fastmath.hpp's
+// sine and cosine, and in double (soft-float on the M4F), on seeded 4-D states; "predict" records.
 //
 // Optional TERN_BENCH_SYNTHETIC_ACROBOT: a second policy with the acrobot's grid
 // (18 x 36 x 144 x 324 nodes) and a random packed2 table (7.5 MB) in PSRAM, filled at
@@ -64,6 +64,7 @@ namespace policy = TERN_POLICY_NS;
 #include <math.h>
 
 #include "tern/plants/dynamics.hpp"
+#include "tern/plants/fastmath.hpp"
 #endif
 
 // The table's deepest lookup paths (`tern embedded worst`), when tools/embedded.sh wrote them.
@@ -258,8 +259,19 @@ struct LibmMath {
   template <class T>
   static T fnma(T a, T b, T c) { return c - a * b; }
 };
-// The presets' parameters (tern spec show acrobot / pendulum), friction 0.
+// Float only, no libm: tern/plants/fastmath.hpp's sine and cosine (the solver's).
+struct FastMath {
+  static float sin(float x) { float s = 0, c = 0; tern::plants::sincos_fast(x, s, c); return s; }
+  static float cos(float x) { float s = 0, c = 0; tern::plants::sincos_fast(x, s, c); return c; }
+  static void sincos(float x, float& s, float& c) { tern::plants::sincos_fast(x, s, c); }
+  static float fabs(float x) { return __builtin_fabsf(x); }
+  static float floor(float x) { return __builtin_floorf(x); }
+  template <class T>
+  static T fnma(T a, T b, T c) { return c - a * b; }
+};
+// The acrobot preset's parameters (tern spec show acrobot), friction 0.
 constexpr tern::plants::Acrobot<LibmMath> kAcrobot{1.0, 1.0, 0.5, 1.0, 2.0, 1.0, 9.8, 0.0, 0.0, 0.0, 0.0, 2.0, 10.0};
+constexpr tern::plants::Acrobot<FastMath> kAcrobotFast{1.0, 1.0, 0.5, 1.0, 2.0, 1.0, 9.8, 0.0, 0.0, 0.0, 0.0, 2.0, 10.0};
 constexpr float kStep = 0.01f;  // 10 ms, the simulator's bank step
 // Seeded states over the acrobot preset's ranges (angles over two turns either side of 0).
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -280,6 +292,9 @@ void step(const P& p, const float* s, void* out) {
 extern "C" {
 __attribute__((noinline, used)) void tern_bench_predict_acrobot_float(const float* s, void* out) {
   predict::step<float>(predict::kAcrobot, s, out);
+}
+__attribute__((noinline, used)) void tern_bench_predict_acrobot_float_fast(const float* s, void* out) {
+  predict::step<float>(predict::kAcrobotFast, s, out);
 }
 __attribute__((noinline, used)) void tern_bench_predict_acrobot_double(const float* s, void* out) {
   predict::step<double>(predict::kAcrobot, s, out);
@@ -720,6 +735,7 @@ int main() {
 #endif
 #ifdef TERN_BENCH_PREDICT
   report_predict("acrobot", "float", tern_bench_predict_acrobot_float, kPredictStates);
+  report_predict("acrobot", "float_fastmath", tern_bench_predict_acrobot_float_fast, kPredictStates);
   report_predict("acrobot", "double", tern_bench_predict_acrobot_double, kPredictStates);
 #endif
 #ifdef TERN_BENCH_SYNTHETIC_ACROBOT
