@@ -146,7 +146,7 @@ class RoundTrip(unittest.TestCase):
                              np.where(bounded, 1e38, 0.5), [1e6] + [0.0] * (dims - 1),
                              np.where(bounded, 0.0, -40.0 * np.pi + 0.1)], dtype=np.float32)
             states = np.concatenate([stored, mirrored, rand, edge])
-            for fmt in ("packed2", "base3", "blocks", "blocks-flat"):
+            for fmt in ("packed2", "base3", "blocks", "blocks-flat", "runs"):
                 for mode in ("nearest", "vote"):
                     pol, sign, status = self.lookups_against_cpp(key, states, fmt, mode)
                     if fmt in ("packed2", "base3") and mode == "nearest":
@@ -162,7 +162,7 @@ class RoundTrip(unittest.TestCase):
         a = solved("acrobot")
         art = os.path.join(d, "a.tern")
         a.save(art)
-        for fmt in ("packed2", "blocks"):
+        for fmt in ("packed2", "blocks", "runs"):
             hpp = os.path.join(d, fmt + ".hpp")
             subprocess.run([TERN, "compile", art, "-o", hpp, "--name", "acro", "--format", fmt], check=True,
                            capture_output=True)
@@ -175,6 +175,10 @@ class RoundTrip(unittest.TestCase):
         self.assertTrue(np.array_equal(pol.signs(x), again.signs(x)))
         with self.assertRaises(ValueError):
             tern.Policy.from_table(a.spec, pol.table[:10], "blocks")
+        runs = tern.Policy(a, format="runs")
+        self.assertTrue(np.array_equal(runs.signs(x), tern.Policy.from_table(a.spec, runs.table, "runs").signs(x)))
+        with self.assertRaises(ValueError):
+            tern.Policy.from_table(a.spec, runs.table[:-1], "runs")
 
 
 class BadInput(unittest.TestCase):
