@@ -279,64 +279,70 @@ TEST_CASE("blocks lookups are bounded: at most `levels` entries read, levels <= 
   CHECK(back[32767] == -1);
 }
 
-TEST_CASE("corrupt and short blocks tables: check_view refuses them, lookup stays in bounds") {
-  const Case& c = coarse_4d();
-  const EncodedTable t =
-      encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::blocks);
-  const std::vector<uint8_t>& good = t.bytes;
-  REQUIRE(t.encoding == Encoding::blocks);
+namespace {
+// A header byte set to a value that check_view must refuse.
+struct Edit {
+  size_t at;
+  uint8_t value;
+  const char* what;
+};
+
+// A valid table of encoding e for c's grid, damaged: every truncation and every edit is
+// refused by check_view, and every lookup over them, and over 200 tables with random bit
+// flips (which check_view may accept: entry bits are not checked), stays in bounds (ASan
+// builds check it) and answers -1, 0 or +1 with a defined status.
+void damaged_tables_stay_defined(const Case& c, Encoding e, const std::vector<uint8_t>& good,
+                                 const std::vector<Edit>& edits, uint64_t seed) {
   auto view = [&](const std::vector<uint8_t>& b, size_t n) {
-    return PolicyView{&c.grid, 1.0f, Encoding::blocks, b.data(), static_cast<uint32_t>(n)};
+    return PolicyView{&c.grid, 1.0f, e, b.data(), static_cast<uint32_t>(n)};
   };
   REQUIRE(check_view(view(good, good.size())) == Status::ok);
-  // Every truncation is refused; lookups on it read nothing past the end (ASan builds
-  // check that) and answer with a defined action.
-  for (size_t n = 0; n < good.size(); ++n) {
-    std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
-    if (cut.empty()) cut.push_back(0);  // a non-null pointer
-    const PolicyView v = view(cut, n);
-    CHECK(check_view(v) == Status::bad_table);
-    for (uint32_t i = 0; i < grid_size(c.grid); i += 37) {
-      float x[kMaxAxes], mx[kMaxAxes];
-      node_states(c.grid, i, x, mx);
-      const Action a = lookup(v, x);
-      CHECK((a.sign >= -1 && a.sign <= 1));
-      CHECK((a.status == Status::invalid || a.status == Status::reserved_code || a.status == Status::ok));
-    }
-  }
-  // Header fields broken one at a time.
-  struct Edit {
-    size_t at;
-    uint8_t value;
-    const char* what;
-  };
-  const Edit edits[] = {{0, 0x00, "magic"},       {1, 0x41, "magic"},        {2, 1, "version"},
-                        {3, 0, "no levels"},      {3, 17, "17 levels"},     {4, 3, "dims"},
-                        {5, 1, "flags"},          {6, 0, "axis bits"},      {8, 0xFF, "descriptor bytes"},
-                        {10 + 2, 1, "root width 1"}, {10 + 2, 33, "root width 33"}, {10 + 3, 2, "level kind 2"},
-                        {10 + 4, 2, "two roots"}, {10 + 4, 0, "no root"}};
-  for (const Edit& e : edits) {
-    std::vector<uint8_t> b = good;
-    b[e.at] = e.value;
-    INFO(e.what);
-    CHECK(check_view(view(b, b.size())) == Status::bad_table);
-  }
-  // Random damage anywhere: check_view may accept it (entry bits are not checked), but
-  // every lookup stays in bounds and answers -1, 0 or +1.
-  std::mt19937_64 rng(5);
-  for (int trial = 0; trial < 200; ++trial) {
-    std::vector<uint8_t> b = good;
-    for (int k = 0; k < 4; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
-    const PolicyView v = view(b, b.size());
-    for (uint32_t i = static_cast<uint32_t>(trial); i < grid_size(c.grid); i += 97) {
+  CHECK(encoded_table_bytes(view(good, good.size())) == good.size());
+  auto every_lookup_defined = [&](const PolicyView& v, uint32_t from, uint32_t stride) {
+    for (uint32_t i = from; i < grid_size(c.grid); i += stride) {
       float x[kMaxAxes], mx[kMaxAxes];
       node_states(c.grid, i, x, mx);
       for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
         const Action a = lookup(v, x, mode);
         CHECK((a.sign >= -1 && a.sign <= 1));
+        CHECK((a.status == Status::invalid || a.status == Status::reserved_code || a.status == Status::ok));
       }
     }
+  };
+  for (size_t n = 0; n < good.size(); ++n) {
+    std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
+    if (cut.empty()) cut.push_back(0);  // a non-null pointer
+    const PolicyView v = view(cut, n);
+    CHECK(check_view(v) == Status::bad_table);
+    every_lookup_defined(v, static_cast<uint32_t>(n % 37), 37);
   }
+  for (const Edit& ed : edits) {
+    std::vector<uint8_t> b = good;
+    b[ed.at] = ed.value;
+    INFO(ed.what);
+    CHECK(check_view(view(b, b.size())) == Status::bad_table);
+  }
+  std::mt19937_64 rng(seed);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<uint8_t> b = good;
+    for (int k = 0; k < 4; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
+    every_lookup_defined(view(b, b.size()), static_cast<uint32_t>(trial), 97);
+  }
+}
+}  // namespace
+
+TEST_CASE("corrupt and short blocks tables: check_view refuses them, lookup stays in bounds") {
+  const Case& c = coarse_4d();
+  const EncodedTable t =
+      encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::blocks);
+  REQUIRE(t.encoding == Encoding::blocks);
+  damaged_tables_stay_defined(c, Encoding::blocks, t.bytes,
+                              {{0, 0x00, "magic"},       {1, 0x41, "magic"},        {2, 1, "version"},
+                               {3, 0, "no levels"},      {3, 17, "17 levels"},     {4, 3, "dims"},
+                               {5, 1, "flags"},          {6, 0, "axis bits"},      {8, 0xFF, "descriptor bytes"},
+                               {10 + 2, 1, "root width 1"}, {10 + 2, 33, "root width 33"}, {10 + 3, 2, "level kind 2"},
+                               {10 + 4, 2, "two roots"}, {10 + 4, 0, "no root"}},
+                              5);
 }
 
 namespace {
@@ -402,51 +408,12 @@ TEST_CASE("runs: the fewest runs the admissible sets allow, the most nodes on th
 TEST_CASE("corrupt and short runs tables: check_view refuses them, lookup stays in bounds") {
   const Case& c = coarse_4d();
   const EncodedTable t = encode_table(c.grid, c.policy, action_masks(c.policy, c.admissible, false), TableFormat::runs);
-  const std::vector<uint8_t>& good = t.bytes;
-  auto view = [&](const std::vector<uint8_t>& b, size_t n) {
-    return PolicyView{&c.grid, 1.0f, Encoding::runs, b.data(), static_cast<uint32_t>(n)};
-  };
-  REQUIRE(check_view(view(good, good.size())) == Status::ok);
-  CHECK(encoded_table_bytes(view(good, good.size())) == good.size());
-  auto every_lookup_defined = [&](const PolicyView& v, uint32_t from, uint32_t stride) {
-    for (uint32_t i = from; i < grid_size(c.grid); i += stride) {
-      float x[kMaxAxes], mx[kMaxAxes];
-      node_states(c.grid, i, x, mx);
-      for (LookupMode mode : {LookupMode::nearest, LookupMode::vote}) {
-        const Action a = lookup(v, x, mode);
-        CHECK((a.sign >= -1 && a.sign <= 1));
-        CHECK((a.status == Status::invalid || a.status == Status::reserved_code || a.status == Status::ok));
-      }
-    }
-  };
-  for (size_t n = 0; n < good.size(); ++n) {
-    std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
-    if (cut.empty()) cut.push_back(0);
-    const PolicyView v = view(cut, n);
-    CHECK(check_view(v) == Status::bad_table);
-    every_lookup_defined(v, static_cast<uint32_t>(n % 37), 37);
-  }
-  struct Edit {
-    size_t at;
-    uint8_t value;
-    const char* what;
-  };
-  const Edit edits[] = {{0, 'B', "magic"}, {1, 2, "version"}, {2, 0, "position bits 0"}, {2, 5, "position bits"},
-                        {3, 0, "entry bits 0"}, {3, 31, "entry bits 31"}, {4, 0xFF, "first entry not 0"}};
-  for (const Edit& e : edits) {
-    std::vector<uint8_t> b = good;
-    b[e.at] = e.value;
-    INFO(e.what);
-    CHECK(check_view(view(b, b.size())) == Status::bad_table);
-  }
-  // Random damage anywhere (offsets that decrease or point past the end included):
-  // every lookup stays in bounds (ASan builds check it) and answers -1, 0 or +1.
-  std::mt19937_64 rng(9);
-  for (int trial = 0; trial < 200; ++trial) {
-    std::vector<uint8_t> b = good;
-    for (int k = 0; k < 4; ++k) b[rng() % b.size()] ^= static_cast<uint8_t>(1u << (rng() % 8));
-    every_lookup_defined(view(b, b.size()), static_cast<uint32_t>(trial), 97);
-  }
+  REQUIRE(t.encoding == Encoding::runs);
+  // Random damage includes index records that decrease or point past the end.
+  damaged_tables_stay_defined(c, Encoding::runs, t.bytes,
+                              {{0, 'B', "magic"}, {1, 2, "version"}, {2, 0, "position bits 0"}, {2, 5, "position bits"},
+                               {3, 0, "entry bits 0"}, {3, 31, "entry bits 31"}, {4, 0xFF, "first entry not 0"}},
+                              9);
 }
 
 #ifdef TERN_CXX
