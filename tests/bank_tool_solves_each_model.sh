@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # tools/bank.py: one spec and artifact per combination of factors, each with its scaled
 # parameter, and the `tern sim --bank` command it prints runs and picks the heavy
-# pendulum's policy on a heavy plant.
+# pendulum's policy on a heavy plant; from a spec file too; --check-rates leaves out a
+# policy that fails its own model (the preset grid's l x 0.8 pendulum at 50 Hz).
 # Usage: bank_tool_solves_each_model.sh TERN SOURCE_DIR WORK
 set -euo pipefail
 tern="$1"; src="$2"; work="$3"
@@ -21,4 +22,19 @@ echo "$out" | grep -q "policy in use at the end: 0:0 1:40" || { echo "FAIL: the 
 before=$(stat -c %Y "$work/pendulum-mx1.5.tern")
 "$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary m --factors 1,1.5 --out "$work" > /dev/null
 [ "$(stat -c %Y "$work/pendulum-mx1.5.tern")" = "$before" ] || { echo "FAIL: an artifact was solved again"; exit 1; }
+# From a spec file: its name stems the models' names.
+"$tern" spec show pendulum | sed 's/^name = "pendulum"/name = "mine"/' > "$work/mine.toml"
+cmd=$("$py" "$src/tools/bank.py" --tern "$tern" --spec "$work/mine.toml" --vary m --factors 1,1.5 --out "$work/spec")
+case "$cmd" in *"mine-mx1.tern --bank $work/spec/mine-mx1.5.tern") ;; *) echo "FAIL: unexpected command from --spec: $cmd"; exit 1;; esac
+grep -q '^name = "mine-mx1.5"$' "$work/spec/mine-mx1.5.toml" || { echo "FAIL: the spec's name was not stemmed"; exit 1; }
+# --check-rates: the l x 0.8 policy fails its own model at 50 Hz (65-69%): left out, said on stderr.
+cmd=$("$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary l --factors 0.8,1 --out "$work/check" \
+      --check-rates 50 --check-trials 40 --min-success 0.95 2> "$work/check.err")
+cat "$work/check.err"
+case "$cmd" in *"pendulum-lx1.tern") ;; *) echo "FAIL: the failing policy stayed in the bank: $cmd"; exit 1;; esac
+grep -q "left out $work/check/pendulum-lx0.8.tern" "$work/check.err" || { echo "FAIL: no word of the policy left out"; exit 1; }
+# A policy that passes stays: the same check at 5 Hz, where l x 0.8 reaches the goal.
+cmd=$("$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary l --factors 0.8,1 --out "$work/check" \
+      --check-rates 5 --check-trials 40 --min-success 0.95 2> /dev/null)
+case "$cmd" in *"--bank $work/check/pendulum-lx0.8.tern") ;; *) echo "FAIL: a passing policy was left out: $cmd"; exit 1;; esac
 echo "ok"

@@ -3,13 +3,19 @@
 
     /usr/bin/python3 tools/bank.py --preset acrobot-small --solver samples_per_cell=1 \\
         --vary l1,l2,lc2 --factors 0.8,1,1.2 --out out/bank [--tern build/tools/tern] [--threads N]
+    /usr/bin/python3 tools/bank.py --spec my_pendulum.toml --vary m,l --factors 0.8,1,1.2 \\
+        --check-rates 5,50 [--check-trials 400] [--min-success 1] --out out/bank
 
 Writes OUT/NAME.toml for every combination of the factors on the varied plant
-parameters (the preset's spec with those parameters scaled, and for each `--solver
-KEY=VALUE` its line `KEY = ...` replaced, e.g. samples_per_cell=1), solves each with `tern solve` (an artifact
-already there for the same spec text is kept), and prints the `tern sim` command that
-runs the nominal policy (every factor 1) with the others as its bank. The firmware side
-is tern/fw/model_bank.hpp.
+parameters (the preset's spec, or the spec file's, with those parameters scaled, and for
+each `--solver KEY=VALUE` its line `KEY = ...` replaced, e.g. samples_per_cell=1), solves
+each with `tern solve` (an artifact already there for the same spec text is kept), and
+prints the `tern sim` command that runs the nominal policy (every factor 1) with the
+others as its bank. With --check-rates, every other policy is first run on its own model
+(`tern sim ARTIFACT --rate R --trials N --seed 1`) at each rate, and one that succeeds in
+fewer than --min-success of the trials at any of them is left out of the bank (said on
+stderr): a bank is only as good as its members, and a policy that fails its own model
+fails the plants it is picked for. The firmware side is tern/fw/model_bank.hpp.
 """
 import argparse
 import itertools
@@ -19,37 +25,68 @@ import subprocess
 import sys
 
 
+def own_model_ok(a, art, rates):
+    """Whether the policy reaches the goal in --min-success of its own model's trials at every rate."""
+    for r in rates:
+        run = subprocess.run([a.tern, "sim", art, "--rate", f"{r:g}", "--trials", str(a.check_trials), "--seed", "1",
+                              "--require-success", f"{a.min_success:g}", "-q"], capture_output=True, text=True)
+        if run.returncode == 1:
+            print(f"bank: left out {art}: below {a.min_success:g} of {a.check_trials} trials on its own model "
+                  f"at {r:g} Hz", file=sys.stderr)
+            return False
+        if run.returncode != 0:
+            sys.exit(f"bank: tern sim {art} failed: {run.stderr.strip()}")
+    return True
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", required=True)
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--preset", help="the spec of this preset (tern spec show PRESET)")
+    src.add_argument("--spec", help="the spec of this TOML file (e.g. a preset's with another grid)")
     ap.add_argument("--vary", required=True, help="plant parameters to scale, comma-separated (e.g. l1,l2,lc2)")
     ap.add_argument("--factors", required=True, help="scale factors, comma-separated (e.g. 0.8,1,1.2)")
     ap.add_argument("--solver", action="append", default=[], help="KEY=VALUE: replace the spec's line KEY = ... (e.g. samples_per_cell=1)")
     ap.add_argument("--out", default="out/bank")
     ap.add_argument("--tern", default="build/tools/tern")
     ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--check-rates", default="", help="rates [Hz], comma-separated: check each policy on its own model")
+    ap.add_argument("--check-trials", type=int, default=400)
+    ap.add_argument("--min-success", type=float, default=1.0, help="the share of trials a policy must reach the goal in")
     a = ap.parse_args()
     names = [p for p in a.vary.split(",") if p]
     factors = [float(f) for f in a.factors.split(",") if f]
     if 1.0 not in factors:
         sys.exit("bank: --factors must include 1 (the nominal model, whose policy the bank starts from)")
-    base = subprocess.run([a.tern, "spec", "show", a.preset], check=True, capture_output=True, text=True).stdout
+    if a.preset:
+        base = subprocess.run([a.tern, "spec", "show", a.preset], check=True, capture_output=True, text=True).stdout
+        stem, where = a.preset, f"`tern spec show {a.preset}`"
+    else:
+        with open(a.spec) as fh:
+            base = fh.read()
+        m = re.search(r'^name = "([^"]+)"', base, flags=re.M)
+        if not m:
+            sys.exit(f"bank: {a.spec} has no line 'name = \"...\"'")
+        stem, where = m.group(1), a.spec
+    rates = [float(r) for r in a.check_rates.split(",") if r]
+    if not 0.0 <= a.min_success <= 1.0 or a.check_trials < 1:
+        sys.exit("bank: --min-success must be in [0, 1] and --check-trials at least 1")
     for kv in a.solver:
         key, eq, value = kv.partition("=")
         base, n = re.subn(rf"^{re.escape(key)} = [^\n]*", f"{key} = {value}", base, count=1, flags=re.M)
         if not eq or n != 1:
-            sys.exit(f"bank: --solver {kv!r}: no line '{key} = ...' in `tern spec show {a.preset}`")
+            sys.exit(f"bank: --solver {kv!r}: no line '{key} = ...' in {where}")
     nominal = {}
     for p in names:
         m = re.search(rf"^{re.escape(p)} = ([^\s#]+)", base, flags=re.M)
         if not m:
-            sys.exit(f"bank: the preset's [plant_params] has no {p!r}")
+            sys.exit(f"bank: the [plant_params] of {where} have no {p!r}")
         nominal[p] = float(m.group(1))
     os.makedirs(a.out, exist_ok=True)
     arts, nominal_art = [], None
     for combo in itertools.product(factors, repeat=len(names)):
-        name = a.preset + "-" + "-".join(f"{p}x{f:g}" for p, f in zip(names, combo))
-        text = base.replace(f'name = "{a.preset}"', f'name = "{name}"', 1)
+        name = stem + "-" + "-".join(f"{p}x{f:g}" for p, f in zip(names, combo))
+        text = base.replace(f'name = "{stem}"', f'name = "{name}"', 1)
         for p, f in zip(names, combo):
             text = re.sub(rf"^{re.escape(p)} = [^\n]*", f"{p} = {nominal[p] * f!r}", text, count=1, flags=re.M)
         toml, art = os.path.join(a.out, name + ".toml"), os.path.join(a.out, name + ".tern")
@@ -62,7 +99,7 @@ def main():
             subprocess.run(cmd, check=True)
         if all(f == 1.0 for f in combo):
             nominal_art = art
-        else:
+        elif own_model_ok(a, art, rates):
             arts.append(art)
     print(" ".join([a.tern, "sim", nominal_art] + [x for art in arts for x in ("--bank", art)]))
 
