@@ -199,6 +199,18 @@ inline constexpr int8_t sign_of_code(uint32_t code, bool* reserved) {
   return 0;
 }
 
+// A runs table's code for a node. Out of line: the generic decode() below stays small
+// enough to be inlined where the view is a constant, and its other cases then fold away
+// (inlined, the runs case made GCC keep all of decode() out of line: 2.5 KB more in
+// every generic packed2 lookup on the M4F).
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+inline constexpr uint32_t runs_code_of(const PolicyView& v, uint32_t node) {
+  const uint32_t last = v.grid->axis[v.grid->dims - 1u].count;
+  return fmt::runs_code(v.table, v.table_bytes, grid_size(*v.grid) / last, last, node / last, node % last);
+}
+
 // The action stored for a node (index < nodes, checked by the caller). idx holds the
 // node's per-axis indices (formats addressed by them, blocks) or is null (computed
 // from node then).
@@ -217,11 +229,7 @@ inline constexpr int8_t decode(const PolicyView& v, uint32_t node, bool* reserve
       }
       return sign_of_code(fmt::blocks_code(v.table, v.table_bytes, idx), reserved);
     }
-    case Encoding::runs: {
-      const uint32_t last = v.grid->axis[v.grid->dims - 1u].count;
-      return sign_of_code(fmt::runs_code(v.table, v.table_bytes, grid_size(*v.grid) / last, last, node / last, node % last),
-                          reserved);
-    }
+    case Encoding::runs: return sign_of_code(runs_code_of(v, node), reserved);
   }
   *reserved = true;  // unreachable for a usable view
   return 0;
