@@ -668,6 +668,21 @@ inline constexpr bool runs_header(const uint8_t* t, uint64_t bytes, uint64_t row
   return *L == runs_position_bits(count_last) && *B >= 1u && *B <= 30u && runs_entries_at(rows, *B) <= bytes;
 }
 
+// Row r's first code and entries [begin, end) from index records r and r + 1 (B + 2 bits
+// each from bit 32, inside the table: the caller checked the index fits); ok = false for
+// a code 3 or a range that is reversed or reaches past the `fit` entries the table holds.
+struct RunsRow {
+  uint32_t code, begin, end;
+  bool ok;
+};
+TERN_ALWAYS_INLINE constexpr RunsRow runs_row(const uint8_t* t, uint32_t r, uint32_t B, uint64_t fit) {
+  const uint32_t R = B + 2u, maskB = (1u << B) - 1u;
+  const uint32_t a = runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);
+  const uint32_t b = runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;
+  const uint32_t code = a >> B, begin = a & maskB;
+  return RunsRow{code, begin, b, code < 3u && begin <= b && b <= fit};
+}
+
 // The row's code at position p from its first code and entries [begin, end) (entry k at
 // bit 8 at + k W); read(k) gives entry k. Bounded by count_last entries.
 template <class Read>
@@ -710,13 +725,11 @@ inline constexpr uint32_t runs_code(const uint8_t* t, uint64_t bytes, uint32_t r
                                     uint32_t p, uint32_t* reads = nullptr) {
   uint32_t L = 0, B = 0;
   if (r >= rows || !detail::runs_header(t, bytes, rows, count_last, &L, &B)) return kCodeBad;
-  const uint32_t R = B + 2u, W = L + 1u, maskB = (1u << B) - 1u;
-  const uint32_t a = detail::runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);
-  const uint32_t b = detail::runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;
+  const uint32_t W = L + 1u;
   const uint64_t at = runs_entries_at(rows, B), fit = (bytes - at) * 8u / W;  // entries inside the table
-  const uint32_t code = a >> B, begin = a & maskB;
-  if (code >= 3u || begin > b || b > fit) return kCodeBad;
-  return detail::runs_scan(code, begin, b, L, count_last, p,
+  const detail::RunsRow row = detail::runs_row(t, r, B, fit);
+  if (!row.ok) return kCodeBad;
+  return detail::runs_scan(row.code, row.begin, row.end, L, count_last, p,
                            [&](uint32_t k) { return detail::runs_read(t, at * 8u + static_cast<uint64_t>(k) * W, W); },
                            reads);
 }
@@ -731,20 +744,17 @@ TERN_ALWAYS_INLINE constexpr uint32_t runs_code_planned(const uint8_t* t, uint32
   if constexpr (runs_entries_at(kRows, B) > kBytes) {
     return kCodeBad;  // too short to be a runs table for this grid (check_view says so too)
   } else {
-    constexpr uint32_t R = B + 2u, maskB = (1u << B) - 1u;
     if (t[2] != L || t[3] != B) return kCodeBad;  // kBytes >= the index: inside the table
     constexpr uint32_t at = static_cast<uint32_t>(runs_entries_at(kRows, B));
     constexpr uint64_t fit = (static_cast<uint64_t>(kBytes) - at) * 8u / W;  // entries inside the table
     if (r >= kRows) return kCodeBad;
-    const uint32_t a = detail::runs_read(t, 32u + static_cast<uint64_t>(r) * R, R);  // inside the index
-    const uint32_t b = detail::runs_read(t, 32u + (static_cast<uint64_t>(r) + 1u) * R, R) & maskB;
-    const uint32_t code = a >> B, begin = a & maskB;
-    if (code >= 3u || begin > b || b > fit) return kCodeBad;
+    const detail::RunsRow row = detail::runs_row(t, r, B, fit);
+    if (!row.ok) return kCodeBad;
     if constexpr (W == 8u) {
-      return detail::runs_scan(code, begin, b, L, kCountLast, p, [&](uint32_t k) { return uint32_t{t[at + k]}; },
-                               nullptr);
+      return detail::runs_scan(row.code, row.begin, row.end, L, kCountLast, p,
+                               [&](uint32_t k) { return uint32_t{t[at + k]}; }, nullptr);
     } else {
-      return detail::runs_scan(code, begin, b, L, kCountLast, p,
+      return detail::runs_scan(row.code, row.begin, row.end, L, kCountLast, p,
                                [&](uint32_t k) { return detail::runs_read(t, at * 8u + static_cast<uint64_t>(k) * W, W); },
                                nullptr);
     }
