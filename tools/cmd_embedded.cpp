@@ -420,17 +420,17 @@ void run_worst(const EmbeddedArgs& args) {
   if (check_view(view) != Status::ok) throw CommandError{kBadInput, "the runtime cannot use this table (check_view)"};
   std::vector<uint32_t> deepest;
   uint32_t levels = 0;
+  // Per node, what its lookup reads: blocks levels or runs entries (other formats: none).
+  std::vector<uint32_t> reads;
   if (view.encoding == Encoding::blocks) {
     const std::vector<uint8_t> depth = gen::blocks_path_lengths(grid, bytes);
-    levels = *std::max_element(depth.begin(), depth.end());
-    for (uint32_t i = 0; i < depth.size(); ++i)
-      if (depth[i] == levels) deepest.push_back(i);
+    reads.assign(depth.begin(), depth.end());
   } else if (view.encoding == Encoding::runs) {
-    const std::vector<uint32_t> reads = gen::runs_entries_read(grid, bytes);
-    levels = *std::max_element(reads.begin(), reads.end());
-    for (uint32_t i = 0; i < reads.size(); ++i)
-      if (reads[i] == levels) deepest.push_back(i);
+    reads = gen::runs_entries_read(grid, bytes);
   }
+  if (!reads.empty()) levels = *std::max_element(reads.begin(), reads.end());
+  for (uint32_t i = 0; i < reads.size(); ++i)
+    if (reads[i] == levels) deepest.push_back(i);
   const bool mirror = mirror_axis(grid) >= 0;
   const size_t per = mirror ? static_cast<size_t>(args.count) / 2u : static_cast<size_t>(args.count);
   const size_t take = std::min(deepest.size(), std::max<size_t>(per, 1u));
