@@ -19,7 +19,7 @@
 #
 # The library is compiled as tern compiled its built-in plants, so that its
 # transitions run through the same vectorised lanes: -O3 whatever the build type,
-# -fopenmp-simd, -march=native when tern was built with TERN_NATIVE, C++17, PIC, only
+# -fopenmp-simd, -fno-trapping-math, -march=native when tern was built with TERN_NATIVE, C++17, PIC, only
 # the two entry points visible. It links nothing of tern's (tern::plant_sdk is
 # headers only). The compiler must be the one tern was built with: tern compares an
 # ABI string (compiler version and the sizes of the objects exchanged) when it loads
@@ -126,7 +126,7 @@ TERN_PLANT_LIBRARY(${body})
     target_link_libraries(${target} PRIVATE tern::plant_sdk)
     target_compile_features(${target} PRIVATE cxx_std_17)
     # After the build type's flags, so -O3 wins over a Debug build's -O0.
-    target_compile_options(${target} PRIVATE -O3 -fopenmp-simd $<$<BOOL:${TERN_PLANT_NATIVE}>:-march=native>)
+    target_compile_options(${target} PRIVATE -O3 -fopenmp-simd -fno-trapping-math $<$<BOOL:${TERN_PLANT_NATIVE}>:-march=native>)
     set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF
                           CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
     set_property(TARGET ${target} APPEND PROPERTY OBJECT_DEPENDS "${header}")

@@ -130,32 +130,52 @@ class PlantModel final : public Plant {
     return static_cast<uint32_t>(clamped);
   }
 
-  // After a sub-step: clip the saturating axes, then the lane's end (0 running, 1 goal,
-  // 2 out, 3 bad). Branch-free so that the lane loop vectorises.
-  int32_t settle(float (&y)[D], float& speed) const {
-    bool out = false, bad = false;
-    speed = 0.0f;
+  // After a sub-step, y holding every lane's new state: clip the saturating axes, then
+  // each lane's end into now (0 running, 1 goal, 2 out, 3 bad) and its fastest bounded
+  // coordinate into speed. The axis flags are tested outside the loops over the lanes and
+  // the comparisons joined with &, not &&: a branch inside a lane loop, or a float
+  // comparison made conditional (it may trap, so GCC will not run it speculatively),
+  // keeps the loop from vectorising, and scalar, this is half of an acrobot hold's time.
+  void settle(float (&y)[D][kLanes], int32_t (&now)[kLanes], float (&speed)[kLanes]) const {
+    alignas(64) int32_t out[kLanes], bad[kLanes];
+    for (int l = 0; l < lanes_; ++l) out[l] = 0, bad[l] = 0, speed[l] = 0.0f;
     for (int d = 0; d < D; ++d) {
-      bad = bad | !(std::fabs(y[d]) <= FLT_MAX);
-      const float clipped = std::min(clip_hi_[d], std::max(clip_lo_[d], y[d]));
-      y[d] = saturate_[d] ? clipped : y[d];
-      if (bounded_[d]) {
-        out = out | (exit_[d] & !(y[d] >= lo_[d] && y[d] <= hi_[d]));
-        speed = std::max(speed, std::fabs(y[d]));
+      for (int l = 0; l < lanes_; ++l) bad[l] |= std::fabs(y[d][l]) <= FLT_MAX ? 0 : 1;
+      if (saturate_[d]) {
+        const float lo = clip_lo_[d], hi = clip_hi_[d];
+        for (int l = 0; l < lanes_; ++l) {  // std::min(hi, std::max(lo, v)), by value
+          const float v = y[d][l], m = lo < v ? v : lo;
+          y[d][l] = m < hi ? m : hi;
+        }
       }
+      if (exit_[d])
+        for (int l = 0; l < lanes_; ++l) out[l] |= ((y[d][l] >= lo_[d]) & (y[d][l] <= hi_[d])) ? 0 : 1;
+      if (bounded_[d])
+        for (int l = 0; l < lanes_; ++l) speed[l] = std::max(speed[l], std::fabs(y[d][l]));
     }
-    const bool goal = m_.in_goal(y);
-    return bad ? 3 : (goal ? 1 : (out ? 2 : 0));
+    for (int l = 0; l < lanes_; ++l) {
+      float yl[D];
+      for (int d = 0; d < D; ++d) yl[d] = y[d][l];
+      const bool goal = m_.in_goal(yl);
+      now[l] = bad[l] ? 3 : (goal ? 1 : (out[l] ? 2 : 0));
+    }
   }
 
   void step_lanes(Batch& b, int n, float u, HoldEnd* end) const {
+    alignas(64) float y[D][kLanes];
+    alignas(64) int32_t now[kLanes];
+    alignas(64) float speed[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      float yl[D];
+      for (int d = 0; d < D; ++d) yl[d] = l < n ? b.x[d][l] : 0.0f;
+      if constexpr (kDiscrete)
+        if (l < n) m_.step(yl, u, dt_);
+      for (int d = 0; d < D; ++d) y[d][l] = yl[d];
+    }
+    settle(y, now, speed);
     for (int l = 0; l < n; ++l) {
-      float y[D];
-      for (int d = 0; d < D; ++d) y[d] = b.x[d][l];
-      if constexpr (kDiscrete) m_.step(y, u, dt_);
-      float speed;
-      end[l] = static_cast<HoldEnd>(settle(y, speed));
-      for (int d = 0; d < D; ++d) b.x[d][l] = y[d];
+      end[l] = static_cast<HoldEnd>(now[l]);
+      for (int d = 0; d < D; ++d) b.x[d][l] = y[d][l];
     }
   }
 
@@ -164,8 +184,8 @@ class PlantModel final : public Plant {
   // written branch-free so that the whole sub-step vectorises.
   float integrate(Batch& b, int n, float u, HoldEnd* end, uint32_t ns) const {
     const float h = dt_ / static_cast<float>(ns);
-    alignas(64) float x[D][kLanes], k[D][kLanes], acc[D][kLanes], tmp[D][kLanes];
-    alignas(64) int32_t state[kLanes];  // HoldEnd values
+    alignas(64) float x[D][kLanes], k[D][kLanes], acc[D][kLanes], tmp[D][kLanes], y[D][kLanes], speed[kLanes];
+    alignas(64) int32_t state[kLanes], now[kLanes];  // HoldEnd values
     for (int l = 0; l < kLanes; ++l) {
       state[l] = l < n ? 0 : 2;
       for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
@@ -180,18 +200,17 @@ class PlantModel final : public Plant {
       axpy(acc, k, h / 3.0f);
       stage(x, k, h, u, tmp);  // k4
       axpy(acc, tmp, h / 6.0f);
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < lanes_; ++l) y[d][l] = x[d][l] + acc[d][l];
+      settle(y, now, speed);
       int running = 0;
 #pragma omp simd reduction(max : seen) reduction(+ : running)
-      for (int l = 0; l < kLanes; ++l) {
+      for (int l = 0; l < lanes_; ++l) {
         const bool live = state[l] == 0;
-        float y[D];
-        for (int d = 0; d < D; ++d) y[d] = x[d][l] + acc[d][l];
-        float speed;
-        const int32_t now = settle(y, speed);
-        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
-        seen = std::max(seen, live ? speed : 0.0f);
-        state[l] = live ? now : state[l];
-        running += (live && now == 0) ? 1 : 0;
+        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d][l] : x[d][l];
+        seen = std::max(seen, live ? speed[l] : 0.0f);
+        state[l] = live ? now[l] : state[l];
+        running += (live & (now[l] == 0)) ? 1 : 0;
       }
       if (running == 0) break;
     }
@@ -215,8 +234,9 @@ class PlantModel final : public Plant {
   template <class T>
   uint32_t integrate_rk(Batch& b, int n, float u, HoldEnd* end, float speed) const {
     constexpr int S = T::kStages;
-    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes], x0[D][kLanes], f0[D][kLanes];
-    alignas(64) int32_t state[kLanes], state0[kLanes];  // HoldEnd values, now and before the sub-step
+    alignas(64) float x[D][kLanes], k[S][D][kLanes], acc[D][kLanes], x0[D][kLanes], f0[D][kLanes], y[D][kLanes];
+    alignas(64) float sp[kLanes];
+    alignas(64) int32_t state[kLanes], state0[kLanes], now[kLanes];  // HoldEnd values, now and before the sub-step
     for (int l = 0; l < kLanes; ++l) {
       state[l] = l < n ? 0 : 2;
       for (int d = 0; d < D; ++d) x[d][l] = l < n ? b.x[d][l] : 0.0f;
@@ -253,19 +273,19 @@ class PlantModel final : public Plant {
         stage(x, acc, 1.0f, u, k[i]);
       }
       combine(acc, k, T::b, S, h);
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < lanes_; ++l) y[d][l] = x[d][l] + acc[d][l];
+      settle(y, now, sp);
       int running = 0;
       float seen = 0.0f;
 #pragma omp simd reduction(max : seen) reduction(+ : running)
-      for (int l = 0; l < kLanes; ++l) {
+      for (int l = 0; l < lanes_; ++l) {
         const bool live = state[l] == 0;
-        float y[D];
-        for (int d = 0; d < D; ++d) y[d] = x[d][l] + acc[d][l];
-        float sp;
-        const int32_t now = settle(y, sp);
-        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d] : x[d][l];
-        seen = std::max(seen, (live && now == 0) ? sp : 0.0f);
-        state[l] = live ? now : state[l];
-        running += (live && now == 0) ? 1 : 0;
+        const bool runs = live & (now[l] == 0);
+        for (int d = 0; d < D; ++d) x[d][l] = live ? y[d][l] : x[d][l];
+        seen = std::max(seen, runs ? sp[l] : 0.0f);
+        state[l] = live ? now[l] : state[l];
+        running += runs ? 1 : 0;
       }
       if (running == 0 || last) break;
       speed = seen;
