@@ -949,6 +949,8 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
   int64_t done = 0;
   const int64_t total_batches = static_cast<int64_t>(sets) * ((static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
   size_t kept = 0;
+  constexpr uint32_t kNotSwept = ~uint32_t{0};
+  std::vector<uint32_t> place(std::min<size_t>(own.size(), kWaveNodes));  // a wave node's place among its swept ones
   for (uint32_t w = own.first; w < own.last;) {
     const uint32_t end = own.last - w > kWaveNodes ? w + kWaveNodes : own.last;
     if (per_sample) {
@@ -980,8 +982,15 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
       for (size_t p = 0; p < sets; ++p)
         hold_rows(spec, g, e, sources[p], w, end, threads, wave[p].data(), counts, bad[p], opt, done, total_batches);
     }
-    for (uint32_t i = w; i < end; ++i) {
-      const size_t row = static_cast<size_t>(i - w) * kActions;
+    // Which of the wave's nodes are swept, the others fixed at once; then the swept ones'
+    // rows copied to their place, found by a prefix sum so that the tables keep node
+    // order. Both passes in parallel: serial, they left a core idle for 4% of the acrobot's
+    // transitions.
+    const int64_t count = static_cast<int64_t>(end - w);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (int64_t j = 0; j < count; ++j) {
+      const uint32_t i = w + static_cast<uint32_t>(j);
+      const size_t row = static_cast<size_t>(j) * kActions;
       bool dynamic = false;
       float q[kActions];
       for (int a = 0; a < kActions; ++a) {
@@ -994,16 +1003,28 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
         }
         if (sets > 1 && !worst) q[a] /= static_cast<float>(sets);
       }
-      if (dynamic) {
-        for (size_t p = 0; p < sets; ++p)
-          std::copy_n(wave[p].data() + row, kActions, tables[p].data() + kept * kActions);
-        nodes.push_back(i);
-        ext_of.push_back(extended_index(g, e, i));
-        ++kept;
-      } else {
-        fix(i, q);
-      }
+      place[static_cast<size_t>(j)] = dynamic ? 1 : 0;
+      if (!dynamic) fix(i, q);
     }
+    uint32_t swept = 0;
+    for (int64_t j = 0; j < count; ++j) {
+      const uint32_t is_swept = place[static_cast<size_t>(j)];
+      place[static_cast<size_t>(j)] = is_swept ? swept : kNotSwept;
+      swept += is_swept;
+    }
+    nodes.resize(kept + swept);
+    ext_of.resize(kept + swept);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (int64_t j = 0; j < count; ++j) {
+      if (place[static_cast<size_t>(j)] == kNotSwept) continue;
+      const size_t k = kept + place[static_cast<size_t>(j)];
+      const uint32_t i = w + static_cast<uint32_t>(j);
+      for (size_t p = 0; p < sets; ++p)
+        std::copy_n(wave[p].data() + static_cast<size_t>(j) * kActions, kActions, tables[p].data() + k * kActions);
+      nodes[k] = i;
+      ext_of[k] = extended_index(g, e, i);
+    }
+    kept += swept;
     w = end;
   }
   for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *sources[p].plant);
