@@ -638,6 +638,13 @@ PYBIND11_MODULE(_tern, m) {
             else throw py::value_error("integrator must be 'rk4' or 'rk8'");
           })
       .def_property(
+          "sweep_order", [](const gen::ProblemSpec& s) { return std::string(gen::sweep_order_name(s.sweep_order)); },
+          [](gen::ProblemSpec& s, const std::string& v) {
+            if (v == "jacobi") s.sweep_order = gen::SweepOrder::jacobi;
+            else if (v == "slabs") s.sweep_order = gen::SweepOrder::slabs;
+            else throw py::value_error("sweep_order must be 'jacobi' or 'slabs'");
+          })
+      .def_property(
           "value", [](const gen::ProblemSpec& s) { return std::string(gen::value_kind_name(s.value)); },
           [](gen::ProblemSpec& s, const std::string& v) {
             if (v == "discounted") s.value = gen::ValueKind::discounted;

@@ -103,6 +103,13 @@ inline void prefetch_corners(const float* v, const ExtendedLayout& e, const Succ
   }
 }
 
+// The swept positions [first, last) a sweep backs up: all of them, or one slab's
+// (sweep_order = "slabs").
+struct Span {
+  size_t first = 0, last = 0;
+  int64_t size() const { return static_cast<int64_t>(last - first); }
+};
+
 struct SweepOut {
   float max_delta;
   uint32_t changed;
@@ -265,14 +272,14 @@ int set_mode(const DenseTables& t) {
 // (the others keep the value their terminal rewards give them).
 template <int D, bool Steps, int Mode>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-               const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
+               const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                int8_t* policy, uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
-  const int64_t count = static_cast<int64_t>(nodes.size());
-#pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (count > 50000)
-  for (int64_t k = 0; k < count; ++k) {
+  const int64_t count = static_cast<int64_t>(span.last);
+#pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (span.size() > 50000)
+  for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     // The gathers are latency-bound: fetch the corners of a node a few ahead.
     if (kPrefetch && k + kPrefetchAhead < count)
       prefetch_corners<D>(v_old, e, t.succ[0] + (k + kPrefetchAhead) * kActions);
@@ -294,11 +301,11 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 }
 
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                   const std::vector<uint32_t>& ext_of, const DenseTables& t, const float* v_old, float* v_new,
+                   const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                    int8_t* policy, uint8_t* best_action) {
   return dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, v_old, v_new,
-                                                                               policy, best_action);
+    return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, span, v_old,
+                                                                               v_new, policy, best_action);
   });
 }
 
@@ -308,11 +315,11 @@ SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout&
 // full sweep's is.
 template <int D, bool Steps, int Mode>
 void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
-                const DenseTables& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+                const DenseTables& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
   const Backup bk = backup_of(spec);
-  const int64_t count = static_cast<int64_t>(ext_of.size());
-#pragma omp parallel for schedule(dynamic, 4096) if (count > 50000)
-  for (int64_t k = 0; k < count; ++k) {
+  const int64_t count = static_cast<int64_t>(span.last);
+#pragma omp parallel for schedule(dynamic, 4096) if (span.size() > 50000)
+  for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     const size_t row = static_cast<size_t>(k) * kActions + best_action[k];
     float q = q_one<D, Steps>(t.succ[0][row], e, v_old, bk);
     if constexpr (Mode != kOneSet) {
@@ -328,9 +335,9 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
 }
 
 void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
-                    const DenseTables& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+                    const DenseTables& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
   dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, v_old, v_new,
+    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, span, v_old, v_new,
                                                                              best_action);
   });
 }
@@ -338,14 +345,14 @@ void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout
 // One Jacobi sweep with sparse rows (stochastic backups).
 template <bool Steps>
 SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
-                      const SparseTransitions& t, const float* v_old, float* v_new, int8_t* policy,
+                      const SparseTransitions& t, Span span, const float* v_old, float* v_new, int8_t* policy,
                       uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
-  const int64_t count = static_cast<int64_t>(nodes.size());
-#pragma omp parallel for schedule(dynamic, 1024) reduction(max : max_delta) reduction(+ : changed) if (count > 20000)
-  for (int64_t k = 0; k < count; ++k) {
+  const int64_t count = static_cast<int64_t>(span.last);
+#pragma omp parallel for schedule(dynamic, 1024) reduction(max : max_delta) reduction(+ : changed) if (span.size() > 20000)
+  for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     const size_t node = nodes[static_cast<size_t>(k)];
     float q[kActions];
     q_sparse<Steps>(t, node, v_old, bk, q);
@@ -365,11 +372,11 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
 
 template <bool Steps>
 void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
-                       const SparseTransitions& t, const float* v_old, float* v_new, const uint8_t* best_action) {
+                       const SparseTransitions& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
   const Backup bk = backup_of(spec);
-  const int64_t count = static_cast<int64_t>(nodes.size());
-#pragma omp parallel for schedule(dynamic, 1024) if (count > 20000)
-  for (int64_t k = 0; k < count; ++k) {
+  const int64_t count = static_cast<int64_t>(span.last);
+#pragma omp parallel for schedule(dynamic, 1024) if (span.size() > 20000)
+  for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     const SparseTransitions::Row r = t.row(nodes[static_cast<size_t>(k)], best_action[k]);
     const float acc = row_sum(r, v_old);
     float q;
@@ -377,6 +384,86 @@ void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nod
     else q = r.terminal + bk.gamma * acc;
     v_new[ext_of[static_cast<size_t>(k)]] = q;
   }
+}
+
+// sweep_order = "slabs" (docs/SOLVER.md): Gauss-Seidel over the slabs of the first axis
+// (one slab per index along it). The slabs are backed up one after another, each in
+// parallel from `from`, into which a finished slab's new values, and the ghosts that
+// stand for its nodes, are copied at once. So a slab reads this sweep's values of the
+// slabs before it and the last sweep's of itself and the rest, whatever the thread count.
+struct SlabSweeps {
+  using Ghosts = std::vector<std::pair<uint32_t, uint32_t>>;
+  std::vector<Span> spans;                              // each slab's swept positions
+  std::vector<std::pair<size_t, size_t>> ghost_ranges;  // and its ghosts in the ghost map
+  std::vector<uint32_t> order;                          // the slabs' order this sweep
+
+  // Highest mean value first: the slabs nearest the goal before the slabs that lead
+  // there. Each slab's mean summed in node order, ties kept in axis order.
+  void order_by_values(const std::vector<uint32_t>& ext_of, const float* v) {
+    std::vector<double> mean(spans.size());
+    const int64_t count = static_cast<int64_t>(spans.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int64_t i = 0; i < count; ++i) {
+      const Span sp = spans[static_cast<size_t>(i)];
+      double sum = 0.0;
+      for (size_t k = sp.first; k < sp.last; ++k) sum += v[ext_of[k]];
+      mean[static_cast<size_t>(i)] = sum / static_cast<double>(sp.size());
+    }
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return mean[a] > mean[b]; });
+  }
+
+  // backup(span) for each slab in order, writing `to`; each slab's results then copied
+  // into `from` with its ghosts.
+  template <class Backup>
+  void each(float* from, const float* to, const std::vector<uint32_t>& ext_of, const Ghosts& ghosts,
+            Backup&& backup) const {
+    for (const uint32_t i : order) {
+      const Span sp = spans[i];
+      backup(sp);
+#pragma omp parallel for schedule(static) if (sp.size() > 50000)
+      for (int64_t k = static_cast<int64_t>(sp.first); k < static_cast<int64_t>(sp.last); ++k)
+        from[ext_of[static_cast<size_t>(k)]] = to[ext_of[static_cast<size_t>(k)]];
+      // Plain variables: clang does not capture a structured binding in an OpenMP region.
+      const size_t g0 = ghost_ranges[i].first, g1 = ghost_ranges[i].second;
+#pragma omp parallel for schedule(static) if (g1 - g0 > 50000)
+      for (int64_t j = static_cast<int64_t>(g0); j < static_cast<int64_t>(g1); ++j)
+        from[ghosts[static_cast<size_t>(j)].first] = from[ghosts[static_cast<size_t>(j)].second];
+    }
+  }
+};
+
+// The slabs of the swept nodes (in node order, so each slab's positions are contiguous),
+// and the ghost map sorted by the slab of the node each ghost stands for (ghosts of
+// unswept nodes, whose values never change, last).
+SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+                       SlabSweeps::Ghosts& ghosts) {
+  SlabSweeps sl;
+  const uint32_t per_slab = grid_size(g) / g.axis[0].count;
+  constexpr uint32_t kUnswept = ~uint32_t{0};
+  std::vector<uint32_t> slab_of_index(g.axis[0].count, kUnswept);  // axis-0 index -> slab
+  for (size_t k = 0; k < nodes.size();) {
+    const uint32_t index = nodes[k] / per_slab;
+    const size_t first = k;
+    while (k < nodes.size() && nodes[k] / per_slab == index) ++k;
+    slab_of_index[index] = static_cast<uint32_t>(sl.spans.size());
+    sl.spans.push_back(Span{first, k});
+  }
+  auto slab_of_ghost = [&](const std::pair<uint32_t, uint32_t>& gh) {
+    return slab_of_index[gh.second / e.stride[0] - e.offset[0]];
+  };
+  std::stable_sort(ghosts.begin(), ghosts.end(),
+                   [&](const auto& a, const auto& b) { return slab_of_ghost(a) < slab_of_ghost(b); });
+  sl.ghost_ranges.assign(sl.spans.size(), {0, 0});
+  for (size_t j = 0; j < ghosts.size();) {
+    const uint32_t slab = slab_of_ghost(ghosts[j]);
+    const size_t first = j;
+    while (j < ghosts.size() && slab_of_ghost(ghosts[j]) == slab) ++j;
+    if (slab != kUnswept) sl.ghost_ranges[slab] = {first, j};
+  }
+  sl.order.resize(sl.spans.size());
+  for (uint32_t i = 0; i < sl.order.size(); ++i) sl.order[i] = i;
+  return sl;
 }
 
 // Admissible actions of the swept nodes under the final values.
@@ -1231,6 +1318,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   // Distributed (ex non-null): this rank computes and sweeps its own nodes only.
   Exchange* const ex = detail::distributed(opt);
   const NodeRange own = detail::owned_range(n, opt);
+  if (ex && spec.sweep_order == SweepOrder::slabs)
+    throw std::runtime_error("solver.sweep_order = \"slabs\" solves in one process: a distributed solve (mpirun) "
+                             "sweeps with sweep_order = \"jacobi\" (the default)");
 
   SolveResult r;
   DenseTables dense;
@@ -1283,7 +1373,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   });
   if (ex) detail::reduce_stats(*ex, r.transition_stats);
   for (const HugeBuffer<Successor>& t : tables) dense.succ.push_back(t.data());
-  const auto ghosts = ghost_map(g, e);
+  auto ghosts = ghost_map(g, e);  // sorted by slab for sweep_order = "slabs"
   if (ex) {  // plan what crosses between ranks; the other ranks' fixed values arrive here
     if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes);
     else detail::plan_dense(*ex, g, e, ghosts, own, dense.succ, nodes.size());
@@ -1334,15 +1424,34 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const uint32_t held = spec.evaluation_sweeps;
   std::vector<uint8_t> best_action(held > 0 ? nodes.size() : 0, 1);
   uint8_t* const best = held > 0 ? best_action.data() : nullptr;
-  auto backup = [&](const float* from, float* to, uint8_t* best_out) {
-    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, from, to, r.policy.data(), best_out);
-    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, from, to, r.policy.data(), best_out)
-                 : sparse_sweep<false>(spec, nodes, ext_of, st, from, to, r.policy.data(), best_out);
+  const Span all{0, nodes.size()};
+  auto backup_span = [&](Span sp, const float* from, float* to, uint8_t* best_out) {
+    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, sp, from, to, r.policy.data(), best_out);
+    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out)
+                 : sparse_sweep<false>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out);
   };
-  auto held_backup = [&](const float* from, float* to) {
-    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, from, to, best);
-    if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, from, to, best);
-    else sparse_held_sweep<false>(spec, nodes, ext_of, st, from, to, best);
+  auto held_span = [&](Span sp, const float* from, float* to) {
+    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, sp, from, to, best);
+    if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, sp, from, to, best);
+    else sparse_held_sweep<false>(spec, nodes, ext_of, st, sp, from, to, best);
+  };
+  // sweep_order = "slabs": Gauss-Seidel over the first axis's slabs (SlabSweeps).
+  SlabSweeps slabs;
+  if (spec.sweep_order == SweepOrder::slabs) slabs = slab_sweeps(g, e, nodes, ghosts);
+  auto backup = [&](float* from, float* to, uint8_t* best_out) {
+    if (slabs.spans.empty()) return backup_span(all, from, to, best_out);
+    slabs.order_by_values(ext_of, from);
+    SweepOut out{0.0f, 0};
+    slabs.each(from, to, ext_of, ghosts, [&](Span sp) {
+      const SweepOut o = backup_span(sp, from, to, best_out);
+      out.max_delta = std::max(out.max_delta, o.max_delta);
+      out.changed += o.changed;
+    });
+    return out;
+  };
+  auto held_backup = [&](float* from, float* to) {
+    if (slabs.spans.empty()) return held_span(all, from, to);
+    slabs.each(from, to, ext_of, ghosts, [&](Span sp) { held_span(sp, from, to); });
   };
 
   const int saved_threads = omp_get_max_threads();
@@ -1392,7 +1501,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
-  if (!r.interrupted) backup(v_old.data(), v_new.data(), nullptr);
+  if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), nullptr);
   if (r.interrupted) {
   } else if (stochastic) {
     if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), r.admissible.data());

@@ -654,7 +654,7 @@ class Parser {
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
-                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "samples_per_cell",
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "sweep_order", "samples_per_cell",
                   "stochastic_rows", "admissible_delta", "admissible_holds"},
                  "keys");
       if (t->get("value")) {
@@ -675,6 +675,15 @@ class Parser {
       number(*t, "epsilon", "solver.epsilon", s.epsilon);
       count(*t, "max_sweeps", "solver.max_sweeps", s.max_sweeps);
       count(*t, "evaluation_sweeps", "solver.evaluation_sweeps", s.evaluation_sweeps);
+      if (t->get("sweep_order")) {
+        const std::string v = string(*t, "sweep_order", "solver.sweep_order", false, "");
+        if (v == "jacobi") s.sweep_order = SweepOrder::jacobi;
+        else if (v == "slabs") s.sweep_order = SweepOrder::slabs;
+        else r_.fail("solver.sweep_order", "unknown sweep order (got " + quote(v) + "); " +
+                                               suggest(v, {"jacobi", "slabs"}, "sweep orders") +
+                                               " (\"jacobi\": from the last sweep's values, \"slabs\": Gauss-Seidel "
+                                               "over the first axis's slabs)");
+      }
       count(*t, "samples_per_cell", "solver.samples_per_cell", s.samples_per_cell);
       if (t->get("stochastic_rows")) {
         const std::string v = string(*t, "stochastic_rows", "solver.stochastic_rows", false, "");
@@ -960,6 +969,7 @@ void fill_defaults(ProblemSpec& spec) {
 const char* value_kind_name(ValueKind k) { return k == ValueKind::steps ? "steps" : "discounted"; }
 const char* robust_backup_name(RobustBackup b) { return b == RobustBackup::worst ? "worst" : "mean"; }
 const char* integrator_name(Integrator i) { return i == Integrator::rk8 ? "rk8" : "rk4"; }
+const char* sweep_order_name(SweepOrder o) { return o == SweepOrder::slabs ? "slabs" : "jacobi"; }
 uint32_t integrator_stages(Integrator i) { return i == Integrator::rk8 ? 11 : 4; }
 
 const char* stochastic_rows_name(StochasticRows r) {
@@ -1100,6 +1110,9 @@ std::string to_toml(const ProblemSpec& s) {
   if (s.evaluation_sweeps > 0)  // only when set: every spec without it keeps its text and hash
     line(out, "evaluation_sweeps = " + std::to_string(s.evaluation_sweeps),
          "after each full sweep, this many with the best actions held");
+  if (s.sweep_order != SweepOrder::jacobi)  // only when set: every spec without it keeps its text and hash
+    line(out, std::string("sweep_order = ") + quote(sweep_order_name(s.sweep_order)),
+         "jacobi | slabs (Gauss-Seidel over the first axis, fewer sweeps)");
   line(out, "samples_per_cell = " + std::to_string(s.samples_per_cell));
   if (s.stochastic_rows != StochasticRows::automatic)  // only when set: every spec without it keeps its text and hash
     line(out, std::string("stochastic_rows = ") + quote(stochastic_rows_name(s.stochastic_rows)),

@@ -73,6 +73,12 @@ class RoundTrip(unittest.TestCase):
         self.assertEqual((s2.torque, s2.plant_params["m"], s2.axes[1].step, s2.shape), (3.5, 1.25, 20.0, (18, 36)))
         with self.assertRaises(KeyError):
             s.plant_params = {"no_such": 1.0}
+        self.assertEqual(s.sweep_order, "jacobi")
+        s.sweep_order = "slabs"
+        self.assertIn('sweep_order = "slabs"', s.to_toml())
+        self.assertEqual(tern.Spec.from_toml(s.to_toml()).sweep_order, "slabs")
+        with self.assertRaises(ValueError):
+            s.sweep_order = "slab"
         # The CLI's canonical text of the preset.
         cli = subprocess.run([TERN, "spec", "show", "acrobot"], check=True, capture_output=True, text=True).stdout
         self.assertEqual(tern.Spec.preset("acrobot").to_toml(), cli)

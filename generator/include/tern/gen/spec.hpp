@@ -67,6 +67,19 @@ enum class Integrator : uint8_t {
   rk8,
 };
 const char* integrator_name(Integrator i);  // "rk4", "rk8"
+
+// The order in which a sweep backs its nodes up (`[solver] sweep_order`, docs/SOLVER.md).
+// jacobi is the default and, being the default, is not written to a spec.
+enum class SweepOrder : uint8_t {
+  // Every node from the last sweep's values.
+  jacobi,
+  // Gauss-Seidel over the slabs of the first axis (one per index along it): one slab after
+  // another, the highest mean value first, each from this sweep's values of the slabs
+  // before it. The same fixed point in fewer sweeps; results independent of the thread
+  // count; one process only.
+  slabs,
+};
+const char* sweep_order_name(SweepOrder o);  // "jacobi", "slabs"
 uint32_t integrator_stages(Integrator i);   // derivative evaluations per sub-step: 4, 11
 
 // Model uncertainty the solve plans for (`[robust]`). Empty by default, and then not
@@ -137,6 +150,7 @@ struct ProblemSpec {
   // cheaper sweeps that hold every node's best action and back up that one only. The
   // same fixed point in fewer full sweeps; 0: value iteration (each sweep a full one).
   uint32_t evaluation_sweeps = 0;
+  SweepOrder sweep_order = SweepOrder::jacobi;
   // Discounted mode only (steps mode refuses them in a file, and requires the defaults in code).
   double reward_goal = 1000.0;
   double reward_out = -1000.0;  // leaving the velocity range: terminal
