@@ -140,4 +140,16 @@ inline int closed_loop_holds(const Reference& ref, const std::vector<int8_t>& po
   return kUnreached;
 }
 
+// A steps-mode solve's values are minus the exact holds to the goal at every node that
+// reaches it (a solve's own result, whatever its sweep scheme).
+inline void check_exact_holds(const Reference& ref, const std::vector<float>& values) {
+  int checked = 0;
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (ref.dist[i] == kUnreached) continue;
+    CHECK(values[i] == -static_cast<float>(ref.dist[i]));
+    ++checked;
+  }
+  CHECK(checked > 1000);
+}
+
 }  // namespace tern::gen::exact

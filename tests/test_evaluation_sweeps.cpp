@@ -11,30 +11,15 @@
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
 #include "exact_grid.hpp"
+#include "solve_agreement.hpp"
 
 using namespace tern;
 using namespace tern::gen;
 
 namespace {
 
-struct Agreement {
-  double max_dv = 0;
-  uint32_t differ = 0, differ_not_tie = 0;
-};
-
-// Values and policies of two solves of the same grid; a differing action counts as a
-// tie when each solve admits the other's action (its Q within the spec's margin).
-Agreement compare(const SolveResult& a, const SolveResult& b) {
-  Agreement g;
-  auto bit = [](int8_t u) { return u < 0 ? kAdmitNeg : u == 0 ? kAdmitZero : kAdmitPos; };
-  for (size_t i = 0; i < a.values.size(); ++i) {
-    g.max_dv = std::max(g.max_dv, static_cast<double>(std::fabs(a.values[i] - b.values[i])));
-    if (a.policy[i] == b.policy[i]) continue;
-    ++g.differ;
-    if (!((a.admissible[i] & bit(b.policy[i])) && (b.admissible[i] & bit(a.policy[i])))) ++g.differ_not_tie;
-  }
-  return g;
-}
+using test::Agreement;
+using test::compare;
 
 void check_same_fixed_point(ProblemSpec s, double tolerance) {
   const SolveResult vi = solve(s);
@@ -84,13 +69,7 @@ TEST_CASE("held sweeps in steps mode give the exact holds to the goal") {
   s.evaluation_sweeps = 3;
   const SolveResult r = solve(s);
   REQUIRE(r.converged);
-  int checked = 0;
-  for (size_t i = 0; i < r.values.size(); ++i) {
-    if (ref.dist[i] == exact::kUnreached) continue;
-    CHECK(r.values[i] == -static_cast<float>(ref.dist[i]));
-    ++checked;
-  }
-  CHECK(checked > 1000);
+  exact::check_exact_holds(ref, r.values);
 }
 
 TEST_CASE("held sweeps resume bit-identically from a checkpoint") {

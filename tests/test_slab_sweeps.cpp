@@ -16,29 +16,15 @@
 
 #include "brute_force_2d.hpp"
 #include "exact_grid.hpp"
+#include "solve_agreement.hpp"
 
 using namespace tern;
 using namespace tern::gen;
 
 namespace {
 
-struct Agreement {
-  double max_dv = 0;
-  uint32_t differ = 0, differ_not_tie = 0;
-};
-
-// As test_evaluation_sweeps: a differing action is a tie when each solve admits the other's.
-Agreement compare(const SolveResult& a, const SolveResult& b) {
-  Agreement g;
-  auto bit = [](int8_t u) { return u < 0 ? kAdmitNeg : u == 0 ? kAdmitZero : kAdmitPos; };
-  for (size_t i = 0; i < a.values.size(); ++i) {
-    g.max_dv = std::max(g.max_dv, static_cast<double>(std::fabs(a.values[i] - b.values[i])));
-    if (a.policy[i] == b.policy[i]) continue;
-    ++g.differ;
-    if (!((a.admissible[i] & bit(b.policy[i])) && (b.admissible[i] & bit(a.policy[i])))) ++g.differ_not_tie;
-  }
-  return g;
-}
+using test::Agreement;
+using test::compare;
 
 // Jacobi against slabs on the same spec: the same fixed point, fewer backups.
 void check_same_fixed_point(ProblemSpec s) {
@@ -124,13 +110,7 @@ TEST_CASE("slab sweeps in steps mode give the exact holds to the goal") {
   s.sweep_order = SweepOrder::slabs;
   const SolveResult r = solve(s);
   REQUIRE(r.converged);
-  int checked = 0;
-  for (size_t i = 0; i < r.values.size(); ++i) {
-    if (ref.dist[i] == exact::kUnreached) continue;
-    CHECK(r.values[i] == -static_cast<float>(ref.dist[i]));
-    ++checked;
-  }
-  CHECK(checked > 1000);
+  exact::check_exact_holds(ref, r.values);
 }
 
 TEST_CASE("slab sweeps are bit-identical whatever the thread count") {
@@ -144,12 +124,7 @@ TEST_CASE("slab sweeps are bit-identical whatever the thread count") {
     two.threads = 2;
     const SolveResult a = solve(s, one), b = solve(s, two);
     CAPTURE(held);
-    REQUIRE(a.values.size() == b.values.size());
-    CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
-    CHECK(a.policy == b.policy);
-    CHECK(a.admissible == b.admissible);
-    CHECK(a.sweeps == b.sweeps);
-    CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+    test::check_bit_identical(a, b);
   }
 }
 

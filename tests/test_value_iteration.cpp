@@ -14,6 +14,7 @@
 #include "tern/gen/spec.hpp"
 
 #include "brute_force_2d.hpp"
+#include "solve_agreement.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -135,12 +136,7 @@ TEST_CASE("results are bit-identical whatever the thread count") {
     two.threads = 2;
     const SolveResult a = solve(s, one), b = solve(s, two);
     CAPTURE(held);
-    REQUIRE(a.values.size() == b.values.size());
-    CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
-    CHECK(a.policy == b.policy);
-    CHECK(a.admissible == b.admissible);
-    CHECK(a.sweeps == b.sweeps);
-    CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+    test::check_bit_identical(a, b);
   }
 }
 

@@ -1,0 +1,48 @@
+// How far two solves of the same grid are apart, shared by the tests of sweep schemes
+// that must reach value iteration's fixed point (held sweeps, slab sweeps): the largest
+// value difference, and the nodes whose actions differ, split into ties and the rest;
+// and the check that two solves are identical to the bit.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include <doctest/doctest.h>
+
+#include "tern/gen/solution.hpp"
+#include "tern/gen/solver.hpp"
+
+namespace tern::test {
+
+struct Agreement {
+  double max_dv = 0;
+  uint32_t differ = 0, differ_not_tie = 0;
+};
+
+// A differing action counts as a tie when each solve admits the other's action (its Q
+// within the spec's margin).
+inline Agreement compare(const gen::SolveResult& a, const gen::SolveResult& b) {
+  Agreement g;
+  auto bit = [](int8_t u) { return u < 0 ? gen::kAdmitNeg : u == 0 ? gen::kAdmitZero : gen::kAdmitPos; };
+  for (size_t i = 0; i < a.values.size(); ++i) {
+    g.max_dv = std::max(g.max_dv, static_cast<double>(std::fabs(a.values[i] - b.values[i])));
+    if (a.policy[i] == b.policy[i]) continue;
+    ++g.differ;
+    if (!((a.admissible[i] & bit(b.policy[i])) && (b.admissible[i] & bit(a.policy[i])))) ++g.differ_not_tie;
+  }
+  return g;
+}
+
+// Two solves of one spec with different thread counts: identical to the bit.
+inline void check_bit_identical(const gen::SolveResult& a, const gen::SolveResult& b) {
+  REQUIRE(a.values.size() == b.values.size());
+  CHECK(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) == 0);
+  CHECK(a.policy == b.policy);
+  CHECK(a.admissible == b.admissible);
+  CHECK(a.sweeps == b.sweeps);
+  CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+}
+
+}  // namespace tern::test
