@@ -34,8 +34,8 @@ endif()
 target_compile_options(tern_generator PRIVATE -Wall -Wextra)
 # The plants' lanes (tern/gen/plant_model.hpp): GCC turns a model's `a & b` of float
 # comparisons into branches and, while a comparison may trap, will not make them selects
-# again, which leaves the lane loops of the goal test scalar. tern reads no floating-point
-# exception flags; values are unchanged (the artifacts are byte-identical with and without).
+# again, which leaves the lane loops of the goal test scalar. The flag changes no arithmetic,
+# and tern reads no floating-point exception flags (docs/SOLVER.md, "The end-of-sub-step tests").
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/plants.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 if(TERN_NATIVE)
   target_compile_options(tern_generator PRIVATE -march=native)

@@ -654,8 +654,8 @@ class Parser {
     }
     if (const toml::table* t = table(root, "solver", "solver")) {
       check_keys(*t, "solver",
-                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "sweep_order", "samples_per_cell",
-                  "stochastic_rows", "admissible_delta", "admissible_holds"},
+                 {"value", "horizon", "gamma", "epsilon", "max_sweeps", "evaluation_sweeps", "sweep_order",
+                  "samples_per_cell", "stochastic_rows", "admissible_delta", "admissible_holds"},
                  "keys");
       if (t->get("value")) {
         const std::string v = string(*t, "value", "solver.value", false, "");

@@ -67,6 +67,7 @@ enum class Integrator : uint8_t {
   rk8,
 };
 const char* integrator_name(Integrator i);  // "rk4", "rk8"
+uint32_t integrator_stages(Integrator i);   // derivative evaluations per sub-step: 4, 11
 
 // The order in which a sweep backs its nodes up (`[solver] sweep_order`, docs/SOLVER.md).
 // jacobi is the default and, being the default, is not written to a spec.
@@ -80,7 +81,6 @@ enum class SweepOrder : uint8_t {
   slabs,
 };
 const char* sweep_order_name(SweepOrder o);  // "jacobi", "slabs"
-uint32_t integrator_stages(Integrator i);   // derivative evaluations per sub-step: 4, 11
 
 // Model uncertainty the solve plans for (`[robust]`). Empty by default, and then not
 // written at all: nominal specs keep their text and hash.
