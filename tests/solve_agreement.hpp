@@ -45,4 +45,12 @@ inline void check_bit_identical(const gen::SolveResult& a, const gen::SolveResul
   CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
 }
 
+// The spec solved with 1 and with 2 threads: identical to the bit.
+inline void check_thread_count_independent(const gen::ProblemSpec& s) {
+  gen::SolveOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  check_bit_identical(gen::solve(s, one), gen::solve(s, two));
+}
+
 }  // namespace tern::test

@@ -119,12 +119,8 @@ TEST_CASE("slab sweeps are bit-identical whatever the thread count") {
     ProblemSpec s = preset("pendulum-4d");
     s.sweep_order = SweepOrder::slabs;
     s.evaluation_sweeps = held;
-    SolveOptions one, two;
-    one.threads = 1;
-    two.threads = 2;
-    const SolveResult a = solve(s, one), b = solve(s, two);
     CAPTURE(held);
-    test::check_bit_identical(a, b);
+    test::check_thread_count_independent(s);
   }
 }
 

@@ -131,12 +131,8 @@ TEST_CASE("results are bit-identical whatever the thread count") {
   for (const uint32_t held : {0u, 4u}) {
     ProblemSpec s = preset("pendulum");
     s.evaluation_sweeps = held;
-    SolveOptions one, two;
-    one.threads = 1;
-    two.threads = 2;
-    const SolveResult a = solve(s, one), b = solve(s, two);
     CAPTURE(held);
-    test::check_bit_identical(a, b);
+    test::check_thread_count_independent(s);
   }
 }
 

@@ -135,7 +135,8 @@ class PlantModel final : public Plant {
   // coordinate into speed. The axis flags are tested outside the loops over the lanes and
   // the comparisons joined with &, not &&: a branch inside a lane loop, or a float
   // comparison made conditional (it may trap, so GCC will not run it speculatively),
-  // keeps the loop from vectorising, and scalar, this is half of an acrobot hold's time.
+  // keeps the loop from vectorising (scalar, it cost the acrobot 15.9 s of transitions
+  // against 10.0 s: docs/SOLVER.md).
   void settle(float (&y)[D][kLanes], int32_t (&now)[kLanes], float (&speed)[kLanes]) const {
     alignas(64) int32_t out[kLanes], bad[kLanes];
     for (int l = 0; l < lanes_; ++l) out[l] = 0, bad[l] = 0, speed[l] = 0.0f;
