@@ -47,6 +47,10 @@ void check_equal(const ProblemSpec& a, const ProblemSpec& b) {
   CHECK(a.horizon == b.horizon);
   CHECK(a.admissible_delta == b.admissible_delta);
   CHECK(a.admissible_holds == b.admissible_holds);
+  CHECK(a.care.trials == b.care.trials);
+  CHECK(a.care.rates == b.care.rates);
+  CHECK(a.care.dilation == b.care.dilation);
+  CHECK(a.care.shell_holds == b.care.shell_holds);
 }
 
 std::string parse_error(const std::string& text) {
@@ -313,8 +317,8 @@ TEST_CASE("the cart-pole and Furuta presets: their plants' defaults, linear axes
 }
 
 TEST_CASE("a minimal file takes every default and equals the preset") {
-  // The presets choose admissible_delta for their compressed tables; the files leave
-  // it out, so it takes the struct's default.
+  // The presets choose admissible_delta (or holds, and a care region) for their
+  // compressed tables; the files leave them out, so they take the struct's defaults.
   ProblemSpec acro = parse_spec(kAcrobot, "acrobot.toml"), pend = parse_spec(kPendulum, "pendulum.toml");
   CHECK(acro.admissible_delta == ProblemSpec{}.admissible_delta);
   CHECK(pend.admissible_delta == ProblemSpec{}.admissible_delta);
@@ -322,6 +326,7 @@ TEST_CASE("a minimal file takes every default and equals the preset") {
   pend.admissible_delta = preset("pendulum").admissible_delta;
   acro.admissible_holds = preset("acrobot").admissible_holds;
   pend.admissible_holds = preset("pendulum").admissible_holds;
+  acro.care = preset("acrobot").care;  // and its care region
   check_equal(acro, preset("acrobot"));
   check_equal(pend, preset("pendulum"));
 }

@@ -263,7 +263,7 @@ void run(const SolveArgs& args, gen::Exchange& ex) {
     throw CommandError{kIoError, e.what()};
   }
   const auto& st = r.transition_stats;
-  const double sweep_total = r.total_seconds - st.seconds;
+  const double sweep_total = r.total_seconds - st.seconds - r.care.seconds;
   // Backups of the swept (node, action) pairs only: nodes whose successors are all
   // terminal are set once and never swept.
   // A held sweep backs up one action of every swept node.
@@ -318,7 +318,16 @@ void run(const SolveArgs& args, gen::Exchange& ex) {
                     q && q[5] > 0 ? q[4] / q[5] : 0.0, q ? q[6] : static_cast<double>(ru.ru_maxrss) * 1024.0);
       json += buf;
     }
-    json += "\n  ]\n}\n";
+    json += "\n  ]";
+    if (!spec.care.empty()) {  // the care region (spec [care]); only then, so other summaries keep their keys
+      std::snprintf(buf, sizeof buf,
+                    ",\n  \"care_nodes\": %u,\n  \"care_core_nodes\": %u,\n  \"care_runs\": %u,\n"
+                    "  \"care_reached\": %u,\n  \"care_lookups\": %llu,\n  \"care_seconds\": %.6f",
+                    r.care.nodes, r.care.core_nodes, r.care.runs, r.care.reached, static_cast<unsigned long long>(r.care.lookups),
+                    r.care.seconds);
+      json += buf;
+    }
+    json += "\n}\n";
     try {
       gen::write_file_atomic(args.json, json.data(), json.size());
     } catch (const std::exception& e) {
@@ -338,6 +347,14 @@ void run(const SolveArgs& args, gen::Exchange& ex) {
                static_cast<double>(st.substeps_total) * gen::kLanes / static_cast<double>(st.transitions), sweep_total,
                r.sweeps ? full_seconds / r.sweeps : 0.0,
                updates_per_second, streamed_per_second / 1e9, r.total_seconds);
+  if (!spec.care.empty())
+    std::fprintf(stderr,
+                 "  care region: %u of %u nodes (%.1f%%; %u looked up, %u around them) from %u closed-loop runs (%u "
+                 "reached the goal, %llu lookups), %.2f s; compressed tables may store any action elsewhere\n",
+                 r.care.nodes, static_cast<unsigned>(a.values.size()),
+                 100.0 * r.care.nodes / static_cast<double>(a.values.size()), r.care.core_nodes,
+                 r.care.nodes - r.care.core_nodes, r.care.runs, r.care.reached,
+                 static_cast<unsigned long long>(r.care.lookups), r.care.seconds);
   for (int k = 0; k < ranks && ranks > 1; ++k) {
     const double* q = &rank_stats[static_cast<size_t>(k) * kRankStats];
     std::fprintf(stderr,

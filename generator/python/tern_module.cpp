@@ -668,6 +668,22 @@ PYBIND11_MODULE(_tern, m) {
             else throw py::value_error("stochastic_rows must be 'automatic', 'merged' or 'samples'");
           })
       .def_readwrite("admissible_delta", &gen::ProblemSpec::admissible_delta)
+      .def_property(
+          "admissible_holds", [](const gen::ProblemSpec& s) { return s.admissible_holds; },
+          [](gen::ProblemSpec& s, std::optional<double> m) { s.admissible_holds = m; })
+      // [care]: compressed tables hold the policy only where the closed loop goes (0 trials: everywhere)
+      .def_property(
+          "care_trials", [](const gen::ProblemSpec& s) { return s.care.trials; },
+          [](gen::ProblemSpec& s, uint32_t n) { s.care.trials = n; })
+      .def_property(
+          "care_rates", [](const gen::ProblemSpec& s) { return s.care.rates; },
+          [](gen::ProblemSpec& s, const std::vector<double>& r) { s.care.rates = r; })
+      .def_property(
+          "care_dilation", [](const gen::ProblemSpec& s) { return s.care.dilation; },
+          [](gen::ProblemSpec& s, uint32_t d) { s.care.dilation = d; })
+      .def_property(
+          "care_shell_holds", [](const gen::ProblemSpec& s) { return s.care.shell_holds; },
+          [](gen::ProblemSpec& s, std::optional<double> m) { s.care.shell_holds = m; })
       .def("nodes", [](const gen::ProblemSpec& s, const std::string& half) { return node_states(s, half); },
            py::arg("half") = "stored")
       .def("__eq__", [](const gen::ProblemSpec& a, const gen::ProblemSpec& b) { return gen::to_toml(a) == gen::to_toml(b); })

@@ -1,5 +1,6 @@
 #include "tern/gen/solver.hpp"
 
+#include "tern/gen/care.hpp"
 #include "tern/gen/grid_nodes.hpp"
 
 #include "distributed.hpp"
@@ -781,6 +782,15 @@ Transitions compute_transitions(const ProblemSpec& spec, const Plant& plant, con
   return t;
 }
 
+double radical_inverse(uint32_t n, uint32_t base) {
+  double f = 1.0, r = 0.0;
+  for (; n > 0; n /= base) {
+    f /= base;
+    r += f * (n % base);
+  }
+  return r;
+}
+
 std::vector<float> sample_offsets(uint32_t dims, uint32_t k) {
   std::vector<float> off(static_cast<size_t>(k) * dims, 0.0f);
   uint32_t m = 0;
@@ -793,13 +803,7 @@ std::vector<float> sample_offsets(uint32_t dims, uint32_t k) {
   static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
   for (uint32_t i = 0; i < k; ++i)
     for (uint32_t d = 0; d < dims; ++d) {
-      // Radical inverse of i+1 in base primes[d], centred on the cell.
-      double f = 1.0, r = 0.0;
-      for (uint32_t n = i + 1; n > 0; n /= primes[d]) {
-        f /= primes[d];
-        r += f * (n % primes[d]);
-      }
-      off[i * dims + d] = static_cast<float>(r - 0.5);
+      off[i * dims + d] = static_cast<float>(radical_inverse(i + 1, primes[d]) - 0.5);  // centred on the cell
     }
   return off;
 }
@@ -1283,6 +1287,11 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
                                              wave_bytes(own.size()));
     return tables + r.swept * (2 * sizeof(uint32_t) + held);
   };
+  // The care region (spec.care), made at the end beside the rest: a level per node, the
+  // packed policy, two bit sets per thread, and the shell's sets when it has a margin.
+  const uint64_t care = spec.care.empty() ? 0
+                        : uint64_t{n} * (spec.care.shell_holds ? 2 : 1) + uint64_t{n} / 4 +
+                              uint64_t{static_cast<uint32_t>(omp_get_max_threads())} * 2 * (uint64_t{n} / 8 + 8);
   if (ranks > 1) {
     // Each rank: its own nodes' part; full-size value arrays, policy, admissible bits
     // and ghost map; the exchange buffers (4 bytes per value sent or received: half
@@ -1291,12 +1300,13 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
     uint64_t most = 0;
     for (int r = 0; r < ranks; ++r) most = std::max(most, owned_bytes(node_range(n, ranks, r)));
     return most + 2 * e.size * sizeof(float) + uint64_t{n} * 2 + (e.size - n) * 8 + uint64_t{n} * 4 + e.size * 4 +
-           uint64_t{n} * 4;
+           uint64_t{n} * 4 + care;
   }
   return owned_bytes(NodeRange{0, n})
          + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
          + (e.size - n) * 8                // ghost map
-         + uint64_t{n} * (sizeof(float) + 2);  // the result: a value, a policy byte and an admissible byte per node
+         + uint64_t{n} * (sizeof(float) + 2)  // the result: a value, a policy byte and an admissible byte per node
+         + care;
 }
 
 uint64_t estimated_swept_nodes(const ProblemSpec& spec) {
@@ -1338,10 +1348,18 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);
   const AdmissibleRule rule = admissible_rule(spec);
+  // The care region's shell may have a margin of its own (CareSpec::shell_holds): its
+  // sets are computed beside the solver's, from the same Q-values.
+  ProblemSpec shell_spec = spec;
+  const bool shell = !spec.care.empty() && spec.care.shell_holds.has_value();
+  if (shell) shell_spec.admissible_holds = spec.care.shell_holds;
+  const AdmissibleRule shell_rule = admissible_rule(shell_spec);
+  std::vector<uint8_t> shell_admissible(shell ? n : 0, 0);
   auto fix = [&](uint32_t i, const float* q) {
     v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
     r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
     r.admissible[i] = admissible_bits(q, rule);
+    if (shell) shell_admissible[i] = admissible_bits(q, shell_rule);
   };
   std::vector<uint32_t> nodes, ext_of;
   if (opt.on_phase) opt.on_phase("transitions", 0.0);
@@ -1503,11 +1521,14 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   // so extract it once more from the final values (Eq. 7).
   if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), nullptr);
   if (r.interrupted) {
-  } else if (stochastic) {
-    if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), r.admissible.data());
-    else sparse_admissible<false>(spec, nodes, st, v_old.data(), r.admissible.data());
   } else {
-    run_dense_admissible(g.dims, spec, e, nodes, dense, v_old.data(), r.admissible.data());
+    auto admissible_sets = [&](const ProblemSpec& margin, uint8_t* out) {
+      if (!stochastic) run_dense_admissible(g.dims, margin, e, nodes, dense, v_old.data(), out);
+      else if (steps) sparse_admissible<true>(margin, nodes, st, v_old.data(), out);
+      else sparse_admissible<false>(margin, nodes, st, v_old.data(), out);
+    };
+    admissible_sets(spec, r.admissible.data());
+    if (shell) admissible_sets(shell_spec, shell_admissible.data());
   }
   omp_set_num_threads(saved_threads);
   if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
@@ -1518,6 +1539,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     ex->gather(mine.data(), own, sizeof(float), r.values.data());
     ex->gather(r.policy.data() + own.first, own, 1, r.policy.data());
     ex->gather(r.admissible.data() + own.first, own, 1, r.admissible.data());
+    if (shell) ex->gather(shell_admissible.data() + own.first, own, 1, shell_admissible.data());
     r.dynamic_nodes = static_cast<uint32_t>(ex->sum(nodes.size()));
     r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
     r.traffic.state_actions = ex->sum(r.traffic.state_actions);  // every rank's sweep
@@ -1532,6 +1554,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     // Nodes on the seams (theta1 = 0 or pi) meet their reflections inside the stored
     // half; float rounding may split near-ties differently on the two, so the first
     // of each pair decides for both and a node that is its own mirror takes 0.
+    auto mirror_sets = [](uint8_t b) {
+      return static_cast<uint8_t>((b & kAdmitZero) | ((b & kAdmitNeg) ? kAdmitPos : 0) | ((b & kAdmitPos) ? kAdmitNeg : 0));
+    };
     for (uint32_t i = 0; i < n; ++i) {
       const int64_t m = mirror_partner(g, i);
       if (m < 0 || m < static_cast<int64_t>(i)) continue;
@@ -1539,13 +1564,15 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       if (j == i) {
         r.policy[i] = 0;
         r.admissible[i] |= kAdmitZero;
+        if (shell) shell_admissible[i] |= kAdmitZero;
       } else {
         r.policy[j] = static_cast<int8_t>(-r.policy[i]);
-        const uint8_t b = r.admissible[i];
-        r.admissible[j] = static_cast<uint8_t>((b & kAdmitZero) | ((b & kAdmitNeg) ? kAdmitPos : 0) |
-                                               ((b & kAdmitPos) ? kAdmitNeg : 0));
+        r.admissible[j] = mirror_sets(r.admissible[i]);
+        if (shell) shell_admissible[j] = mirror_sets(shell_admissible[i]);
       }
     }
+    // Compressed tables need the policy only where its closed loop goes (spec.care).
+    r.care = apply_care_region(spec, r.policy, r.admissible, shell ? &shell_admissible : nullptr, opt.threads);
   }
   if (r.interrupted) {
     r.total_seconds = since(t0);

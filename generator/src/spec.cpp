@@ -272,9 +272,38 @@ void check_robust(const ProblemSpec& s, const PlantInfo& plant, const Reporter& 
                                "); the controller predicts over at most one hold");
 }
 
+void check_care(const ProblemSpec& s, const Reporter& r) {
+  const CareSpec& c = s.care;
+  if (c.empty()) {
+    if (!c.rates.empty() || c.dilation != 1 || c.shell_holds)
+      r.fail("care.trials", "is missing: care.rates, dilation and shell_holds need closed-loop runs (e.g. trials = 4096)");
+    return;
+  }
+  if (c.trials > kMaxCareTrials)
+    r.fail("care.trials", "must be between 1 and " + std::to_string(kMaxCareTrials) + " (got " +
+                              std::to_string(c.trials) + ")");
+  if (c.rates.empty()) r.fail("care.rates", "is missing; list the control rates the firmware runs at, e.g. [5, 50]");
+  for (const double hz : c.rates) {
+    require_finite(r, "care.rates", hz);
+    if (!(hz > 0) || hz > 1e4)
+      r.fail("care.rates", "every rate must be in (0, 10000] Hz (got " + shortest(hz) + ")");
+  }
+  if (c.dilation > kMaxCareDilation)
+    r.fail("care.dilation", "must be between 0 and " + std::to_string(kMaxCareDilation) + " cells (got " +
+                                std::to_string(c.dilation) + ")");
+  if (c.shell_holds) {
+    require_finite(r, "care.shell_holds", *c.shell_holds);
+    if (!(*c.shell_holds >= 0))
+      r.fail("care.shell_holds", "must be >= 0 holds (got " + shortest(*c.shell_holds) + ")");
+    if (c.dilation == 0)
+      r.fail("care.shell_holds", "needs a shell: with dilation = 0 there are no widened cells to give a margin to");
+  }
+}
+
 void check_spec(const ProblemSpec& s, const Reporter& r) {
   const PlantInfo* plant = find_plant(s.plant);
   if (!plant) r.fail("plant", unknown_plant(s.plant));
+  check_care(s, r);
   check_named(r, s.plant_params, plant->params, "plant_params", plant->name);
   check_named(r, s.goal_params, plant->goal_params, "goal", plant->name);
 
@@ -608,7 +637,8 @@ class Parser {
 
   ProblemSpec spec(const toml::table& root) {
     check_keys(root, "",
-               {"name", "plant", "plant_params", "goal", "axis", "actions", "dynamics", "solver", "rewards", "robust"},
+               {"name", "plant", "plant_params", "goal", "axis", "actions", "dynamics", "solver", "rewards", "robust",
+                "care"},
                "top-level keys and tables");
     ProblemSpec s;
     s.name = string(root, "name", "name", true, "add name = \"...\" at the top of the file, before any [table]");
@@ -756,6 +786,28 @@ class Parser {
         s.robust.params = std::move(ordered);
       }
     }
+    if (const toml::table* t = table(root, "care", "care")) {
+      check_keys(*t, "care", {"trials", "rates", "dilation", "shell_holds"}, "keys");
+      count(*t, "trials", "care.trials", s.care.trials);
+      if (s.care.trials == 0 && t->get("trials"))
+        r_.fail("care.trials", "must be at least 1 (remove the [care] section to keep the policy on every node)");
+      count(*t, "dilation", "care.dilation", s.care.dilation);
+      if (t->get("shell_holds")) {
+        double m = 0;
+        number(*t, "shell_holds", "care.shell_holds", m);
+        s.care.shell_holds = m;
+      }
+      if (const toml::node* n = t->get("rates")) {
+        const toml::array* a = n->as_array();
+        if (!a || a->empty())
+          r_.fail("care.rates", "expected a list of rates in Hz, e.g. [5, 50] (got " + describe(*n) + ")");
+        for (const toml::node& e : *a) {
+          if (auto i = e.as_integer()) s.care.rates.push_back(static_cast<double>(i->get()));
+          else if (auto f = e.as_floating_point()) s.care.rates.push_back(f->get());
+          else r_.fail("care.rates", "expected numbers in Hz (got " + describe(e) + ")");
+        }
+      }
+    }
     return s;
   }
 
@@ -815,9 +867,17 @@ ProblemSpec make_preset(std::string_view name) {
               deg_axis("theta1_dot", AxisKind::bounded, -715, 715, 10),
               deg_axis("theta2_dot", AxisKind::bounded, -1615, 1615, 10)};
     s.goal_params = {{"height", 2.0}, {"velocity_tolerance", 10.0}};
-    // Admissible within 100 (a tenth of the goal reward): blocks fit in 144 KB and the
-    // compressed policy still scores 400/400 (docs/COMPRESSION.md).
-    s.admissible_delta = 100.0;
+    // Compressed tables hold the policy where its closed loop goes from the start box
+    // (the seed report's protocol) at 5 and 50 Hz: the nodes looked up keep the policy's
+    // own actions (ties aside), the cells around them actions at most one hold slower,
+    // and the rest of the grid any action. Blocks fit in 135 KB with times to goal within
+    // 5% of packed2's (docs/COMPRESSION.md, "The care region"); without a care region,
+    // admissible_delta = 100 gave 144 KB but 63% slower at 5 Hz.
+    s.admissible_holds = 0.0;
+    s.care.trials = 4096;
+    s.care.rates = {5.0, 50.0};
+    s.care.dilation = 1;
+    s.care.shell_holds = 1.0;
     // Modified policy iteration: 21 full sweeps + 80 held instead of 90 full, sweeps
     // 28 s instead of 44 s; 350 of 30.2 M actions differ from value iteration's, all
     // near-ties (docs/SOLVER.md).
@@ -1129,16 +1189,28 @@ std::string to_toml(const ProblemSpec& s) {
     line(out, "goal = " + toml_float(s.reward_goal));
     line(out, "out = " + toml_float(s.reward_out));
   }
-  if (s.robust.empty()) return out;  // only then: every nominal spec keeps its text and hash
-  out += '\n';
-  line(out, "[robust]", "model uncertainty the solve plans for");
-  line(out, "sets = " + std::to_string(s.robust.sets), "parameter sets per backup: set 0 nominal, then a Latin hypercube");
-  line(out, std::string("backup = ") + quote(robust_backup_name(s.robust.backup)), "mean | worst over the sets");
-  line(out, "delay = " + toml_float(s.robust.delay), "[s] actuation delay the controller predicts over");
-  if (!s.robust.params.empty()) {
-    line(out, "[robust.params]", "[low, high] in the parameter's unit");
-    for (const ParamRange& r : s.robust.params)
-      line(out, r.name + " = [" + toml_float(r.lo) + ", " + toml_float(r.hi) + "]");
+  if (!s.robust.empty()) {  // only then: every nominal spec keeps its text and hash
+    out += '\n';
+    line(out, "[robust]", "model uncertainty the solve plans for");
+    line(out, "sets = " + std::to_string(s.robust.sets), "parameter sets per backup: set 0 nominal, then a Latin hypercube");
+    line(out, std::string("backup = ") + quote(robust_backup_name(s.robust.backup)), "mean | worst over the sets");
+    line(out, "delay = " + toml_float(s.robust.delay), "[s] actuation delay the controller predicts over");
+    if (!s.robust.params.empty()) {
+      line(out, "[robust.params]", "[low, high] in the parameter's unit");
+      for (const ParamRange& r : s.robust.params)
+        line(out, r.name + " = [" + toml_float(r.lo) + ", " + toml_float(r.hi) + "]");
+    }
+  }
+  if (!s.care.empty()) {  // only when set: every spec without it keeps its text and hash
+    out += '\n';
+    line(out, "[care]", "compressed tables hold the policy only where the closed loop goes");
+    line(out, "trials = " + std::to_string(s.care.trials), "closed-loop runs per rate from the plant's start box");
+    std::string rates;
+    for (const double hz : s.care.rates) rates += (rates.empty() ? "" : ", ") + toml_float(hz);
+    line(out, "rates = [" + rates + "]", "[Hz] control rates of the runs");
+    line(out, "dilation = " + std::to_string(s.care.dilation), "[cells] kept around every node a run looked up");
+    if (s.care.shell_holds)
+      line(out, "shell_holds = " + toml_float(*s.care.shell_holds), "[holds] the margin on those cells");
   }
   return out;
 }

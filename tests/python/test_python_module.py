@@ -79,6 +79,16 @@ class RoundTrip(unittest.TestCase):
         self.assertEqual(tern.Spec.from_toml(s.to_toml()).sweep_order, "slabs")
         with self.assertRaises(ValueError):
             s.sweep_order = "slab"
+        # The care region: none by default; set, it round-trips and takes part in the hash.
+        self.assertEqual((s.care_trials, s.care_rates, s.care_shell_holds), (0, [], None))
+        before = s.hash
+        s.care_trials, s.care_rates, s.care_dilation, s.care_shell_holds = 64, [5.0, 50.0], 2, 1.5
+        s2 = tern.Spec.from_toml(s.to_toml())
+        self.assertEqual((s2.care_trials, s2.care_rates, s2.care_dilation, s2.care_shell_holds), (64, [5.0, 50.0], 2, 1.5))
+        self.assertNotEqual(s2.hash, before)
+        s.care_rates = []
+        with self.assertRaises(ValueError):
+            s.validate()
         # The CLI's canonical text of the preset.
         cli = subprocess.run([TERN, "spec", "show", "acrobot"], check=True, capture_output=True, text=True).stdout
         self.assertEqual(tern.Spec.preset("acrobot").to_toml(), cli)

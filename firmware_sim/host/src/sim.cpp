@@ -14,6 +14,7 @@
 #include "tern/fw/model_bank.hpp"
 #include "tern/fw/predictor.hpp"
 #include "tern/fw/rng.hpp"
+#include "tern/gen/care.hpp"
 #include "tern/gen/encode.hpp"
 #include "tern/plants/dynamics.hpp"
 
@@ -76,26 +77,11 @@ SimSettings default_settings(const gen::ProblemSpec& spec) {
   SimSettings s;
   s.rate_hz = spec.dt > 0 ? 1.0 / spec.dt : 5.0;
   s.predict = spec.robust.delay;  // a policy made for a delay predicts over it
-  const size_t n = std::min<size_t>(spec.axes.size(), kMaxAxes);
-  for (size_t d = 0; d < n; ++d) {
-    const gen::AxisSpec& a = spec.axes[d];
-    if (a.kind != AxisKind::bounded) {
-      s.init_lo[d] = 0.0, s.init_hi[d] = kTwoPiD;
-    } else {
-      s.init_lo[d] = a.min_rad(), s.init_hi[d] = a.max_rad();
-    }
-  }
+  gen::start_box(spec, s.init_lo, s.init_hi);
   const gen::PlantInfo* p = gen::find_plant(spec.plant);
   const gen::PlantVariant* v = p ? p->variant(spec.axes.size()) : nullptr;
   if (p) s.duration = p->trial_seconds;
   if (v) {
-    // The plant's start box: axes it names start there; the others at 0 (bounded) or
-    // anywhere on the circle (angles). A plant that names none starts anywhere.
-    const bool any = std::find(v->has_start.begin(), v->has_start.end(), true) != v->has_start.end();
-    for (size_t d = 0; d < n && any; ++d) {
-      if (v->has_start[d]) s.init_lo[d] = v->start_lo[d], s.init_hi[d] = v->start_hi[d];
-      else if (spec.axes[d].kind == AxisKind::bounded) s.init_lo[d] = s.init_hi[d] = 0.0;
-    }
     // A discrete plant is stepped as the solver stepped it: at most one hold per step.
     if (v->discrete) s.plant_step = spec.dt;
   }

@@ -36,6 +36,16 @@ struct SweepTraffic {
   uint64_t gathered_bytes = 0;  // corner values read by the interpolations (2^D per non-terminal successor)
 };
 
+// The care region a solve marked (spec.care, tern/gen/care.hpp).
+struct CareStats {
+  uint32_t nodes = 0;       // in the region (every node when spec.care is empty)
+  uint32_t core_nodes = 0;  // of them, the ones a run looked up (the rest: the shell)
+  uint32_t runs = 0;     // closed-loop runs (trials x rates)
+  uint32_t reached = 0;  // of them, the ones that reached the goal (or started in it)
+  uint64_t lookups = 0;  // control ticks over all runs
+  double seconds = 0;
+};
+
 struct SolveResult {
   std::vector<float> values;     // per node
   std::vector<int8_t> policy;    // per node: -1, 0, +1
@@ -44,6 +54,7 @@ struct SolveResult {
   std::vector<double> sweep_seconds;  // full sweeps
   double evaluation_seconds = 0;      // all held sweeps
   TransitionStats transition_stats;
+  CareStats care;              // with spec.care: outside the region every action is admissible
   uint32_t dynamic_nodes = 0;  // nodes with a non-terminal successor (the ones swept)
   SweepTraffic traffic;        // per sweep
   uint32_t sweeps = 0;             // full sweeps (the max over actions), the ones the log records

@@ -115,6 +115,8 @@ struct SparseTransitions {
 // K sample offsets in units of one grid step, each coordinate in (-0.5, 0.5):
 // sub-cell centres when K = 2^m (m <= D, axes split in order), else a Halton set.
 std::vector<float> sample_offsets(uint32_t dims, uint32_t k);
+// The radical inverse of n in `base` (in [0, 1)): coordinate `base` of the n-th Halton point.
+double radical_inverse(uint32_t n, uint32_t base);
 
 struct SweepProgress {
   SweepRecord record;

@@ -109,6 +109,23 @@ struct RobustSpec {
 };
 inline constexpr uint32_t kMaxRobustSets = 64;
 
+// Where compressed tables must hold the policy (`[care]`): the nodes the nominal closed
+// loop looks up when it starts from the plant's start box, at the listed control rates
+// (the core), and the nodes within `dilation` cells of them (the shell). The core keeps
+// the solver's admissible sets; the shell keeps them too, or with `shell_holds` the sets
+// of that margin in holds (as admissible_holds); every other node is marked admissible
+// for all three actions, so `blocks` and `runs` may store whatever compresses best
+// there. Empty (trials = 0, the default): every node, and the section is not written.
+struct CareSpec {
+  uint32_t trials = 0;        // closed-loop runs per rate, from a Halton set over the start box
+  std::vector<double> rates;  // [Hz] control rates of the runs
+  uint32_t dilation = 1;      // [cells] per axis around each looked-up node
+  std::optional<double> shell_holds;  // [holds] the shell's margin; unset: the solver's own
+  bool empty() const { return trials == 0; }
+};
+inline constexpr uint32_t kMaxCareTrials = 1u << 20;
+inline constexpr uint32_t kMaxCareDilation = 4;
+
 enum class StochasticRows : uint8_t { automatic, merged, samples };
 
 struct ProblemSpec;
@@ -175,6 +192,7 @@ struct ProblemSpec {
   std::optional<double> admissible_holds;
 
   RobustSpec robust;
+  CareSpec care;
 
   double param(std::string_view key) const;       // plant parameter by name (throws if absent)
   double goal_param(std::string_view key) const;  // goal parameter by name (throws if absent)

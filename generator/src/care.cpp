@@ -1,0 +1,188 @@
+#include "tern/gen/care.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "tern/gen/encode.hpp"
+#include "tern/gen/plant.hpp"
+#include "tern/gen/solution.hpp"
+#include "tern/gen/solver.hpp"
+#include "tern/plants/dynamics.hpp"
+#include "tern/policy.hpp"
+
+namespace tern::gen {
+
+namespace {
+
+constexpr double kTwoPiD = 6.283185307179586476925286766559;
+constexpr double kPlantStep = 1.0e-3;  // [s] the simulator's default: what firmware_sim checks against
+
+struct FloorMath {
+  static double floor(double x) { return std::floor(x); }
+};
+
+// One bit per node.
+struct NodeBits {
+  std::vector<uint64_t> word;
+  explicit NodeBits(uint32_t n) : word((n + 63) / 64, 0) {}
+  void set(uint32_t i) { word[i >> 6] |= uint64_t{1} << (i & 63); }
+  bool test(uint32_t i) const { return (word[i >> 6] >> (i & 63)) & 1u; }
+};
+
+}  // namespace
+
+void start_box(const ProblemSpec& spec, double lo[kMaxAxes], double hi[kMaxAxes]) {
+  const size_t n = std::min<size_t>(spec.axes.size(), kMaxAxes);
+  for (size_t d = 0; d < n; ++d) {
+    const AxisSpec& a = spec.axes[d];
+    if (a.kind != AxisKind::bounded) lo[d] = 0.0, hi[d] = kTwoPiD;
+    else lo[d] = a.min_rad(), hi[d] = a.max_rad();
+  }
+  const PlantInfo* p = find_plant(spec.plant);
+  const PlantVariant* v = p ? p->variant(spec.axes.size()) : nullptr;
+  if (!v) return;
+  const bool any = std::find(v->has_start.begin(), v->has_start.end(), true) != v->has_start.end();
+  for (size_t d = 0; d < n && any; ++d) {
+    if (v->has_start[d]) lo[d] = v->start_lo[d], hi[d] = v->start_hi[d];
+    else if (spec.axes[d].kind == AxisKind::bounded) lo[d] = hi[d] = 0.0;
+  }
+}
+
+std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t>& policy, int threads,
+                               CareStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const CareSpec& care = spec.care;
+  const GridSpec g = grid_of(spec);
+  const uint32_t n = grid_size(g), dims = g.dims;
+  if (policy.size() != n)
+    throw std::invalid_argument("care_mask: " + std::to_string(policy.size()) + " actions for " + std::to_string(n) +
+                                " nodes");
+  std::vector<uint8_t> mask(n, kCareCore);
+  CareStats st;
+  if (care.empty()) {
+    st.nodes = st.core_nodes = n;
+    if (stats) *stats = st;
+    return mask;
+  }
+  const std::unique_ptr<Plant> plant = make_plant(spec);
+  const PlantInfo* info = find_plant(spec.plant);
+  const PlantVariant* variant = info ? info->variant(dims) : nullptr;
+  const double duration = info ? info->trial_seconds : 10.0;
+  const double plant_step = variant && variant->discrete ? spec.dt : kPlantStep;
+  bool angle[kMaxAxes] = {false, false, false, false};
+  bool limited[kMaxAxes] = {false, false, false, false}, saturate[kMaxAxes] = {false, false, false, false};
+  double limit_lo[kMaxAxes] = {0, 0, 0, 0}, limit_hi[kMaxAxes] = {0, 0, 0, 0};
+  for (uint32_t d = 0; d < dims; ++d) {
+    angle[d] = g.axis[d].kind != AxisKind::bounded;
+    saturate[d] = !angle[d] && spec.axes[d].saturate;
+    if (variant && d < variant->has_limit.size() && variant->has_limit[d])
+      limited[d] = true, limit_lo[d] = variant->limit_lo[d], limit_hi[d] = variant->limit_hi[d];
+  }
+  double lo[kMaxAxes] = {0, 0, 0, 0}, hi[kMaxAxes] = {0, 0, 0, 0};
+  start_box(spec, lo, hi);
+
+  // The policy as firmware reads it: its packed2 table through tern::lookup.
+  const std::vector<uint8_t> table = encode_packed2(policy);
+  const PolicyView view{&g, static_cast<float>(spec.torque), Encoding::packed2, table.data(),
+                        static_cast<uint32_t>(table.size())};
+
+  // Offsets of the dilation box, in grid steps along each axis.
+  const int r = static_cast<int>(care.dilation);
+  uint32_t box = 1;
+  for (uint32_t d = 0; d < dims; ++d) box *= static_cast<uint32_t>(2 * r + 1);
+
+  const uint32_t runs = care.trials * static_cast<uint32_t>(care.rates.size());
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  std::vector<NodeBits> bits(static_cast<size_t>(nt), NodeBits(n)), core(static_cast<size_t>(nt), NodeBits(n));
+  uint32_t reached = 0;
+  uint64_t lookups = 0;
+#pragma omp parallel for schedule(dynamic, 8) num_threads(nt) reduction(+ : reached, lookups)
+  for (uint32_t run = 0; run < runs; ++run) {
+    NodeBits& mine = bits[static_cast<size_t>(omp_get_thread_num())];
+    NodeBits& looked_up = core[static_cast<size_t>(omp_get_thread_num())];
+    const uint32_t trial = run % care.trials;
+    const double rate = care.rates[run / care.trials];
+    // Start: a Halton point over the axes that have a spread (primes 2, 3, 5, 7 in order).
+    static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
+    double x[kMaxAxes] = {0, 0, 0, 0};
+    for (uint32_t d = 0, k = 0; d < dims; ++d)
+      x[d] = lo[d] == hi[d] ? lo[d] : lo[d] + (hi[d] - lo[d]) * radical_inverse(trial + 1u, primes[k++]);
+    const double period = 1.0 / rate;
+    const uint64_t per_tick = static_cast<uint64_t>(std::max(1.0, std::ceil(period / plant_step - 1e-9)));
+    const double h = period / static_cast<double>(per_tick);
+    const uint64_t ticks = static_cast<uint64_t>(std::ceil(duration / period - 1e-9));
+    bool done = plant->in_goal(x);  // a start in the goal needs no lookup
+    reached += done ? 1u : 0u;
+    for (uint64_t k = 0; k < ticks && !done; ++k) {
+      float y[kMaxAxes] = {0, 0, 0, 0};
+      for (uint32_t d = 0; d < dims; ++d)
+        y[d] = static_cast<float>(angle[d] ? plants::wrap_two_pi<FloorMath>(x[d]) : x[d]);
+      ++lookups;
+      const NodeRef at = nearest_node(g, y);
+      if (at.status != Status::invalid) looked_up.set(at.index);
+      for (uint32_t o = 0; o < box; ++o) {
+        float z[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0, rest = o; d < dims; ++d, rest /= static_cast<uint32_t>(2 * r + 1)) {
+          const int off = static_cast<int>(rest % static_cast<uint32_t>(2 * r + 1)) - r;
+          z[d] = y[d] + static_cast<float>(off) * g.axis[d].step;
+        }
+        const NodeRef ref = nearest_node(g, z);
+        if (ref.status != Status::invalid) mine.set(ref.index);
+      }
+      const Action a = lookup(view, y);
+      const double u = a.torque;
+      for (uint64_t j = 0; j < per_tick && !done; ++j) {
+        if (plant->discrete()) plant->step(x, u, h);
+        else plants::rk4([&](const double* s, double* dx) { plant->deriv(s, u, dx); }, dims, x, h);
+        bool inside = true;
+        for (uint32_t d = 0; d < dims; ++d) {
+          if (saturate[d]) x[d] = std::min(spec.axes[d].max_rad(), std::max(spec.axes[d].min_rad(), x[d]));
+          inside = inside && std::isfinite(x[d]);
+          if (limited[d] && !(x[d] >= limit_lo[d] && x[d] <= limit_hi[d])) inside = false;
+        }
+        if (plant->in_goal(x)) done = true, ++reached;
+        else if (!inside) done = true;
+      }
+    }
+  }
+  NodeBits all(n), all_core(n);
+  for (int t = 0; t < nt; ++t)
+    for (size_t w = 0; w < all.word.size(); ++w) {
+      all.word[w] |= bits[static_cast<size_t>(t)].word[w];
+      all_core.word[w] |= core[static_cast<size_t>(t)].word[w];
+    }
+  for (uint32_t i = 0; i < n; ++i) mask[i] = all_core.test(i) ? kCareCore : all.test(i) ? kCareShell : kCareOutside;
+  st.core_nodes = static_cast<uint32_t>(std::count(mask.begin(), mask.end(), kCareCore));
+  st.nodes = n - static_cast<uint32_t>(std::count(mask.begin(), mask.end(), kCareOutside));
+  st.runs = runs;
+  st.reached = reached;
+  st.lookups = lookups;
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stats) *stats = st;
+  return mask;
+}
+
+CareStats apply_care_region(const ProblemSpec& spec, const std::vector<int8_t>& policy,
+                            std::vector<uint8_t>& admissible, const std::vector<uint8_t>* shell_admissible,
+                            int threads) {
+  CareStats st;
+  if (spec.care.empty()) {  // every node: nothing to compute or allocate
+    st.nodes = st.core_nodes = static_cast<uint32_t>(admissible.size());
+    return st;
+  }
+  const std::vector<uint8_t> mask = care_mask(spec, policy, threads, &st);
+  if (admissible.size() != mask.size() || (shell_admissible && shell_admissible->size() != mask.size()))
+    throw std::invalid_argument("apply_care_region: " + std::to_string(admissible.size()) +
+                                " admissible sets for " + std::to_string(mask.size()) + " nodes");
+  for (size_t i = 0; i < mask.size(); ++i) {
+    if (mask[i] == kCareOutside) admissible[i] = kAdmitNeg | kAdmitZero | kAdmitPos;
+    else if (mask[i] == kCareShell && shell_admissible) admissible[i] = (*shell_admissible)[i];
+  }
+  return st;
+}
+
+}  // namespace tern::gen
