@@ -361,17 +361,24 @@ def cmd_tradeoff(a):
             ref = [r for r in sel if r["format"] == "packed2"]
             sel = [r for r in sel if r["format"] == a.format]  # one compressed format per figure
             for key, marker, label in (("t_goal_median_s", "o", "median"), ("t_goal_p90_s", "^", "p90")):
-                for kind, colour in (("holds", "#1f77b4"), ("delta", "#d62728")):
+                # Series: the margin's kind, with or without a care region (the CSV's care
+                # column; CSVs from before it have none).
+                for kind, care, colour in (("holds", False, "#1f77b4"), ("delta", False, "#d62728"),
+                                           ("holds", True, "#2ca02c"), ("delta", True, "#9467bd")):
                     pts = sorted((as_float(r["data_bytes"]), as_float(r[key]), r) for r in sel
-                                 if r["margin"].startswith(kind + ":"))
+                                 if r["margin"].startswith(kind + ":") and bool(r.get("care")) == care)
                     if not pts:
                         continue
                     ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=marker, color=colour,
-                            linestyle="-" if kind == "holds" else "none", markersize=5,
-                            label="%s, %s" % (label, "admissible_holds" if kind == "holds" else "admissible_delta"))
+                            linestyle="-" if kind == "holds" and not care else "none", markersize=5,
+                            label="%s, %s%s" % (label, "admissible_holds" if kind == "holds" else "admissible_delta",
+                                                " + care region" if care else ""))
                     if key == "t_goal_median_s":
                         for x, y, r in pts:
-                            note = ("δ " if kind == "delta" else "") + r["margin"].split(":")[1]
+                            note = ("δ " if kind == "delta" else "") + r["margin"].split("+")[0].split(":")[1]
+                            for mod in r["margin"].split("+")[1:]:
+                                if mod != "nocare":
+                                    note += " " + mod.replace(":", " ")
                             if r["successes"] != r["trials"]:
                                 note += " (%s/%s)" % (r["successes"], r["trials"])
                             ax.annotate(note, (x, y), textcoords="offset points", xytext=(4, -10), fontsize=7)
@@ -384,7 +391,7 @@ def cmd_tradeoff(a):
             ax.set_ylabel("time to goal [s]")
             ax.set_title("%s, %s, %g Hz (dotted: packed2 + 5%%)" % (preset, a.format, rate), fontsize=9, loc="left")
             ax.grid(True, alpha=0.3, which="both")
-            if i == 0 and j == 0:
+            if j == 0:  # one legend per preset: the series differ (care regions)
                 ax.legend(fontsize=7)
     if a.title:
         fig.suptitle(a.title)

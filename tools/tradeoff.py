@@ -2,10 +2,11 @@
 """The compression trade-off: table bytes against time to goal, per admissible margin.
 
     /usr/bin/python3 tools/tradeoff.py [--tern build/tools/tern] [--out out/tradeoff]
-        [--preset acrobot --margins holds:0.25,holds:0.5,delta:100 ...] [--trials 400]
+        [--preset acrobot --margins holds:0+shell:1,holds:0.5+nocare,delta:100+nocare ...] [--trials 400]
 
 For every preset and margin ("holds:M" sets [solver] admissible_holds = M, "delta:D"
-admissible_delta = D) it writes the preset's spec with that margin, solves it (`tern
+admissible_delta = D; then "+nocare" drops the preset's [care] section, "+shell:M",
+"+dilation:D", "+trials:N" set its keys) it writes the preset's spec with that margin, solves it (`tern
 solve`; an artifact already there for the same spec text is reused, and so is a sim run
 already made with the same command on it), and runs `tern sim
 --format F` (the bytes `tern compile --format F` writes), nearest lookup, at the policy's
@@ -25,22 +26,53 @@ import sys
 DEFAULT_MARGINS = {
     "pendulum": "delta:20,holds:0.5,holds:1,holds:2",
     "acrobot-small": "delta:10,holds:0.25,holds:0.5,holds:1",
-    "acrobot": "delta:100,holds:0.25,holds:0.5,holds:1",
+    "acrobot": "holds:0,holds:0+shell:2,holds:0.5,holds:0+dilation:2,holds:0.5+shell:3,holds:0.25+shell:3,"
+               "holds:0+dilation:0,delta:100+nocare,holds:0.25+nocare,holds:0.5+nocare,holds:1+nocare",
 }
 FIELDS = ["preset", "margin", "format", "data_bytes", "rate_hz", "successes", "trials", "t_goal_median_s",
-          "t_goal_p90_s"]
+          "t_goal_p90_s", "care"]
+
+
+def care_of(spec_text):
+    """The spec's [care] settings in one line ("" without a care region)."""
+    m = re.search(r"\n\[care\][^\n]*\n((?:[a-z_]+ = [^\n]*\n?)*)", spec_text)
+    if not m:
+        return ""
+    keys = dict(re.findall(r"^([a-z_]+) = ([^#\n]*?)\s*(?:#.*)?$", m.group(1), flags=re.M))
+    return " ".join(f"{k}={keys[k]}" for k in ("trials", "rates", "dilation", "shell_holds") if k in keys)
 
 
 def spec_with_margin(tern, preset, margin):
-    kind, _, value = margin.partition(":")
+    """The preset's spec with the margin "KIND:V", then "+"-joined care settings:
+    "+nocare" drops the [care] section, "+shell:M", "+dilation:D", "+trials:N" set its keys
+    (e.g. "holds:0+shell:1")."""
+    first, *mods = margin.split("+")
+    kind, _, value = first.partition(":")
     if kind not in ("holds", "delta") or not value:
-        raise SystemExit(f"tradeoff: margin {margin!r}: write holds:M or delta:D")
+        raise SystemExit(f"tradeoff: margin {margin!r}: write holds:M or delta:D, then +nocare, +shell:M, ...")
     text = subprocess.run([tern, "spec", "show", preset], check=True, capture_output=True, text=True).stdout
     key = "admissible_holds" if kind == "holds" else "admissible_delta"
     line = f"{key} = {float(value)!r}"
     text, n = re.subn(r"^admissible_(delta|holds) = [^\n]*", line, text, count=1, flags=re.M)
     if n != 1:
         raise SystemExit(f"tradeoff: no admissible margin line in `tern spec show {preset}`")
+    care_keys = {"shell": "shell_holds", "dilation": "dilation", "trials": "trials"}
+    for mod in mods:
+        name, _, v = mod.partition(":")
+        if name == "nocare":
+            text = re.sub(r"\n\[care\].*?(?=\n\[|\Z)", "", text, flags=re.S).rstrip("\n") + "\n"
+        elif name in care_keys and v:
+            if "\n[care]" not in text:
+                raise SystemExit(f"tradeoff: {mod!r}: `tern spec show {preset}` has no [care] section")
+            k = care_keys[name]
+            val = repr(float(v)) if k == "shell_holds" else str(int(v))
+            text, n = re.subn(rf"^{k} = [^\n]*", f"{k} = {val}", text, count=1, flags=re.M)
+            if n == 0:
+                text = text.rstrip("\n") + f"\n{k} = {val}\n"
+            if k == "dilation" and int(v) == 0:  # no shell: no margin for it
+                text = re.sub(r"^shell_holds = [^\n]*\n?", "", text, flags=re.M)
+        else:
+            raise SystemExit(f"tradeoff: margin {margin!r}: unknown setting {mod!r} (nocare, shell:M, dilation:D, trials:N)")
     return text
 
 
@@ -104,7 +136,8 @@ def main():
             tag = margin.replace(":", "")
             base = os.path.join(a.out, f"{preset}.{tag}")
             print(f"{preset} {margin}: solve", file=sys.stderr, flush=True)
-            art = solve(a.tern, spec_with_margin(a.tern, preset, margin), base)
+            text = spec_with_margin(a.tern, preset, margin)
+            art = solve(a.tern, text, base)
             formats = ([] if done_packed2 else ["packed2"]) + a.formats.split(",")
             done_packed2 = True
             for fmt in formats:
@@ -115,7 +148,8 @@ def main():
                     rows.append({"preset": preset, "margin": "—" if fmt == "packed2" else margin, "format": fmt,
                                  "data_bytes": size, "rate_hz": j["settings"]["rate_hz"],
                                  "successes": j["successes"], "trials": j["trials"],
-                                 "t_goal_median_s": j["t_goal_median_s"], "t_goal_p90_s": j["t_goal_p90_s"]})
+                                 "t_goal_median_s": j["t_goal_median_s"], "t_goal_p90_s": j["t_goal_p90_s"],
+                                 "care": "" if fmt == "packed2" else care_of(text)})
     with open(os.path.join(a.out, "tradeoff.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
@@ -123,15 +157,15 @@ def main():
     md = []
     for preset in presets:
         md.append(f"\n{preset}:\n")
-        md.append("| margin | format | data B | rate | success | time to goal, median / p90 | vs packed2 |")
-        md.append("|---|---|---:|---:|---:|---|---|")
+        md.append("| margin | care region | format | data B | rate | success | time to goal, median / p90 | vs packed2 |")
+        md.append("|---|---|---|---:|---:|---:|---|---|")
         ref = {r["rate_hz"]: r for r in rows if r["preset"] == preset and r["format"] == "packed2"}
         for r in (r for r in rows if r["preset"] == preset):
             b = ref.get(r["rate_hz"])
             t = (f"{r['t_goal_median_s']:.2f} / {r['t_goal_p90_s']:.2f} s" if r["successes"] else "–")
             vs = (f"{r['t_goal_median_s'] / b['t_goal_median_s']:.3f}x / {r['t_goal_p90_s'] / b['t_goal_p90_s']:.3f}x"
                   if b and r["successes"] and b["successes"] else "–")
-            md.append(f"| {r['margin']} | {r['format']} | {r['data_bytes']:,} | {r['rate_hz']:g} Hz | "
+            md.append(f"| {r['margin']} | {r['care'] or '—'} | {r['format']} | {r['data_bytes']:,} | {r['rate_hz']:g} Hz | "
                       f"{r['successes']}/{r['trials']} | {t} | {vs} |")
     with open(os.path.join(a.out, "tradeoff.md"), "w") as f:
         f.write("\n".join(md) + "\n")
