@@ -13,8 +13,20 @@
 
 #include "tern/gen/solution.hpp"
 #include "tern/gen/solver.hpp"
+#include "tern/gen/spec.hpp"
 
 namespace tern::test {
+
+// The pendulum preset planned over 4 parameter sets (m and l off), one sample per cell:
+// the robust backups both sweep schemes must handle.
+inline gen::ProblemSpec robust_pendulum(gen::RobustBackup backup) {
+  gen::ProblemSpec s = gen::preset("pendulum");
+  s.samples_per_cell = 1;
+  s.robust.sets = 4;
+  s.robust.backup = backup;
+  s.robust.params = {{"m", 0.8, 1.2}, {"l", 0.9, 1.1}};
+  return s;
+}
 
 struct Agreement {
   double max_dv = 0;

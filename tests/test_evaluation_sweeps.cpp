@@ -54,11 +54,7 @@ TEST_CASE("held sweeps reach value iteration's fixed point (sparse rows, K = 16)
 
 TEST_CASE("held sweeps reach value iteration's fixed point (robust: mean and worst over parameter sets)") {
   for (const RobustBackup backup : {RobustBackup::mean, RobustBackup::worst}) {
-    ProblemSpec s = preset("pendulum");
-    s.samples_per_cell = 1;
-    s.robust.sets = 4;
-    s.robust.backup = backup;
-    s.robust.params = {{"m", 0.8, 1.2}, {"l", 0.9, 1.1}};
+    const ProblemSpec s = test::robust_pendulum(backup);
     check_same_fixed_point(s, 2 * s.epsilon * s.gamma / (1 - s.gamma));
   }
 }

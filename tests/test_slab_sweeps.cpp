@@ -95,11 +95,7 @@ TEST_CASE("slab sweeps reach Jacobi's fixed point in fewer sweeps (sparse rows, 
 
 TEST_CASE("slab sweeps reach Jacobi's fixed point in fewer sweeps (robust: mean and worst over parameter sets)") {
   for (const RobustBackup backup : {RobustBackup::mean, RobustBackup::worst}) {
-    ProblemSpec s = preset("pendulum");
-    s.samples_per_cell = 1;
-    s.robust.sets = 4;
-    s.robust.backup = backup;
-    s.robust.params = {{"m", 0.8, 1.2}, {"l", 0.9, 1.1}};
+    const ProblemSpec s = test::robust_pendulum(backup);
     check_same_fixed_point(s);
   }
 }
