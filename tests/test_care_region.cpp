@@ -91,26 +91,26 @@ TEST_CASE("bad [care] input names the key and what is wrong") {
   CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [5]\n") == "");
 }
 
-TEST_CASE("the care region holds every node the simulator's closed loop looks up from the same starts") {
-  const gen::ProblemSpec spec = pendulum_with_care(24, {5, 50}, 0);
-  const gen::SolveResult r = solve1(spec);
-  const std::vector<uint8_t> mask = gen::care_mask(spec, r.policy, 1);
-  CHECK(gen::care_mask(spec, r.policy, 2) == mask);  // the same for any thread count
-  CHECK(std::count(mask.begin(), mask.end(), gen::kCareShell) == 0);  // no dilation: no shell
+// Runs the simulator (firmware controller and scheduler: not the region's code) from
+// each of the region's Halton starts at each of its rates and counts the readings taken
+// before the goal, and those whose nearest node is not in the region's core.
+void check_core_holds_simulator_readings(const gen::ProblemSpec& spec, const std::vector<int8_t>& policy,
+                                         const std::vector<uint8_t>& mask) {
   const GridSpec g = gen::grid_of(spec);
-  const sim::PolicyImage image = sim::make_policy_image(spec, r.policy);
+  const sim::PolicyImage image = sim::make_policy_image(spec, policy);
   const sim::Simulator sim(spec);
   double lo[kMaxAxes] = {0, 0, 0, 0}, hi[kMaxAxes] = {0, 0, 0, 0};
   gen::start_box(spec, lo, hi);
   const sim::SimSettings box = sim::default_settings(spec);
-  for (uint32_t d = 0; d < 2; ++d) CHECK((box.init_lo[d] == lo[d] && box.init_hi[d] == hi[d]));
+  for (uint32_t d = 0; d < g.dims; ++d) CHECK((box.init_lo[d] == lo[d] && box.init_hi[d] == hi[d]));
   size_t looked_up = 0, outside = 0;
   for (const double hz : spec.care.rates)
     for (uint32_t i = 0; i < spec.care.trials; ++i) {
       sim::SimSettings s = box;
       s.rate_hz = hz;
-      const double u[2] = {gen::radical_inverse(i + 1, 2), gen::radical_inverse(i + 1, 3)};  // the region's Halton start
-      for (uint32_t d = 0; d < 2; ++d) s.init_lo[d] = s.init_hi[d] = lo[d] + (hi[d] - lo[d]) * u[d];
+      static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
+      for (uint32_t d = 0, k = 0; d < g.dims; ++d)  // the region's Halton start: the axes with a spread, in order
+        if (lo[d] != hi[d]) s.init_lo[d] = s.init_hi[d] = lo[d] + (hi[d] - lo[d]) * gen::radical_inverse(i + 1, primes[k++]);
       std::vector<sim::TrajectorySample> traj;
       const sim::TrialResult t = sim.trial(image.view(), s, 0, &traj);
       const double end = t.success ? t.t_goal : s.duration;
@@ -121,10 +121,20 @@ TEST_CASE("the care region holds every node the simulator's closed loop looks up
         if (mask[n.index] != gen::kCareCore) ++outside;
       }
     }
-  MESSAGE(looked_up << " plant steps' readings, " << std::count(mask.begin(), mask.end(), gen::kCareCore) << " of "
-                    << mask.size() << " nodes in the region");
+  MESSAGE(spec.name << ": " << looked_up << " plant steps' readings, "
+                    << std::count(mask.begin(), mask.end(), gen::kCareCore) << " of " << mask.size()
+                    << " nodes in the region");
   CHECK(looked_up > 1000);
   CHECK(outside == 0);
+}
+
+TEST_CASE("the care region holds every node the simulator's closed loop looks up from the same starts") {
+  const gen::ProblemSpec spec = pendulum_with_care(24, {5, 50}, 0);
+  const gen::SolveResult r = solve1(spec);
+  const std::vector<uint8_t> mask = gen::care_mask(spec, r.policy, 1);
+  CHECK(gen::care_mask(spec, r.policy, 2) == mask);  // the same for any thread count
+  CHECK(std::count(mask.begin(), mask.end(), gen::kCareShell) == 0);  // no dilation: no shell
+  check_core_holds_simulator_readings(spec, r.policy, mask);
   // Dilation widens it, and a region of more starts holds this one.
   const gen::ProblemSpec wide = pendulum_with_care(24, {5, 50}, 1);
   const std::vector<uint8_t> wide_mask = gen::care_mask(wide, r.policy, 1);
@@ -135,6 +145,18 @@ TEST_CASE("the care region holds every node the simulator's closed loop looks up
   }
   CHECK(lost == 0);
   CHECK(in_wide > in);
+}
+
+TEST_CASE("the care region of a plant with track limits, 4 axes and a start box in all of them") {
+  gen::ProblemSpec spec = gen::coarsen(gen::preset("cartpole"), 2);
+  spec.care.trials = 16;
+  spec.care.rates = {20, 200};
+  spec.care.dilation = 0;
+  gen::validate(spec);
+  const gen::SolveResult r = solve1(spec, 2);
+  const std::vector<uint8_t> mask = gen::care_mask(spec, r.policy, 2);
+  CHECK(gen::care_mask(spec, r.policy, 1) == mask);
+  check_core_holds_simulator_readings(spec, r.policy, mask);
 }
 
 TEST_CASE("outside the care region every action is admissible; inside, the solver's own sets stay") {
