@@ -114,6 +114,14 @@ void print_text(const gen::Artifact& a, const InspectOptions& o, const Summary& 
     std::printf("log                %zu records, last max_delta %g\n", a.log.size(),
                 static_cast<double>(a.log.back().max_delta));
   std::printf("admissible sets    %s\n", a.admissible.empty() ? "absent" : "present");
+  if (!a.spec.care.empty()) {
+    const gen::CareSpec& c = a.spec.care;
+    std::string rates, shell;
+    for (const double hz : c.rates) rates += (rates.empty() ? "" : ", ") + gen::general_float(hz, 6);
+    if (c.shell_holds) shell = ", shell " + gen::general_float(*c.shell_holds, 6) + " holds";
+    std::printf("care region        %u runs at %s Hz from the start box, dilation %u%s: any action admissible elsewhere\n",
+                c.trials, rates.c_str(), c.dilation, shell.c_str());
+  }
   if (!o.values_npy.empty()) std::printf("values written to  %s\n", o.values_npy.c_str());
 }
 

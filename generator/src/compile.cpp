@@ -198,6 +198,10 @@ std::string banner_and_guard(const Artifact& a, const CompiledPolicy& c, const G
                "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n"
              : "// Every node decodes to one of its admissible actions (Q within admissible_delta of the best),\n"
                "// chosen to compress; `tern compile --lossless` keeps the artifact's own actions.\n";
+    if (!c.exact && !a.spec.care.empty())
+      h += "// Care region ([care]): those margins hold where the nominal closed loop goes from the plant's start\n"
+           "// box; elsewhere a node may decode to any action. Started or pushed far from there, the table is not\n"
+           "// the policy.\n";
   }
   h += "//\n";
   h += "// Use:  const tern::Action a = " + ns + "::lookup(state);  // = tern::lookup<" + ns + "::kView>(state)\n";
