@@ -26,7 +26,7 @@ import sys
 DEFAULT_MARGINS = {
     "pendulum": "delta:20,holds:0.5,holds:1,holds:2",
     "acrobot-small": "delta:10,holds:0.25,holds:0.5,holds:1",
-    "acrobot": "holds:0,holds:0+shell:2,holds:0.5,holds:0+dilation:2,holds:0.5+shell:3,holds:0.25+shell:3,"
+    "acrobot": "holds:0,holds:0+shell:2,holds:0.5,holds:0+dilation:2,holds:0.5+shell:3,holds:0.25+shell:3,holds:0.4+shell:3,"
                "holds:0+dilation:0,delta:100+nocare,holds:0.25+nocare,holds:0.5+nocare,holds:1+nocare",
 }
 FIELDS = ["preset", "margin", "format", "data_bytes", "rate_hz", "successes", "trials", "t_goal_median_s",
