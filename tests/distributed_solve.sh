@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Distributed solves (docs/DISTRIBUTED.md), against one process. Usage:
 #   distributed_solve.sh TERN MPIEXEC WORKDIR CASE
-# CASE: identical-dense | identical-stochastic | identical-held | kill-resume | memory-plan | error-once
+# CASE: identical-dense | identical-stochastic | identical-held (with a care region) | kill-resume | memory-plan | error-once
 # kill-resume resumes with the same and with another rank count: the checkpoint is the
 # whole state, gathered on rank 0, as one process writes it, so any count continues.
 # Grids: pendulum-4d coarsened to 20 deg steps (209,952 nodes) and to 30 deg with
@@ -31,6 +31,8 @@ grep -q 'samples_per_cell = 4' stochastic.toml || fail "could not make the stoch
 sed -e 's/^name = .*/name = "pendulum-4d-20deg-held"/' -e 's/^max_sweeps = \(.*\)/max_sweeps = \1\nevaluation_sweeps = 3/' \
   dense.toml > held.toml
 grep -q 'evaluation_sweeps = 3' held.toml || fail "could not make the held-sweeps spec"
+# ... with a care region (rank 0 computes it after the gather, the shell's sets gathered too).
+printf '\n[care]\ntrials = 128\nrates = [5, 50]\ndilation = 1\nshell_holds = 1.0\n' >> held.toml
 
 identical() {  # SPEC: 1 process vs 2 and 3 ranks, 1 and 2 threads each
   local spec="$1"
