@@ -40,16 +40,18 @@ struct SweepTraffic {
 struct CareStats {
   uint32_t nodes = 0;       // in the region (every node when spec.care is empty)
   uint32_t core_nodes = 0;  // of them, the ones a run looked up (the rest: the shell)
-  uint32_t runs = 0;     // closed-loop runs (trials x rates)
-  uint32_t reached = 0;  // of them, the ones that reached the goal (or started in it)
-  uint64_t lookups = 0;  // control ticks over all runs
+  uint32_t runs = 0;        // closed-loop runs (trials x rates)
+  uint32_t reached = 0;     // of them, the ones that reached the goal (or started in it)
+  uint64_t lookups = 0;     // control ticks over all runs
   double seconds = 0;
 };
 
 struct SolveResult {
   std::vector<float> values;     // per node
   std::vector<int8_t> policy;    // per node: -1, 0, +1
-  std::vector<uint8_t> admissible;  // per node: kAdmit* bits (Q within admissible_delta of the best)
+  // Per node: kAdmit* bits, the actions within the spec's margin of the best (admissible_delta
+  // or admissible_holds); with a care region, the shell's margin there and all three outside.
+  std::vector<uint8_t> admissible;
   std::vector<SweepRecord> log;
   std::vector<double> sweep_seconds;  // full sweeps
   double evaluation_seconds = 0;      // all held sweeps
