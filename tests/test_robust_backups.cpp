@@ -254,16 +254,17 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   ProblemSpec four = one;
   four.robust.sets = 4;
   four.robust.params = {{"m2", 0.9, 1.1}};
-  // Per set: a table of the swept nodes' rows and a wave of holds; the sets' swept
-  // nodes are the union of each set's (each with its node number, extended index and
-  // held action).
+  // Per set: a table of the swept nodes' rows, a wave of holds and the held sweeps'
+  // rows (one per swept node); the sets' swept nodes are the union of each set's (each
+  // with its node number and extended index).
   const uint64_t s1 = estimated_swept_nodes(one), s4 = estimated_swept_nodes(four), row = 3 * sizeof(Successor);
   CHECK(s4 >= s1);
   CHECK(s4 <= node_count(one));
-  const uint64_t per_swept = 8 + (one.evaluation_sweeps > 0 ? 1 : 0);
+  const uint64_t held_row = one.evaluation_sweeps > 0 ? sizeof(Successor) : 0;
   auto pages = [](uint64_t bytes) { return (bytes + (uint64_t{2} << 20) - 1) >> 21 << 21; };  // 2 MiB huge pages
   CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) ==
-        4 * pages(s4 * row) - pages(s1 * row) + (s4 - s1) * per_swept + 3 * (uint64_t{1} << 16) * row);
+        4 * pages(s4 * row) - pages(s1 * row) + (s4 - s1) * 8 + (4 * s4 - s1) * held_row +
+            3 * (uint64_t{1} << 16) * row);
 }
 
 TEST_CASE("a policy made for an actuation delay states it in its header; others do not change") {

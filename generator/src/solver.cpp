@@ -221,6 +221,10 @@ inline uint8_t admissible_bits(const float* q, const AdmissibleRule& rule) {
 struct DenseTables {
   std::vector<const Successor*> succ;
   RobustBackup backup = RobustBackup::mean;
+  // With evaluation_sweeps: per set, each swept node's row of the action the last full
+  // sweep found best, written by that sweep. A held sweep streams these 12 bytes a node
+  // instead of reading one row in three of succ (36 bytes a node, whole cache lines).
+  std::vector<Successor*> held;
 };
 
 // How the sets' Q-values combine (a template argument, so a nominal solve runs the
@@ -274,7 +278,7 @@ int set_mode(const DenseTables& t) {
 template <int D, bool Steps, int Mode>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
-               int8_t* policy, uint8_t* best_action) {
+               int8_t* policy, bool hold) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
@@ -291,7 +295,10 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
     v_new[x] = best;
     const int8_t act = greedy<Steps>(q);
-    if (best_action) best_action[k] = best_index(q, best);
+    if (hold) {
+      const size_t row = static_cast<size_t>(k) * kActions + best_index(q, best);
+      for (size_t s = 0; s < t.held.size(); ++s) t.held[s][k] = t.succ[s][row];
+    }
     int8_t& p = policy[nodes[static_cast<size_t>(k)]];
     if (act != p) {
       ++changed;
@@ -301,32 +308,31 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
   return SweepOut{max_delta, static_cast<uint32_t>(changed)};
 }
 
+// hold: write t.held for the held sweeps that follow.
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                    const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
-                   int8_t* policy, uint8_t* best_action) {
+                   int8_t* policy, bool hold) {
   return dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
     return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, span, v_old,
-                                                                               v_new, policy, best_action);
+                                                                               v_new, policy, hold);
   });
 }
 
 // A sweep of modified policy iteration: every swept node backs up only the action
-// the last full sweep found best (best_action, per swept position), over every
-// parameter set as a full sweep would. Its max |dV| is not a convergence test: only a
-// full sweep's is.
+// the last full sweep found best (its row in t.held), over every parameter set as a
+// full sweep would. Its max |dV| is not a convergence test: only a full sweep's is.
 template <int D, bool Steps, int Mode>
 void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
-                const DenseTables& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
+                const DenseTables& t, Span span, const float* v_old, float* v_new) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
 #pragma omp parallel for schedule(dynamic, 4096) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
-    const size_t row = static_cast<size_t>(k) * kActions + best_action[k];
-    float q = q_one<D, Steps>(t.succ[0][row], e, v_old, bk);
+    float q = q_one<D, Steps>(t.held[0][k], e, v_old, bk);
     if constexpr (Mode != kOneSet) {
-      const size_t n = t.succ.size();
+      const size_t n = t.held.size();
       for (size_t p = 1; p < n; ++p) {
-        const float qp = q_one<D, Steps>(t.succ[p][row], e, v_old, bk);
+        const float qp = q_one<D, Steps>(t.held[p][k], e, v_old, bk);
         q = Mode == kMeanOfSets ? q + qp : std::min(q, qp);
       }
       if constexpr (Mode == kMeanOfSets) q /= static_cast<float>(n);
@@ -336,10 +342,9 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
 }
 
 void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
-                    const DenseTables& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
+                    const DenseTables& t, Span span, const float* v_old, float* v_new) {
   dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, span, v_old, v_new,
-                                                                             best_action);
+    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, span, v_old, v_new);
   });
 }
 
@@ -1275,11 +1280,12 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   // Dense tables: one per parameter set, and per sample with per-sample rows.
   const uint64_t sets = uint64_t{std::max<uint32_t>(1, spec.robust.sets)} * (per_sample_rows(spec) ? spec.samples_per_cell : 1);
   const std::vector<BlockProfile> profile = block_profile(spec);
-  const uint64_t held = spec.evaluation_sweeps > 0 ? 1 : 0;  // a best action per swept node
+  // The held sweeps' rows per swept node: a best action (sparse), or its row per table (dense).
+  const uint64_t held = spec.evaluation_sweeps == 0 ? 0 : sparse ? 1 : sets * sizeof(Successor);
   // What one process keeps of the nodes it owns: the transitions (dense: the swept
   // nodes' rows, one table per parameter set, and a wave of holds being sorted; sparse:
   // every row's start and terminal reward, and the words), the swept nodes and their
-  // extended indices, and the held sweeps' best actions.
+  // extended indices, and the held sweeps' rows.
   auto owned_bytes = [&](NodeRange own) {
     const RangeEstimate r = range_estimate(profile, own, n);
     const uint64_t tables = sparse ? uint64_t{own.size()} * kActions * (sizeof(uint32_t) + sizeof(float)) + r.words * sizeof(uint32_t)
@@ -1439,29 +1445,38 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   };
   auto last_checkpoint = Clock::now();
   // Modified policy iteration: the best action of each swept node, from the last full sweep.
+  // (sparse rows: a best action per node; dense: the rows of those actions, DenseTables::held).
   const uint32_t held = spec.evaluation_sweeps;
-  std::vector<uint8_t> best_action(held > 0 ? nodes.size() : 0, 1);
-  uint8_t* const best = held > 0 ? best_action.data() : nullptr;
+  std::vector<uint8_t> best_action(held > 0 && stochastic ? nodes.size() : 0, 1);
+  std::vector<HugeBuffer<Successor>> held_rows;
+  if (held > 0 && !stochastic)
+    for (size_t s = 0; s < dense.succ.size(); ++s) {
+      held_rows.emplace_back(nodes.size());
+      dense.held.push_back(held_rows.back().data());
+    }
+  uint8_t* const best = held > 0 && stochastic ? best_action.data() : nullptr;
   const Span all{0, nodes.size()};
-  auto backup_span = [&](Span sp, const float* from, float* to, uint8_t* best_out) {
-    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, sp, from, to, r.policy.data(), best_out);
+  // hold: record each node's best action (or its rows) for the held sweeps.
+  auto backup_span = [&](Span sp, const float* from, float* to, bool hold) {
+    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, sp, from, to, r.policy.data(), hold);
+    uint8_t* const best_out = hold ? best : nullptr;
     return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out)
                  : sparse_sweep<false>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out);
   };
   auto held_span = [&](Span sp, const float* from, float* to) {
-    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, sp, from, to, best);
+    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, sp, from, to);
     if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, sp, from, to, best);
     else sparse_held_sweep<false>(spec, nodes, ext_of, st, sp, from, to, best);
   };
   // sweep_order = "slabs": Gauss-Seidel over the first axis's slabs (SlabSweeps).
   SlabSweeps slabs;
   if (spec.sweep_order == SweepOrder::slabs) slabs = slab_sweeps(g, e, nodes, ghosts);
-  auto backup = [&](float* from, float* to, uint8_t* best_out) {
-    if (slabs.spans.empty()) return backup_span(all, from, to, best_out);
+  auto backup = [&](float* from, float* to, bool hold) {
+    if (slabs.spans.empty()) return backup_span(all, from, to, hold);
     slabs.order_by_values(ext_of, from);
     SweepOut out{0.0f, 0};
     slabs.each(from, to, ext_of, ghosts, [&](Span sp) {
-      const SweepOut o = backup_span(sp, from, to, best_out);
+      const SweepOut o = backup_span(sp, from, to, hold);
       out.max_delta = std::max(out.max_delta, o.max_delta);
       out.changed += o.changed;
     });
@@ -1476,7 +1491,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   omp_set_num_threads(threads);
   for (uint32_t k = first_sweep; k <= spec.max_sweeps && !r.converged; ++k) {
     const auto ts = Clock::now();
-    SweepOut out = backup(v_old.data(), v_new.data(), best);
+    SweepOut out = backup(v_old.data(), v_new.data(), held > 0);
     if (ex) {  // the values other ranks read, then the global max and count
       ex->exchange(v_new.data());
       out.max_delta = ex->max(out.max_delta);
@@ -1519,7 +1534,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
   // so extract it once more from the final values (Eq. 7).
-  if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), nullptr);
+  if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), false);
   if (r.interrupted) {
   } else {
     auto admissible_sets = [&](const ProblemSpec& margin, uint8_t* out) {
