@@ -506,9 +506,10 @@ void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const Extended
   });
 }
 
-// The sweep's traffic (SweepTraffic) from the tables it reads: per swept node, its
-// rows, its entries in `nodes` and `ext_of`, its policy byte and its value read and
-// written; per non-terminal successor (dense) or row entry (sparse), the corners.
+// The full sweep's traffic (SweepTraffic) from the tables it reads: per swept node,
+// its rows (and with held sweeps to follow, its held rows written), its entries in
+// `nodes` and `ext_of`, its policy byte and its value read and written; per
+// non-terminal successor (dense) or row entry (sparse), the corners.
 SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, const DenseTables* dense,
                            const SparseTransitions* sparse) {
   SweepTraffic t;
@@ -522,6 +523,7 @@ SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, co
       t.streamed_bytes += swept * kActions * sizeof(Successor);
       t.gathered_bytes += live * (uint64_t{1} << dims) * sizeof(float);
     }
+    t.streamed_bytes += swept * dense->held.size() * sizeof(Successor);
   } else if (sparse) {
     for (const uint32_t node : nodes)
       for (int a = 0; a < kActions; ++a) {
