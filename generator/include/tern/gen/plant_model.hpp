@@ -338,11 +338,9 @@ class PlantModel final : public Plant {
         for (int l = 0; l < kLanes; ++l) acc[d][l] = 0.0f;
   }
 
-  // out = f(x + a * k, u) for every lane. Flattened: in integrate_rk's large body GCC
-  // stopped inlining the model into one of its stages, which then ran a scalar call per
-  // lane (5% of an rk8 solve's samples); with the model inlined the lane loop vectorises.
-  [[gnu::flatten]] void stage(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
-                              float (&out)[D][kLanes]) const {
+  // out = f(x + a * k, u) for every lane.
+  void stage(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
+             float (&out)[D][kLanes]) const {
     for (int l = 0; l < lanes_; ++l) {
       float y[D], dy[D];
       for (int d = 0; d < D; ++d) y[d] = x[d][l] + a * kin[d][l];
