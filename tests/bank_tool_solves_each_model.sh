@@ -37,4 +37,22 @@ grep -q "left out $work/check/pendulum-lx0.8.tern" "$work/check.err" || { echo "
 cmd=$("$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary l --factors 0.8,1 --out "$work/check" \
       --check-rates 5 --check-trials 40 --min-success 0.95 2> /dev/null)
 case "$cmd" in *"--bank $work/check/pendulum-lx0.8.tern") ;; *) echo "FAIL: a passing policy was left out: $cmd"; exit 1;; esac
+# --models: only the listed models, named as their combination would be; --primary: the
+# printed command starts from that artifact, and no nominal member is solved.
+cmd=$("$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary m,l --models "m=1.5;m=1.5,l=0.9" \
+      --primary "$work/pendulum-mx1.tern" --out "$work/models")
+case "$cmd" in
+  *"sim $work/pendulum-mx1.tern --bank $work/models/pendulum-mx1.5-lx1.tern --bank $work/models/pendulum-mx1.5-lx0.9.tern") ;;
+  *) echo "FAIL: unexpected command from --models: $cmd"; exit 1;;
+esac
+[ "$(ls "$work/models"/*.tern | wc -l)" = 2 ] || { echo "FAIL: --models solved other models"; ls "$work/models"; exit 1; }
+grep -q '^l = 0.9$' "$work/models/pendulum-mx1.5-lx0.9.toml" || { echo "FAIL: the l x 0.9 spec does not say l = 0.9"; exit 1; }
+# Without the nominal model or --primary, bad pairs, or both ways of listing models: refused.
+for bad in "--models m=1.5" "--models m=1.5,q=2 --primary $work/pendulum-mx1.tern" \
+           "--models m=x --primary $work/pendulum-mx1.tern" "--models m=1 --factors 1,2"; do
+  if "$py" "$src/tools/bank.py" --tern "$tern" --preset pendulum --vary m,l $bad --out "$work/bad" 2> "$work/bad.err"; then
+    echo "FAIL: bank.py accepted $bad"; exit 1
+  fi
+  grep -q "^bank: " "$work/bad.err" || { echo "FAIL: no clear error for $bad"; cat "$work/bad.err"; exit 1; }
+done
 echo "ok"

@@ -4,6 +4,7 @@
 // success assertions can fail; results are reproducible and thread-independent.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -268,4 +269,58 @@ TEST_CASE("a controller that predicts the state over a known delay beats the one
   CHECK(run(fixture().policy, s).success_rate() >= 0.95);
   std::vector<int8_t> zero(fixture().policy.size(), 0);
   CHECK(run(zero, s).success_rate() < 0.1);
+}
+
+TEST_CASE("the trials CSV names the true plant each trial ran on under model error") {
+  const gen::ProblemSpec& spec = fixture().spec;
+  const sim::PolicyImage image = sim::make_policy_image(spec, fixture().policy);
+  sim::Simulator sim(spec);
+  sim::SimSettings s = sim::default_settings(spec);
+  s.trials = 20;
+  s.seed = 3;
+  const sim::RunResult clean = sim.run(image.view(), s);
+  CHECK(sim::trials_csv(spec, {&clean}).find("true_") == std::string::npos);  // a nominal plant: no columns
+  s.param_error = 0.1;
+  const sim::RunResult off = sim.run(image.view(), s);
+  const std::string csv = sim::trials_csv(spec, {&off});
+  const std::string header = csv.substr(0, csv.find('\n'));
+  gen::ProblemSpec named = spec;
+  gen::fill_defaults(named);
+  size_t first = 0;  // the column of the first parameter
+  for (size_t i = 0, at = 0; at != std::string::npos; ++i, at = header.find(',', at + 1))
+    if (header.compare(at == 0 ? 0 : at + 1, 5 + named.plant_params[0].first.size(),
+                       "true_" + named.plant_params[0].first) == 0)
+      first = i;
+  REQUIRE(first > 0);
+  for (size_t p = 0; p < named.plant_params.size(); ++p)
+    CHECK(header.find("true_" + named.plant_params[p].first) != std::string::npos);
+  // Each row's values: the masses and lengths within 10% and not all alike, g as declared.
+  std::vector<double> masses;
+  size_t row_start = csv.find('\n') + 1;
+  for (const sim::TrialResult& t : off.trials) {
+    const size_t row_end = csv.find('\n', row_start);
+    std::vector<std::string> cells;
+    for (size_t a = row_start;;) {
+      const size_t b = csv.find(',', a);
+      if (b == std::string::npos || b > row_end) {
+        cells.push_back(csv.substr(a, row_end - a));
+        break;
+      }
+      cells.push_back(csv.substr(a, b - a));
+      a = b + 1;
+    }
+    row_start = row_end + 1;
+    REQUIRE(cells.size() == first + named.plant_params.size());
+    REQUIRE(t.true_params.size() == named.plant_params.size());
+    for (size_t p = 0; p < named.plant_params.size(); ++p) {
+      const double v = std::stod(cells[first + p]), nominal = named.plant_params[p].second;
+      CHECK(v == t.true_params[p]);
+      if (named.plant_params[p].first == "m" || named.plant_params[p].first == "l")
+        CHECK(std::fabs(v / nominal - 1.0) <= 0.1 + 1e-12);
+      if (named.plant_params[p].first == "g") CHECK(v == nominal);
+      if (named.plant_params[p].first == "m") masses.push_back(v);
+    }
+  }
+  REQUIRE(masses.size() == off.trials.size());
+  CHECK(*std::max_element(masses.begin(), masses.end()) > *std::min_element(masses.begin(), masses.end()));
 }

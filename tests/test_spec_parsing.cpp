@@ -235,7 +235,8 @@ const std::vector<BadCase>& bad_cases() {
 
 TEST_CASE("presets have the seed report's grids and validate") {
   REQUIRE(preset_names() ==
-          std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "acrobot-robust", "cartpole", "furuta"});
+          std::vector<std::string>{"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "acrobot-robust",
+                                   "acrobot-robust-report", "cartpole", "furuta"});
   const std::vector<std::string> names = {"pendulum", "pendulum-4d", "acrobot", "acrobot-small"};
   const uint64_t expected[] = {1296, 3359232, 30233088, 1889568};  // acrobot-small: 16.0x fewer
   for (size_t i = 0; i < names.size(); ++i) {

@@ -5,6 +5,8 @@
         --vary l1,l2,lc2 --factors 0.8,1,1.2 --out out/bank [--tern build/tools/tern] [--threads N]
     /usr/bin/python3 tools/bank.py --spec my_pendulum.toml --vary m,l --factors 0.8,1,1.2 \\
         --check-rates 5,50 [--check-trials 400] [--min-success 1] --out out/bank
+    /usr/bin/python3 tools/bank.py --spec docs/figures/robust/acrobot-small-k1-care.toml --vary l1,l2,lc2 \\
+        --models "l2=0.8;lc2=0.8;l2=0.8,lc2=0.8" --primary ROBUST.tern --out out/bank
 
 Writes OUT/NAME.toml for every combination of the factors on the varied plant
 parameters (the preset's spec, or the spec file's, with those parameters scaled, and for
@@ -16,6 +18,11 @@ others as its bank. With --check-rates, every other policy is first run on its o
 fewer than --min-success of the trials at any of them is left out of the bank (said on
 stderr): a bank is only as good as its members, and a policy that fails its own model
 fails the plants it is picked for. The firmware side is tern/fw/model_bank.hpp.
+
+--models solves only the listed models (`;` between models, `,` between NAME=FACTOR
+pairs; parameters of --vary a model leaves out keep factor 1), and --primary makes the
+printed command start from that artifact (e.g. a robust policy of a finer grid) in place
+of the nominal member, which is then solved only if --models lists it (as `l1=1`, say).
 """
 import argparse
 import itertools
@@ -45,7 +52,9 @@ def main():
     src.add_argument("--preset", help="the spec of this preset (tern spec show PRESET)")
     src.add_argument("--spec", help="the spec of this TOML file (e.g. a preset's with another grid)")
     ap.add_argument("--vary", required=True, help="plant parameters to scale, comma-separated (e.g. l1,l2,lc2)")
-    ap.add_argument("--factors", required=True, help="scale factors, comma-separated (e.g. 0.8,1,1.2)")
+    ap.add_argument("--factors", help="scale factors, comma-separated (e.g. 0.8,1,1.2): every combination")
+    ap.add_argument("--models", help="instead of --factors: the models, e.g. 'l2=0.8;lc2=0.8;l2=0.8,lc2=0.8'")
+    ap.add_argument("--primary", help="the artifact the bank starts from (default: the nominal member)")
     ap.add_argument("--solver", action="append", default=[], help="KEY=VALUE: replace the spec's line KEY = ... (e.g. samples_per_cell=1)")
     ap.add_argument("--out", default="out/bank")
     ap.add_argument("--tern", default="build/tools/tern")
@@ -55,9 +64,29 @@ def main():
     ap.add_argument("--min-success", type=float, default=1.0, help="the share of trials a policy must reach the goal in")
     a = ap.parse_args()
     names = [p for p in a.vary.split(",") if p]
-    factors = [float(f) for f in a.factors.split(",") if f]
-    if 1.0 not in factors:
-        sys.exit("bank: --factors must include 1 (the nominal model, whose policy the bank starts from)")
+    if (a.factors is None) == (a.models is None):
+        sys.exit("bank: give --factors (every combination) or --models (a list), not both")
+    if a.models is not None:
+        combos = []
+        for model in a.models.split(";"):
+            scale = dict.fromkeys(names, 1.0)
+            for pair in model.split(","):
+                key, eq, value = pair.strip().partition("=")
+                if not eq or key not in scale:
+                    sys.exit(f"bank: --models {model!r}: expected NAME=FACTOR with NAME one of --vary ({a.vary})")
+                try:
+                    scale[key] = float(value)
+                except ValueError:
+                    sys.exit(f"bank: --models {model!r}: {value!r} is not a number")
+            combos.append(tuple(scale[p] for p in names))
+    else:
+        factors = [float(f) for f in a.factors.split(",") if f]
+        combos = list(itertools.product(factors, repeat=len(names)))
+    if a.primary is None and not any(all(f == 1.0 for f in c) for c in combos):
+        sys.exit("bank: the models must include the nominal one (every factor 1), whose policy the bank starts "
+                 "from, or give --primary")
+    if a.primary is not None and not os.path.exists(a.primary):
+        sys.exit(f"bank: --primary {a.primary}: no such file")
     if a.preset:
         base = subprocess.run([a.tern, "spec", "show", a.preset], check=True, capture_output=True, text=True).stdout
         stem, where = a.preset, f"`tern spec show {a.preset}`"
@@ -84,7 +113,7 @@ def main():
         nominal[p] = float(m.group(1))
     os.makedirs(a.out, exist_ok=True)
     arts, nominal_art = [], None
-    for combo in itertools.product(factors, repeat=len(names)):
+    for combo in combos:
         name = stem + "-" + "-".join(f"{p}x{f:g}" for p, f in zip(names, combo))
         text = base.replace(f'name = "{stem}"', f'name = "{name}"', 1)
         for p, f in zip(names, combo):
@@ -97,11 +126,11 @@ def main():
             if a.threads:
                 cmd += ["--threads", str(a.threads)]
             subprocess.run(cmd, check=True)
-        if all(f == 1.0 for f in combo):
+        if all(f == 1.0 for f in combo) and a.primary is None:
             nominal_art = art
         elif own_model_ok(a, art, rates):
             arts.append(art)
-    print(" ".join([a.tern, "sim", nominal_art] + [x for art in arts for x in ("--bank", art)]))
+    print(" ".join([a.tern, "sim", a.primary or nominal_art] + [x for art in arts for x in ("--bank", art)]))
 
 
 if __name__ == "__main__":

@@ -910,6 +910,18 @@ ProblemSpec make_preset(std::string_view name) {
     s.robust.backup = RobustBackup::mean;
     s.robust.params = {{"m1", 0.9, 1.1}, {"l1", 0.9, 1.1}, {"lc1", 0.45, 0.55},
                        {"m2", 0.9, 1.1}, {"l2", 1.8, 2.2}, {"lc2", 0.9, 1.1}};
+  } else if (name == "acrobot-robust-report") {
+    // The report grid (acrobot's, care region included) planned for a model known to
+    // +-15%: 16 parameter sets over every mass, length and centre of mass, backups
+    // averaged. On that grid, unlike acrobot-small's, averaging pays: +-10% at 50 Hz
+    // 398/400 against the nominal policy's 386/400 (README, "Robustness to model
+    // error"); planned for +-10% it gave 395/400. 10.3 GB and about 8 minutes to solve.
+    s = make_preset("acrobot");
+    s.name = std::string(name);
+    s.robust.sets = 16;
+    s.robust.backup = RobustBackup::mean;
+    s.robust.params = {{"m1", 0.85, 1.15}, {"l1", 0.85, 1.15}, {"lc1", 0.425, 0.575},
+                       {"m2", 0.85, 1.15}, {"l2", 1.7, 2.3},   {"lc2", 0.85, 1.15}};
   } else if (name == "cartpole") {
     // Cart-pole swing-up, the classic benchmark's numbers (Barto, Sutton & Anderson 1983:
     // cart 1 kg, pole 0.1 kg, half-length 0.5 m, g 9.8, +-10 N, track +-2.4 m; the
@@ -1103,7 +1115,8 @@ ProblemSpec default_spec(const std::string& plant_name, size_t dims) {
 }
 
 std::vector<std::string> preset_names() {
-  return {"pendulum", "pendulum-4d", "acrobot", "acrobot-small", "acrobot-robust", "cartpole", "furuta"};
+  return {"pendulum",       "pendulum-4d",           "acrobot",  "acrobot-small",
+          "acrobot-robust", "acrobot-robust-report", "cartpole", "furuta"};
 }
 
 ProblemSpec preset(std::string_view name) {

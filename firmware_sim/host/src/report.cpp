@@ -120,6 +120,15 @@ std::string trials_csv(const gen::ProblemSpec& spec, const std::vector<const Run
   bool bank = false;
   for (const RunResult* r : runs) bank = bank || r->bank_policies > 1;
   if (bank) out += ",bank_final,bank_switches";
+  // A perturbed plant: its parameters per trial (true_m1, ...), so failures can be traced
+  // to the models they ran on.
+  gen::ProblemSpec named = spec;
+  gen::fill_defaults(named);
+  size_t params = 0;
+  for (const RunResult* r : runs)
+    for (const TrialResult& t : r->trials) params = std::max(params, t.true_params.size());
+  params = std::min(params, named.plant_params.size());
+  for (size_t i = 0; i < params; ++i) out += ",true_" + named.plant_params[i].first;
   out += '\n';
   for (const RunResult* r : runs) {
     const bool hh = r->summary.has_height, hd = r->summary.has_hold;
@@ -136,6 +145,8 @@ std::string trials_csv(const gen::ProblemSpec& spec, const std::vector<const Run
       out += "," + std::to_string(t.ticks) + "," + std::to_string(t.clamped);
       for (size_t d = 0; d < n; ++d) out += "," + fmt("%.17g", t.x_end[d]);
       if (bank) out += "," + std::to_string(t.bank_final) + "," + std::to_string(t.bank_switches);
+      for (size_t i = 0; i < params; ++i)
+        out += i < t.true_params.size() ? "," + fmt("%.17g", t.true_params[i]) : std::string(",");
       out += '\n';
     }
   }

@@ -274,6 +274,7 @@ TrialResult Simulator::trial(const PolicyView& policy, const SimSettings& s, uin
       if (s.param_error > 0 && i < scaled_.size() && scaled_[i])
         truth.plant_params[i].second *= 1.0 + s.param_error * (2.0 * model.uniform() - 1.0);
     perturbed = gen::make_plant(truth);
+    for (const auto& kv : truth.plant_params) r.true_params.push_back(kv.second);
   }
   const gen::Plant& plant = perturbed ? *perturbed : *plant_;
   // Disturbance pulses: (start, end, joint 1 or 2, signed torque), Poisson arrivals.

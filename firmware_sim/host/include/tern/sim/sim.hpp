@@ -132,6 +132,9 @@ struct TrialResult {
   // With a bank of policies: ticks on which the selector changed policy, and the policy
   // in use at the end (0: the artifact's own).
   uint32_t bank_switches = 0, bank_final = 0;
+  // The true plant's parameters when they differ from the spec's (--param-error,
+  // --param, --param-scale, sweeps), in the order of fill_defaults(); empty otherwise.
+  std::vector<double> true_params;
   // Scheduler timing (wall clock: varies from run to run).
   uint32_t missed_releases = 0, overruns = 0;
   double max_step_s = 0, total_step_s = 0;
