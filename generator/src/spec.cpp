@@ -915,7 +915,7 @@ ProblemSpec make_preset(std::string_view name) {
     // +-15%: 16 parameter sets over every mass, length and centre of mass, backups
     // averaged. On that grid, unlike acrobot-small's, averaging pays: +-10% at 50 Hz
     // 398/400 against the nominal policy's 386/400 (README, "Robustness to model
-    // error"); planned for +-10% it gave 395/400. 10.3 GB and about 8 minutes to solve.
+    // error"); planned for +-10% it gave 395/400. 10.9 GB and about 8 minutes to solve.
     s = make_preset("acrobot");
     s.name = std::string(name);
     s.robust.sets = 16;
