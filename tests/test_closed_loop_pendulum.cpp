@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -282,35 +283,31 @@ TEST_CASE("the trials CSV names the true plant each trial ran on under model err
   CHECK(sim::trials_csv(spec, {&clean}).find("true_") == std::string::npos);  // a nominal plant: no columns
   s.param_error = 0.1;
   const sim::RunResult off = sim.run(image.view(), s);
-  const std::string csv = sim::trials_csv(spec, {&off});
-  const std::string header = csv.substr(0, csv.find('\n'));
+  // The CSV's lines, split at commas.
+  std::vector<std::vector<std::string>> lines;
+  std::istringstream in(sim::trials_csv(spec, {&off}));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::istringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    lines.push_back(cells);
+  }
+  REQUIRE(lines.size() == off.trials.size() + 1);
   gen::ProblemSpec named = spec;
   gen::fill_defaults(named);
-  size_t first = 0;  // the column of the first parameter
-  for (size_t i = 0, at = 0; at != std::string::npos; ++i, at = header.find(',', at + 1))
-    if (header.compare(at == 0 ? 0 : at + 1, 5 + named.plant_params[0].first.size(),
-                       "true_" + named.plant_params[0].first) == 0)
-      first = i;
-  REQUIRE(first > 0);
+  const std::vector<std::string>& header = lines[0];
+  // The last columns: true_<parameter>, every parameter in declared order.
+  REQUIRE(header.size() > named.plant_params.size());
+  const size_t first = header.size() - named.plant_params.size();
   for (size_t p = 0; p < named.plant_params.size(); ++p)
-    CHECK(header.find("true_" + named.plant_params[p].first) != std::string::npos);
+    CHECK(header[first + p] == "true_" + named.plant_params[p].first);
   // Each row's values: the masses and lengths within 10% and not all alike, g as declared.
   std::vector<double> masses;
-  size_t row_start = csv.find('\n') + 1;
-  for (const sim::TrialResult& t : off.trials) {
-    const size_t row_end = csv.find('\n', row_start);
-    std::vector<std::string> cells;
-    for (size_t a = row_start;;) {
-      const size_t b = csv.find(',', a);
-      if (b == std::string::npos || b > row_end) {
-        cells.push_back(csv.substr(a, row_end - a));
-        break;
-      }
-      cells.push_back(csv.substr(a, b - a));
-      a = b + 1;
-    }
-    row_start = row_end + 1;
-    REQUIRE(cells.size() == first + named.plant_params.size());
+  for (size_t row = 0; row < off.trials.size(); ++row) {
+    const sim::TrialResult& t = off.trials[row];
+    const std::vector<std::string>& cells = lines[row + 1];
+    REQUIRE(cells.size() == header.size());
     REQUIRE(t.true_params.size() == named.plant_params.size());
     for (size_t p = 0; p < named.plant_params.size(); ++p) {
       const double v = std::stod(cells[first + p]), nominal = named.plant_params[p].second;
