@@ -82,26 +82,38 @@ inline float interpolate(const float* v, const ExtendedLayout& e, const Successo
   }
 }
 
-constexpr int64_t kPrefetchAhead = 6;
-constexpr bool kPrefetch = false;
+// The sweeps wait on their corner gathers once the values outgrow the caches: then each
+// node's corners are requested this many swept nodes ahead, three rows a node in a full
+// sweep, one in a held sweep. Measured (docs/SOLVER.md): on the acrobot's 121 MB of values
+// full sweeps 30-40% faster at 8 or 16 ahead and held sweeps 35% faster at 64 to 512; on
+// pendulum-4d's 14 MB, full sweeps 7% slower, so not below kPrefetchFromBytes.
+constexpr int64_t kPrefetchAhead = 16;
+constexpr int64_t kHeldPrefetchAhead = 64;
+constexpr size_t kPrefetchFromBytes = size_t{32} << 20;
+inline bool prefetching(const ExtendedLayout& e) { return e.size * sizeof(float) > kPrefetchFromBytes; }
 
+// The cache lines of a cell's 2^D corners, as offsets from its base corner: corners pair
+// up along the last axis (adjacent floats), one line a pair.
 template <int D>
-inline void prefetch_corners(const float* v, const ExtendedLayout& e, const Successor* s) {
-  for (int a = 0; a < kActions; ++a) {
-    if (s[a].base >= kSuccGoal) continue;
-    const float* p = v + s[a].base;
-    if constexpr (D == 1) {
-      __builtin_prefetch(p);
-    } else {
-      // Corners pair up along the last axis (adjacent floats): one line per pair.
-      for (int c = 0; c < (1 << (D - 1)); ++c) {
-        size_t off = 0;
-        for (int d = 0; d < D - 1; ++d)
-          if (c & (1 << d)) off += e.stride[d];
-        __builtin_prefetch(p + off);
-      }
+struct CornerLines {
+  uint32_t off[1 << (D - 1)];
+  explicit CornerLines(const ExtendedLayout& e) {
+    for (int c = 0; c < (1 << (D - 1)); ++c) {
+      off[c] = 0;
+      for (int d = 0; d < D - 1; ++d)
+        if (c & (1 << d)) off[c] += e.stride[d];
     }
   }
+};
+
+// Requests one successor's corner lines. Unrolled by hand: GCC drops __builtin_prefetch
+// from a loop it vectorises, which the loop over the lines was.
+template <int D>
+inline void prefetch_row(const float* v, const CornerLines<D>& lines, const Successor& s) {
+  if (s.base >= kSuccGoal) return;
+  const float* p = v + s.base;
+#pragma GCC unroll 8
+  for (int c = 0; c < (1 << (D - 1)); ++c) __builtin_prefetch(p + lines.off[c]);
 }
 
 // The swept positions [first, last) a sweep backs up: all of them, or one slab's
@@ -280,14 +292,16 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
                const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                int8_t* policy, bool hold) {
   const Backup bk = backup_of(spec);
+  const CornerLines<D> lines(e);
+  const int64_t ahead = prefetching(e) ? kPrefetchAhead : 0;
   float max_delta = 0.0f;
   uint64_t changed = 0;
   const int64_t count = static_cast<int64_t>(span.last);
 #pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
-    // The gathers are latency-bound: fetch the corners of a node a few ahead.
-    if (kPrefetch && k + kPrefetchAhead < count)
-      prefetch_corners<D>(v_old, e, t.succ[0] + (k + kPrefetchAhead) * kActions);
+    if (ahead > 0 && k + ahead < count)
+      for (const Successor* row = t.succ[0] + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
+        prefetch_row<D>(v_old, lines, *row);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
@@ -326,8 +340,11 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
                 const DenseTables& t, Span span, const float* v_old, float* v_new) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
+  const CornerLines<D> lines(e);
+  const int64_t ahead = prefetching(e) ? kHeldPrefetchAhead : 0;
 #pragma omp parallel for schedule(dynamic, 4096) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
+    if (ahead > 0 && k + ahead < count) prefetch_row<D>(v_old, lines, t.held[0][k + ahead]);
     float q = q_one<D, Steps>(t.held[0][k], e, v_old, bk);
     if constexpr (Mode != kOneSet) {
       const size_t n = t.held.size();
