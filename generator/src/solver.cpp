@@ -111,7 +111,7 @@ struct CornerLines {
   }
 };
 
-// Requests one successor's corner lines. Unrolled by hand: GCC drops __builtin_prefetch
+// Requests one successor's corner lines, the loop unrolled away: GCC drops __builtin_prefetch
 // from a loop it vectorises, which the loop over the lines was.
 template <int D>
 inline void prefetch_row(const float* v, const CornerLines<D>& lines, const Successor& s) {
