@@ -84,17 +84,16 @@ inline float interpolate(const float* v, const ExtendedLayout& e, const Successo
 
 // The sweeps wait on their corner gathers once the values outgrow the caches: then each
 // node's corners are requested this many swept nodes ahead, three rows a node in a full
-// sweep, one in a held sweep (in every parameter set, the distance divided among them, to
-// at least kMinPrefetchAhead). Measured (docs/SOLVER.md): on the acrobot's 121 MB of values
-// full sweeps 30-40% faster at 8 or 16 ahead and held sweeps 35% faster at 64 to 512; on
-// pendulum-4d's 14 MB, full sweeps 7% slower, so not below kPrefetchFromBytes.
+// sweep, one in a held sweep, of the first parameter set only (the others land near them).
+// Measured (docs/SOLVER.md): on the acrobot's 121 MB of values full sweeps 30-40% faster at
+// 8 or 16 ahead and held sweeps 35% faster at 64 to 512; on pendulum-4d's 14 MB, full sweeps
+// 7% slower, so not below kPrefetchFromBytes. Every set's rows: faster with 4 sets, but with
+// 16 full sweeps slower than without prefetching.
 constexpr int64_t kPrefetchAhead = 16;
 constexpr int64_t kHeldPrefetchAhead = 64;
-constexpr int64_t kMinPrefetchAhead = 4;
 constexpr size_t kPrefetchFromBytes = size_t{32} << 20;
-inline int64_t prefetch_distance(const ExtendedLayout& e, int64_t ahead, size_t sets) {
-  if (e.size * sizeof(float) <= kPrefetchFromBytes) return 0;
-  return std::max(kMinPrefetchAhead, ahead / static_cast<int64_t>(sets));
+inline int64_t prefetch_distance(const ExtendedLayout& e, int64_t ahead) {
+  return e.size * sizeof(float) > kPrefetchFromBytes ? ahead : 0;
 }
 
 // The cache lines of a cell's 2^D corners, as offsets from its base corner: corners pair
@@ -298,16 +297,15 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
                int8_t* policy, bool hold) {
   const Backup bk = backup_of(spec);
   const CornerLines<D> lines(e);
-  const int64_t ahead = prefetch_distance(e, kPrefetchAhead, t.succ.size());
+  const int64_t ahead = prefetch_distance(e, kPrefetchAhead);
   float max_delta = 0.0f;
   uint64_t changed = 0;
   const int64_t count = static_cast<int64_t>(span.last);
 #pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     if (ahead > 0 && k + ahead < count)
-      for (const Successor* table : t.succ)
-        for (const Successor *row = table + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
-          prefetch_row<D>(v_old, lines, *row);
+      for (const Successor *row = t.succ[0] + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
+        prefetch_row<D>(v_old, lines, *row);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
@@ -347,11 +345,10 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
   const CornerLines<D> lines(e);
-  const int64_t ahead = prefetch_distance(e, kHeldPrefetchAhead, t.held.size());
+  const int64_t ahead = prefetch_distance(e, kHeldPrefetchAhead);
 #pragma omp parallel for schedule(dynamic, 4096) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
-    if (ahead > 0 && k + ahead < count)
-      for (const Successor* table : t.held) prefetch_row<D>(v_old, lines, table[k + ahead]);
+    if (ahead > 0 && k + ahead < count) prefetch_row<D>(v_old, lines, t.held[0][k + ahead]);
     float q = q_one<D, Steps>(t.held[0][k], e, v_old, bk);
     if constexpr (Mode != kOneSet) {
       const size_t n = t.held.size();
