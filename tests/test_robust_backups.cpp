@@ -13,6 +13,7 @@
 #include "tern/gen/artifact.hpp"
 #include "tern/gen/compile.hpp"
 #include "tern/gen/grid_nodes.hpp"
+#include "tern/gen/huge_buffer.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
@@ -261,7 +262,8 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   CHECK(s4 >= s1);
   CHECK(s4 <= node_count(one));
   const uint64_t held_row = one.evaluation_sweeps > 0 ? sizeof(Successor) : 0;
-  auto pages = [](uint64_t bytes) { return (bytes + (uint64_t{2} << 20) - 1) >> 21 << 21; };  // 2 MiB huge pages
+  const uint64_t table = uint64_t{node_count(one)} * row;  // a table's allocation: every node's rows
+  auto pages = [&](uint64_t bytes) { return HugeBuffer<char>::resident(bytes, table, HugeBuffer<char>::Access::streamed); };
   CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) ==
         4 * pages(s4 * row) - pages(s1 * row) + (s4 - s1) * 8 + (4 * s4 - s1) * held_row +
             3 * (uint64_t{1} << 16) * row);

@@ -1271,13 +1271,6 @@ std::vector<BlockProfile> block_profile(const ProblemSpec& spec) {
   return profile;
 }
 
-// Bytes resident for `used` bytes of a HugeBuffer of `size` bytes written from its
-// start: whole 2 MiB pages where it lives on huge pages.
-uint64_t resident(uint64_t used, uint64_t size) {
-  constexpr uint64_t kHuge = HugeBuffer<char>::kHugePage;
-  return HugeBuffer<char>::huge(size) ? (used + kHuge - 1) / kHuge * kHuge : used;
-}
-
 // The estimated swept nodes and sparse words of [first, last).
 struct RangeEstimate {
   uint64_t swept = 0, words = 0;
@@ -1312,7 +1305,7 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   auto owned_bytes = [&](NodeRange own) {
     const RangeEstimate r = range_estimate(profile, own, n);
     const uint64_t tables = sparse ? uint64_t{own.size()} * kActions * (sizeof(uint32_t) + sizeof(float)) + r.words * sizeof(uint32_t)
-                                   : sets * (resident(r.swept * kActions * sizeof(Successor), uint64_t{own.size()} * kActions * sizeof(Successor)) +
+                                   : sets * (HugeBuffer<char>::resident(r.swept * kActions * sizeof(Successor), uint64_t{own.size()} * kActions * sizeof(Successor), HugeBuffer<char>::Access::streamed) +
                                              wave_bytes(own.size()));
     return tables + r.swept * (2 * sizeof(uint32_t) + held);
   };
@@ -1372,7 +1365,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   // nodes k holds away), and nodes that cannot reach the goal never move.
   const bool steps = spec.value == ValueKind::steps;
   const Backup bk = backup_of(spec);
-  HugeBuffer<float> v_old(e.size), v_new(e.size);
+  HugeBuffer<float> v_old(e.size, HugeBuffer<float>::Access::gathered), v_new(e.size, HugeBuffer<float>::Access::gathered);
   v_old.fill(steps ? bk.floor : 0.0f);
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);

@@ -1,12 +1,16 @@
-// A fixed-size array on transparent huge pages where the kernel offers them.
-// The sweeps gather 2^D corners from a value array of up to ~140 MB; with 4 KiB
-// pages nearly every gather misses the TLB, with 2 MiB pages few do.
+// A fixed-size array, 2 MiB-aligned when large, and on transparent huge pages (where
+// the kernel offers them) when it is gathered from: the sweeps gather 2^D corners from
+// value arrays of up to ~140 MB, where 4 KiB pages miss the TLB on nearly every gather.
+// Arrays that are streamed (the transition tables, read in order) stay on 4 KiB pages:
+// on this project's machine kind (a VM) faulting huge pages in cost 2.4-2.8 s per GB
+// against 0.4 s for 4 KiB pages, and streaming gains little from them (docs/SOLVER.md,
+// "Memory").
 #pragma once
 
 #include <sys/mman.h>
 
+#include <cstdint>
 #include <cstdlib>
-#include <cstring>
 #include <new>
 #include <utility>
 
@@ -15,8 +19,9 @@ namespace tern::gen {
 template <class T>
 class HugeBuffer {
  public:
+  enum class Access { streamed, gathered };
   HugeBuffer() = default;
-  explicit HugeBuffer(size_t n) : n_(n) {
+  explicit HugeBuffer(size_t n, Access access = Access::streamed) : n_(n) {
     if (n == 0) return;
     if (!huge(n * sizeof(T))) {  // small: whole huge pages would cost more than the TLB misses they save
       p_ = static_cast<T*>(std::aligned_alloc(64, (n * sizeof(T) + 63) / 64 * 64));
@@ -26,12 +31,17 @@ class HugeBuffer {
     const size_t bytes = (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
     p_ = static_cast<T*>(std::aligned_alloc(kHugePage, bytes));
     if (!p_) throw std::bad_alloc();
-    madvise(p_, bytes, MADV_HUGEPAGE);  // advisory: ignored where unsupported
+    if (access == Access::gathered) madvise(p_, bytes, MADV_HUGEPAGE);  // advisory: ignored where unsupported
   }
   static constexpr size_t kHugePage = size_t{2} << 20;
-  // Whether a buffer of this many bytes goes on huge pages (and so is resident in
-  // whole 2 MiB pages as it is written).
+  // Whether a buffer of this many bytes is allocated in whole huge pages (and, when
+  // gathered from, lives on them).
   static constexpr bool huge(size_t bytes) { return bytes >= 8 * kHugePage; }
+  // Bytes resident once `used` bytes of a buffer of `size` bytes are written from its
+  // start: whole 2 MiB pages where it lives on huge pages.
+  static constexpr uint64_t resident(uint64_t used, uint64_t size, Access access) {
+    return huge(size) && access == Access::gathered ? (used + kHugePage - 1) / kHugePage * kHugePage : used;
+  }
   HugeBuffer(const HugeBuffer&) = delete;
   HugeBuffer& operator=(const HugeBuffer&) = delete;
   HugeBuffer(HugeBuffer&& o) noexcept : p_(std::exchange(o.p_, nullptr)), n_(std::exchange(o.n_, 0)) {}
