@@ -493,37 +493,48 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
   return sl;
 }
 
-// Admissible actions of the swept nodes under the final values.
+// Admissible actions of the swept nodes under the final values, by each of `rules`
+// (the spec's margin and the care region's shell): each node's Q-values computed once,
+// its corners requested ahead as the full sweep requests them.
+struct AdmissibleOut {
+  AdmissibleRule rule;
+  uint8_t* adm;
+};
+
 template <int D, bool Steps, int Mode>
 void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                      const DenseTables& t, const float* v, uint8_t* adm) {
+                      const DenseTables& t, const float* v, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
-  const AdmissibleRule rule = admissible_rule(spec);
+  const CornerLines<D> lines(e);
+  const int64_t ahead = prefetch_distance(e, kPrefetchAhead), count = static_cast<int64_t>(nodes.size());
 #pragma omp parallel for schedule(static)
-  for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
+  for (int64_t k = 0; k < count; ++k) {
+    if (ahead > 0 && k + ahead < count)
+      for (const Successor *row = t.succ[0] + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
+        prefetch_row<D>(v, lines, *row);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v, bk, q);
-    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, rule);
+    for (const AdmissibleOut& o : outs) o.adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, o.rule);
   }
 }
 
 template <bool Steps>
 void sparse_admissible(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
-                       const float* v, uint8_t* adm) {
+                       const float* v, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
-  const AdmissibleRule rule = admissible_rule(spec);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
     q_sparse<Steps>(t, nodes[static_cast<size_t>(k)], v, bk, q);
-    adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, rule);
+    for (const AdmissibleOut& o : outs) o.adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, o.rule);
   }
 }
 
 void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
-                          const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v, uint8_t* adm) {
+                          const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v,
+                          const std::vector<AdmissibleOut>& outs) {
   dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    dense_admissible<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, adm);
+    dense_admissible<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, outs);
   });
 }
 
@@ -1553,13 +1564,11 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), false);
   if (r.interrupted) {
   } else {
-    auto admissible_sets = [&](const ProblemSpec& margin, uint8_t* out) {
-      if (!stochastic) run_dense_admissible(g.dims, margin, e, nodes, dense, v_old.data(), out);
-      else if (steps) sparse_admissible<true>(margin, nodes, st, v_old.data(), out);
-      else sparse_admissible<false>(margin, nodes, st, v_old.data(), out);
-    };
-    admissible_sets(spec, r.admissible.data());
-    if (shell) admissible_sets(shell_spec, shell_admissible.data());
+    std::vector<AdmissibleOut> outs{{rule, r.admissible.data()}};
+    if (shell) outs.push_back({shell_rule, shell_admissible.data()});
+    if (!stochastic) run_dense_admissible(g.dims, spec, e, nodes, dense, v_old.data(), outs);
+    else if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), outs);
+    else sparse_admissible<false>(spec, nodes, st, v_old.data(), outs);
   }
   omp_set_num_threads(saved_threads);
   if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
