@@ -263,9 +263,9 @@ TEST_CASE("the memory estimate counts one transition table per parameter set") {
   CHECK(s4 <= node_count(one));
   const uint64_t held_row = one.evaluation_sweeps > 0 ? sizeof(Successor) : 0;
   const uint64_t table = uint64_t{node_count(one)} * row;  // a table's allocation: every node's rows
-  auto pages = [&](uint64_t bytes) { return HugeBuffer<char>::resident(bytes, table, HugeBuffer<char>::Access::streamed); };
+  auto resident = [&](uint64_t bytes) { return HugeBuffer<char>::resident(bytes, table, HugeBuffer<char>::Access::streamed); };
   CHECK(solve_memory_bytes(four) - solve_memory_bytes(one) ==
-        4 * pages(s4 * row) - pages(s1 * row) + (s4 - s1) * 8 + (4 * s4 - s1) * held_row +
+        4 * resident(s4 * row) - resident(s1 * row) + (s4 - s1) * 8 + (4 * s4 - s1) * held_row +
             3 * (uint64_t{1} << 16) * row);
 }
 

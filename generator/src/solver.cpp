@@ -493,7 +493,7 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
   return sl;
 }
 
-// Admissible actions of the swept nodes under the final values, by each of `rules`
+// Admissible actions of the swept nodes under the final values, by each rule of `outs`
 // (the spec's margin and the care region's shell): each node's Q-values computed once,
 // its corners requested ahead as the full sweep requests them.
 struct AdmissibleOut {
