@@ -120,6 +120,13 @@ inline void prefetch_row(const float* v, const CornerLines<D>& lines, const Succ
   for (int c = 0; c < (1 << (D - 1)); ++c) __builtin_prefetch(p + lines.off[c]);
 }
 
+// Requests the corner lines of all three rows of swept node k (the first table's): what
+// a full sweep, or any pass over every action's Q-value, reads `ahead` nodes later.
+template <int D>
+inline void prefetch_rows(const float* v, const CornerLines<D>& lines, const Successor* rows, int64_t k) {
+  for (const Successor *row = rows + k * kActions, *end = row + kActions; row < end; ++row) prefetch_row<D>(v, lines, *row);
+}
+
 // The swept positions [first, last) a sweep backs up: all of them, or one slab's
 // (sweep_order = "slabs").
 struct Span {
@@ -303,9 +310,7 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
   const int64_t count = static_cast<int64_t>(span.last);
 #pragma omp parallel for schedule(dynamic, 4096) reduction(max : max_delta) reduction(+ : changed) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
-    if (ahead > 0 && k + ahead < count)
-      for (const Successor *row = t.succ[0] + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
-        prefetch_row<D>(v_old, lines, *row);
+    if (ahead > 0 && k + ahead < count) prefetch_rows<D>(v_old, lines, t.succ[0], k + ahead);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
@@ -509,9 +514,7 @@ void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const st
   const int64_t ahead = prefetch_distance(e, kPrefetchAhead), count = static_cast<int64_t>(nodes.size());
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < count; ++k) {
-    if (ahead > 0 && k + ahead < count)
-      for (const Successor *row = t.succ[0] + (k + ahead) * kActions, *end = row + kActions; row < end; ++row)
-        prefetch_row<D>(v, lines, *row);
+    if (ahead > 0 && k + ahead < count) prefetch_rows<D>(v, lines, t.succ[0], k + ahead);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v, bk, q);
     for (const AdmissibleOut& o : outs) o.adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, o.rule);
