@@ -128,6 +128,52 @@ void check_core_holds_simulator_readings(const gen::ProblemSpec& spec, const std
   CHECK(outside == 0);
 }
 
+TEST_CASE("the dilation box's nodes are nearest_node's of every state in the box") {
+  // Seam grids too (the mirror axis on 0 and pi), states on cell edges and beyond the
+  // velocity range; every radius the spec allows.
+  std::vector<GridSpec> grids;
+  for (const char* name : {"pendulum", "acrobot", "cartpole", "furuta"}) grids.push_back(gen::grid_of(gen::preset(name)));
+  gen::ProblemSpec seam = gen::preset("pendulum-4d");
+  seam.axes[0].min = 0.0, seam.axes[0].max = 180.0;
+  gen::validate(seam);
+  grids.push_back(gen::grid_of(seam));
+  uint64_t state = 20261224;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<float>(static_cast<double>(state >> 11) * 0x1p-53);
+  };
+  std::vector<uint32_t> got, want;
+  for (const GridSpec& g : grids)
+    for (uint32_t radius = 0; radius <= gen::kMaxCareDilation; ++radius)
+      for (int trial = 0; trial < 300; ++trial) {
+        float y[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < g.dims; ++d) {
+          const Axis& a = g.axis[d];
+          const float span = a.step * static_cast<float>(a.count + 4);
+          y[d] = a.min - 2 * a.step + span * uniform();
+          if (trial % 3 == 1) y[d] = a.min + a.step * (std::floor(y[d] / a.step) + 0.5f);  // on a cell edge
+          if (a.kind != AxisKind::bounded) y[d] = std::fabs(y[d]);
+        }
+        gen::dilation_nodes(g, y, radius, got);
+        want.clear();
+        const uint32_t side = 2 * radius + 1;
+        uint32_t box = 1;
+        for (uint32_t d = 0; d < g.dims; ++d) box *= side;
+        for (uint32_t o = 0; o < box; ++o) {
+          float z[kMaxAxes] = {0, 0, 0, 0};
+          for (uint32_t d = 0, rest = o; d < g.dims; ++d, rest /= side)
+            z[d] = std::fma(static_cast<float>(static_cast<int>(rest % side) - static_cast<int>(radius)), g.axis[d].step, y[d]);
+          const NodeRef r = nearest_node(g, z);
+          if (r.status != Status::invalid) want.push_back(r.index);
+        }
+        std::sort(got.begin(), got.end());
+        std::sort(want.begin(), want.end());
+        CAPTURE(radius);
+        CAPTURE(trial);
+        REQUIRE(got == want);
+      }
+}
+
 TEST_CASE("the care region holds every node the simulator's closed loop looks up from the same starts") {
   const gen::ProblemSpec spec = pendulum_with_care(24, {5, 50}, 0);
   const gen::SolveResult r = solve1(spec);

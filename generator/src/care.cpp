@@ -35,6 +35,50 @@ struct NodeBits {
 
 }  // namespace
 
+void dilation_nodes(const GridSpec& g, const float* y, uint32_t radius, std::vector<uint32_t>& out) {
+  out.clear();
+  const uint32_t dims = g.dims, side = 2 * radius + 1;
+  // Per axis and offset, the axis's node as nearest_node computes it (a mirror axis: its
+  // virtual node, and whether that lies past the stored half), and whether it is valid.
+  uint32_t node[kMaxAxes][2 * kMaxCareDilation + 1] = {};
+  bool valid[kMaxAxes][2 * kMaxCareDilation + 1] = {}, past[2 * kMaxCareDilation + 1] = {};
+  uint32_t stride[kMaxAxes] = {0, 0, 0, 0}, reflected = 0, s = 1;
+  const int m = mirror_axis(g);
+  for (int d = static_cast<int>(dims) - 1; d >= 0; --d) {
+    const Axis& a = g.axis[d];
+    stride[d] = s;
+    s *= a.count;
+    const detail::AnglePlan plan = a.kind == AxisKind::bounded ? detail::AnglePlan{} : detail::angle_plan(a);
+    reflected += (d == m ? plan.reflect : a.count - 1u) * stride[d];
+    for (uint32_t j = 0; j < side; ++j) {
+      const int off = static_cast<int>(j) - static_cast<int>(radius);
+      // Fused, as GCC contracted y + off * step here with FMA at hand: the same bits on
+      // every build.
+      const float z = std::fma(static_cast<float>(off), a.step, y[d]);
+      bool clamped = false;
+      uint32_t turns = 0, i = 0;
+      if (a.kind == AxisKind::bounded) {
+        valid[d][j] = detail::bounded_node(detail::bounded_plan(a), z, &i, &clamped);
+      } else {
+        valid[d][j] = detail::angle_turns(z, &turns);
+        i = detail::angle_node(plan, turns);
+        if (d == m) past[j] = i >= plan.count;
+      }
+      node[d][j] = i;
+    }
+  }
+  uint32_t o[kMaxAxes] = {0, 0, 0, 0};
+  for (;;) {
+    bool ok = true;
+    uint32_t flat = 0;
+    for (uint32_t d = 0; d < dims; ++d) ok = ok && valid[d][o[d]], flat += node[d][o[d]] * stride[d];
+    if (ok) out.push_back(m >= 0 && past[o[m]] ? reflected - flat : flat);
+    uint32_t d = 0;
+    while (d < dims && ++o[d] == side) o[d++] = 0;
+    if (d == dims) break;
+  }
+}
+
 void start_box(const ProblemSpec& spec, double lo[kMaxAxes], double hi[kMaxAxes]) {
   const size_t n = std::min<size_t>(spec.axes.size(), kMaxAxes);
   for (size_t d = 0; d < n; ++d) {
@@ -90,11 +134,6 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
   const PolicyView view{&g, static_cast<float>(spec.torque), Encoding::packed2, table.data(),
                         static_cast<uint32_t>(table.size())};
 
-  // Offsets of the dilation box, in grid steps along each axis.
-  const int r = static_cast<int>(care.dilation);
-  uint32_t box = 1;
-  for (uint32_t d = 0; d < dims; ++d) box *= static_cast<uint32_t>(2 * r + 1);
-
   const uint32_t runs = care.trials * static_cast<uint32_t>(care.rates.size());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   std::vector<NodeBits> bits(static_cast<size_t>(nt), NodeBits(n)), core(static_cast<size_t>(nt), NodeBits(n));
@@ -104,6 +143,7 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
   for (uint32_t run = 0; run < runs; ++run) {
     NodeBits& mine = bits[static_cast<size_t>(omp_get_thread_num())];
     NodeBits& looked_up = core[static_cast<size_t>(omp_get_thread_num())];
+    std::vector<uint32_t> box;  // the dilation box's nodes at one lookup
     const uint32_t trial = run % care.trials;
     const double rate = care.rates[run / care.trials];
     // Start: a Halton point over the axes that have a spread (primes 2, 3, 5, 7 in order).
@@ -124,15 +164,8 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
       ++lookups;
       const NodeRef at = nearest_node(g, y);
       if (at.status != Status::invalid) looked_up.set(at.index);
-      for (uint32_t o = 0; o < box; ++o) {
-        float z[kMaxAxes] = {0, 0, 0, 0};
-        for (uint32_t d = 0, rest = o; d < dims; ++d, rest /= static_cast<uint32_t>(2 * r + 1)) {
-          const int off = static_cast<int>(rest % static_cast<uint32_t>(2 * r + 1)) - r;
-          z[d] = y[d] + static_cast<float>(off) * g.axis[d].step;
-        }
-        const NodeRef ref = nearest_node(g, z);
-        if (ref.status != Status::invalid) mine.set(ref.index);
-      }
+      dilation_nodes(g, y, care.dilation, box);
+      for (const uint32_t node : box) mine.set(node);
       const Action a = lookup(view, y);
       const double u = a.torque;
       for (uint64_t j = 0; j < per_tick && !done; ++j) {

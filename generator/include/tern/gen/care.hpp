@@ -29,6 +29,12 @@ inline constexpr uint8_t kCareOutside = 0, kCareShell = 1, kCareCore = 2;
 std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t>& policy, int threads = 0,
                                CareStats* stats = nullptr);
 
+// The nearest node (nearest_node's, bit for bit) of every state y + o * step, with o
+// from -radius to radius along each axis, into out (cleared first): one entry per valid
+// state, duplicates kept. nearest_node takes the axes one at a time and reflects in
+// index space, so the box is found from 2 * radius + 1 lookups per axis.
+void dilation_nodes(const GridSpec& g, const float* y, uint32_t radius, std::vector<uint32_t>& out);
+
 // Marks every node outside the care region admissible for all three actions and gives
 // the shell the sets of `shell_admissible` (the solver's with care.shell_holds; null:
 // the shell keeps its own). Nothing to do (and every node in the region) when spec.care
