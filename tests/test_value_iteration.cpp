@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "tern/gen/grid_nodes.hpp"
@@ -144,6 +145,47 @@ TEST_CASE("the pendulum converges and its policy uses all three actions") {
   CHECK(count[0] > 0);
   CHECK(count[1] > 0);
   CHECK(count[2] > 0);
+}
+
+TEST_CASE("mirror_pairs lists what mirror_partner finds over every node, in node order") {
+  for (const char* name : {"pendulum", "pendulum-4d"}) {
+    ProblemSpec s = preset(name);
+    for (const auto& [lo, hi] : {std::pair{0.0, 180.0}, std::pair{5.0, 175.0}}) {
+      s.axes[0].min = lo;
+      s.axes[0].max = hi;
+      validate(s);
+      const GridSpec g = grid_of(s);
+      std::vector<std::pair<uint32_t, uint32_t>> every;
+      for (uint32_t i = 0; i < grid_size(g); ++i)
+        if (const int64_t m = mirror_partner(g, i); m >= 0) every.emplace_back(i, static_cast<uint32_t>(m));
+      CAPTURE(name);
+      CAPTURE(lo);
+      CHECK(mirror_pairs(g) == every);
+      CHECK((lo == 0.0) == !every.empty());
+    }
+  }
+  CHECK(mirror_pairs(grid_of(preset("cartpole"))).empty());
+}
+
+TEST_CASE("values copy out of the extended layout and back, node by node") {
+  const ProblemSpec s = preset("pendulum-4d");
+  const GridSpec g = grid_of(s);
+  const ExtendedLayout e = extended_layout(g);
+  const uint32_t n = grid_size(g);
+  std::vector<float> ext(e.size, -1.0f), real(n), back(e.size, -1.0f);
+  for (uint32_t i = 0; i < n; ++i) ext[extended_index(g, e, i)] = static_cast<float>(i);
+  const uint32_t first = 1234, last = n - 77;  // not on row boundaries
+  copy_out_of_extended(g, e, ext.data(), first, last, real.data());
+  bool same = true;
+  for (uint32_t i = first; i < last; ++i) same = same && real[i - first] == static_cast<float>(i);
+  CHECK(same);
+  copy_into_extended(g, e, real.data(), first, last, back.data());
+  uint32_t written = 0;
+  for (size_t x = 0; x < e.size; ++x) written += back[x] != -1.0f;
+  CHECK(written == last - first);
+  same = true;
+  for (uint32_t i = first; i < last; ++i) same = same && back[extended_index(g, e, i)] == static_cast<float>(i);
+  CHECK(same);
 }
 
 TEST_CASE("nodes on the mirror seams obey u(Mx) = -u(x) and the compiler checks it") {

@@ -141,9 +141,8 @@ void verify(const Artifact& a, const GridSpec& g, uint64_t nodes, const std::str
     throw CompileError(who + ": the policy holds " + dec(bad) + " action(s) outside -1, 0, +1 (the first at node " +
                        dec(first) + ": " + std::to_string(static_cast<int>(a.policy[first])) +
                        "); a ternary policy cannot encode them: solve the artifact again");
-  for (uint32_t i = 0; i < nodes; ++i) {
-    const int64_t m = mirror_partner(g, i);
-    if (m >= 0 && a.policy[static_cast<size_t>(m)] != -a.policy[i])
+  for (const auto& [i, m] : mirror_pairs(g)) {
+    if (a.policy[m] != -a.policy[i])
       throw CompileError(who + ": the policy breaks the mirror contract u(Mx) = -u(x): node " + dec(i) + " has " +
                          std::to_string(static_cast<int>(a.policy[i])) + " and its reflection, node " +
                          dec(static_cast<uint64_t>(m)) + ", has " +

@@ -35,6 +35,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -60,20 +61,43 @@ std::vector<uint8_t> write_container(const ContainerFormat& format,
   if (sections.empty() || sections.size() > kMaxSections)
     throw std::invalid_argument("write_container: " + std::to_string(sections.size()) +
                                 " sections, not 1.." + std::to_string(kMaxSections));
-  std::vector<std::vector<uint8_t>> stored;
-  for (const SectionData& s : sections) {
+  for (const SectionData& s : sections)
     if (s.kind >= format.section_count)
       throw std::invalid_argument("write_container: no section kind " + std::to_string(s.kind));
-    std::vector<uint8_t> z(ZSTD_compressBound(s.raw.size()));
+  // Each section is its own single-threaded zstd frame, so compressing them side by side
+  // gives the same bytes as one after the other; the largest go first.
+  const size_t count = sections.size();
+  std::vector<size_t> order(count);
+  for (size_t i = 0; i < count; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return sections[a].raw.size() > sections[b].raw.size(); });
+  std::vector<std::vector<uint8_t>> stored(count);
+  std::vector<uint64_t> stored_hash(count), raw_hash(count);
+  std::vector<std::string> failure(count);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (size_t k = 0; k < count; ++k) {
+    const size_t i = order[k];
+    const SectionData& s = sections[i];
+    std::vector<uint8_t>& z = stored[i];
+    z.resize(ZSTD_compressBound(s.raw.size()));
     const size_t n = ZSTD_compress(z.data(), z.size(), s.raw.data(), s.raw.size(), format.zstd_level);
-    if (ZSTD_isError(n))
-      throw std::runtime_error(std::string("cannot compress ") + format.noun + " section '" +
-                               format.sections[s.kind].name + "': " + ZSTD_getErrorName(n));
+    if (ZSTD_isError(n)) {
+      failure[i] = std::string("cannot compress ") + format.noun + " section '" + format.sections[s.kind].name +
+                   "': " + ZSTD_getErrorName(n);
+      continue;
+    }
     z.resize(n);
-    stored.push_back(std::move(z));
+    stored_hash[i] = fnv1a64(z.data(), z.size());
+    raw_hash[i] = fnv1a64(s.raw.data(), s.raw.size());
   }
+  for (const std::string& f : failure)
+    if (!f.empty()) throw std::runtime_error(f);
 
-  std::vector<uint8_t> out(format.magic, format.magic + sizeof format.magic);
+  size_t total = kPreambleSize + kEntrySize * count + 8;
+  for (const auto& z : stored) total += z.size();
+  std::vector<uint8_t> out;
+  out.reserve(total);
+  out.assign(format.magic, format.magic + sizeof format.magic);
   put_u32(out, format.version);
   put_u32(out, static_cast<uint32_t>(sections.size()));
   for (size_t i = 0; i < sections.size(); ++i) {
@@ -85,8 +109,8 @@ std::vector<uint8_t> write_container(const ContainerFormat& format,
     put_u32(out, 0);
     put_u64(out, sections[i].raw.size());
     put_u64(out, stored[i].size());
-    put_u64(out, fnv1a64(stored[i].data(), stored[i].size()));
-    put_u64(out, fnv1a64(sections[i].raw.data(), sections[i].raw.size()));
+    put_u64(out, stored_hash[i]);
+    put_u64(out, raw_hash[i]);
   }
   put_u64(out, fnv1a64(out.data(), out.size()));
   for (const auto& s : stored) out.insert(out.end(), s.begin(), s.end());

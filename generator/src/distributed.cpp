@@ -90,14 +90,14 @@ SolveState gather_state(Exchange& ex, const GridSpec& g, const ExtendedLayout& e
   const uint32_t n = grid_size(g);
   const bool root = ex.rank() == 0;
   std::vector<float> mine(own.size()), all(root ? n : 0);
-  for (uint32_t i = own.first; i < own.last; ++i) mine[i - own.first] = v[extended_index(g, e, i)];
+  copy_out_of_extended(g, e, v, own.first, own.last, mine.data());
   ex.gather(mine.data(), own, sizeof(float), all.data());
   SolveState s;
   if (root) s.policy = policy;
   ex.gather(policy.data() + own.first, own, 1, root ? s.policy.data() : nullptr);
   if (!root) return s;
   s.values.assign(v, v + e.size);
-  for (uint32_t i = 0; i < n; ++i) s.values[extended_index(g, e, i)] = all[i];
+  copy_into_extended(g, e, all.data(), 0, n, s.values.data());
   for (const auto& [ghost, src] : ghosts) s.values[ghost] = s.values[src];
   return s;
 }

@@ -123,13 +123,10 @@ EncodedTable encode_table(const GridSpec& g, const std::vector<int8_t>& policy, 
   // made agree), so that no choice among admissible actions can break the contract.
   std::vector<uint8_t> free = masks;
   std::vector<std::pair<uint32_t, uint32_t>> seam;
-  if (mirror_axis(g) >= 0)
-    for (uint32_t i = 0; i < grid_size(g); ++i) {
-      const int64_t m = mirror_partner(g, i);
-      if (m < 0) continue;
-      free[i] = bit_of(policy[i]);
-      seam.emplace_back(i, static_cast<uint32_t>(m));
-    }
+  for (const auto& pair : mirror_pairs(g)) {
+    free[pair.first] = bit_of(policy[pair.first]);
+    seam.push_back(pair);
+  }
   EncodedTable t;
   t.format = format;
   t.encoding = encoding_of(format);

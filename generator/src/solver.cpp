@@ -23,22 +23,49 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 int thread_count(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
+// Writes to[0, n) with from's values, or with v when from is null. A fresh value array
+// is written here for the first time, and on this machine kind most of that is the page
+// faults (docs/SOLVER.md, "Faulting memory in"), which both cores then take.
+void first_write(float* to, size_t n, const float* from, float v, int threads) {
+  constexpr size_t kChunk = size_t{1} << 20;  // floats: 4 MiB, whole huge pages
+  const int64_t chunks = static_cast<int64_t>((n + kChunk - 1) / kChunk);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int64_t c = 0; c < chunks; ++c) {
+    const size_t a = static_cast<size_t>(c) * kChunk, b = std::min(n, a + kChunk);
+    if (from) std::copy(from + a, from + b, to + a);
+    else std::fill(to + a, to + b, v);
+  }
+}
+
 // Ghost layer map: for each ghost slot of the extended array, the extended index of
 // the real node it mirrors or repeats.
 std::vector<std::pair<uint32_t, uint32_t>> ghost_map(const GridSpec& g, const ExtendedLayout& e) {
   std::vector<std::pair<uint32_t, uint32_t>> map;
+  const int last = static_cast<int>(e.dims) - 1;
+  auto outside = [&](int d, int32_t i) { return i < 0 || i >= static_cast<int32_t>(g.axis[d].count); };
+  auto add = [&](size_t flat, const int32_t* idx) {
+    map.emplace_back(static_cast<uint32_t>(flat), extended_index(g, e, corner_node(g, idx).index));
+  };
+  // Row by row along the last axis, in flat order: a row whose leading indices are all
+  // inside the grid has ghosts at its ends only.
   int32_t idx[kMaxAxes] = {0, 0, 0, 0};
-  for (size_t flat = 0; flat < e.size; ++flat) {
-    size_t rest = flat;
-    bool ghost = false;
-    for (int d = static_cast<int>(e.dims) - 1; d >= 0; --d) {
-      idx[d] = static_cast<int32_t>(rest % e.count[d]) - static_cast<int32_t>(e.offset[d]);
-      rest /= e.count[d];
-      if (idx[d] < 0 || idx[d] >= static_cast<int32_t>(g.axis[d].count)) ghost = true;
+  for (int d = 0; d < last; ++d) idx[d] = -static_cast<int32_t>(e.offset[d]);
+  const uint32_t row = e.count[last];
+  for (size_t base = 0; base < e.size; base += row) {
+    bool ghost_row = false;
+    for (int d = 0; d < last; ++d) ghost_row = ghost_row || outside(d, idx[d]);
+    for (uint32_t j = 0; j < row; ++j) {
+      idx[last] = static_cast<int32_t>(j) - static_cast<int32_t>(e.offset[last]);
+      if (!ghost_row && !outside(last, idx[last])) {
+        j = std::max(j, e.offset[last] + g.axis[last].count - 1);  // on to the row's far end
+        continue;
+      }
+      add(base + j, idx);
     }
-    if (!ghost) continue;
-    const NodeRef src = corner_node(g, idx);
-    map.emplace_back(static_cast<uint32_t>(flat), extended_index(g, e, src.index));
+    for (int d = last - 1; d >= 0; --d) {  // the next row's leading indices
+      if (++idx[d] < static_cast<int32_t>(e.count[d] - e.offset[d])) break;
+      idx[d] = -static_cast<int32_t>(e.offset[d]);
+    }
   }
   return map;
 }
@@ -481,18 +508,22 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
     slab_of_index[index] = static_cast<uint32_t>(sl.spans.size());
     sl.spans.push_back(Span{first, k});
   }
-  auto slab_of_ghost = [&](const std::pair<uint32_t, uint32_t>& gh) {
-    return slab_of_index[gh.second / e.stride[0] - e.offset[0]];
-  };
-  std::stable_sort(ghosts.begin(), ghosts.end(),
-                   [&](const auto& a, const auto& b) { return slab_of_ghost(a) < slab_of_ghost(b); });
-  sl.ghost_ranges.assign(sl.spans.size(), {0, 0});
-  for (size_t j = 0; j < ghosts.size();) {
-    const uint32_t slab = slab_of_ghost(ghosts[j]);
-    const size_t first = j;
-    while (j < ghosts.size() && slab_of_ghost(ghosts[j]) == slab) ++j;
-    if (slab != kUnswept) sl.ghost_ranges[slab] = {first, j};
+  // The ghosts grouped by the slab of their source, in map order within each (a
+  // counting sort; ghosts of unswept slabs last).
+  const size_t slabs = sl.spans.size();
+  std::vector<uint32_t> key(ghosts.size());
+  std::vector<size_t> start(slabs + 2, 0);
+  for (size_t j = 0; j < ghosts.size(); ++j) {
+    const uint32_t slab = slab_of_index[ghosts[j].second / e.stride[0] - e.offset[0]];
+    key[j] = slab == kUnswept ? static_cast<uint32_t>(slabs) : slab;
+    ++start[key[j] + 1];
   }
+  for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  sl.ghost_ranges.assign(slabs, {0, 0});
+  for (size_t k = 0; k < slabs; ++k) sl.ghost_ranges[k] = {start[k], start[k + 1]};
+  SlabSweeps::Ghosts sorted(ghosts.size());
+  for (size_t j = 0; j < ghosts.size(); ++j) sorted[start[key[j]]++] = ghosts[j];
+  ghosts.swap(sorted);
   sl.order.resize(sl.spans.size());
   for (uint32_t i = 0; i < sl.order.size(); ++i) sl.order[i] = i;
   return sl;
@@ -599,6 +630,36 @@ uint32_t extended_index(const GridSpec& g, const ExtendedLayout& e, uint32_t nod
     x += (i + e.offset[d]) * e.stride[d];
   }
   return x;
+}
+
+namespace {
+
+// f(node, ext, len) for each run of nodes [first, last) along one row of the last axis:
+// nodes node.. node + len - 1 sit at ext.. ext + len - 1 in the extended layout.
+template <class F>
+void each_row_run(const GridSpec& g, const ExtendedLayout& e, uint32_t first, uint32_t last, F&& f) {
+  const uint32_t row = g.axis[g.dims - 1].count;
+  for (uint32_t i = first; i < last;) {
+    const uint32_t len = std::min(last - i, row - i % row);
+    f(i, extended_index(g, e, i), len);
+    i += len;
+  }
+}
+
+}  // namespace
+
+void copy_out_of_extended(const GridSpec& g, const ExtendedLayout& e, const float* extended, uint32_t first,
+                          uint32_t last, float* out) {
+  each_row_run(g, e, first, last, [&](uint32_t node, uint32_t ext, uint32_t len) {
+    std::copy_n(extended + ext, len, out + (node - first));
+  });
+}
+
+void copy_into_extended(const GridSpec& g, const ExtendedLayout& e, const float* values, uint32_t first,
+                        uint32_t last, float* extended) {
+  each_row_run(g, e, first, last, [&](uint32_t node, uint32_t ext, uint32_t len) {
+    std::copy_n(values + (node - first), len, extended + ext);
+  });
 }
 
 Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x) {
@@ -1380,7 +1441,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const bool steps = spec.value == ValueKind::steps;
   const Backup bk = backup_of(spec);
   HugeBuffer<float> v_old(e.size, HugeBuffer<float>::Access::gathered), v_new(e.size, HugeBuffer<float>::Access::gathered);
-  v_old.fill(steps ? bk.floor : 0.0f);
+  first_write(v_old.data(), e.size, nullptr, steps ? bk.floor : 0.0f, threads);
   r.policy.assign(n, 0);
   r.admissible.assign(n, 0);
   const AdmissibleRule rule = admissible_rule(spec);
@@ -1452,7 +1513,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     first_sweep = rs.sweeps + 1;
     r.converged = !r.log.empty() && r.log.back().max_delta < static_cast<float>(spec.epsilon);
   }
-  std::copy(v_old.data(), v_old.data() + e.size, v_new.data());
+  first_write(v_new.data(), e.size, v_old.data(), 0.0f, threads);
   auto snapshot = [&] {
     if (ex) {  // the whole state on rank 0, written there; a failure stops every rank
       SolveState cs = detail::gather_state(*ex, g, e, ghosts, own, v_old.data(), r.policy);
@@ -1576,7 +1637,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   omp_set_num_threads(saved_threads);
   if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
     std::vector<float> mine(own.size());
-    for (uint32_t i = own.first; i < own.last; ++i) mine[i - own.first] = v_old[extended_index(g, e, i)];
+    copy_out_of_extended(g, e, v_old.data(), own.first, own.last, mine.data());
     const bool root = ex->rank() == 0;
     r.values.resize(root ? n : 0);
     ex->gather(mine.data(), own, sizeof(float), r.values.data());
@@ -1600,10 +1661,9 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     auto mirror_sets = [](uint8_t b) {
       return static_cast<uint8_t>((b & kAdmitZero) | ((b & kAdmitNeg) ? kAdmitPos : 0) | ((b & kAdmitPos) ? kAdmitNeg : 0));
     };
-    for (uint32_t i = 0; i < n; ++i) {
-      const int64_t m = mirror_partner(g, i);
-      if (m < 0 || m < static_cast<int64_t>(i)) continue;
-      const size_t j = static_cast<size_t>(m);
+    for (const auto& [i, m] : mirror_pairs(g)) {
+      if (m < i) continue;
+      const size_t j = m;
       if (j == i) {
         r.policy[i] = 0;
         r.admissible[i] |= kAdmitZero;
@@ -1628,7 +1688,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
   r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
-  for (uint32_t i = 0; i < n; ++i) r.values[i] = v_old[extended_index(g, e, i)];
+  copy_out_of_extended(g, e, v_old.data(), 0, n, r.values.data());
   r.total_seconds = since(t0);
   return r;
 }

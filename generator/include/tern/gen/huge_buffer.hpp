@@ -57,9 +57,6 @@ class HugeBuffer {
   size_t size() const { return n_; }
   T& operator[](size_t i) { return p_[i]; }
   const T& operator[](size_t i) const { return p_[i]; }
-  void fill(const T& v) {
-    for (size_t i = 0; i < n_; ++i) p_[i] = v;
-  }
 
  private:
   T* p_ = nullptr;

@@ -39,6 +39,13 @@ struct ExtendedLayout {
 ExtendedLayout extended_layout(const GridSpec& g);
 // Extended index of a real node (flat, last axis fastest).
 uint32_t extended_index(const GridSpec& g, const ExtendedLayout& e, uint32_t node);
+// The values of real nodes [first, last) out of an extended array, in node order, and
+// back into one (ghost slots untouched): row by row along the last axis, which both
+// layouts keep contiguous.
+void copy_out_of_extended(const GridSpec& g, const ExtendedLayout& e, const float* extended, uint32_t first,
+                          uint32_t last, float* out);
+void copy_into_extended(const GridSpec& g, const ExtendedLayout& e, const float* values, uint32_t first,
+                        uint32_t last, float* extended);
 
 // A successor: the extended index of its cell's lowest corner and the fractions
 // along each axis (q / 65535), or a terminal marker.
