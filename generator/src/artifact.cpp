@@ -30,9 +30,14 @@ constexpr const char* kRegenerate = "regenerate it with `tern solve`";
 
 // Indices into kSections.
 enum Kind : size_t { kMeta, kSpec, kValues, kPolicy, kAdmissible, kLog };
+// The values take zstd level 3: the acrobot's 121 MB compress to 35.13 MB at level 3 and
+// 35.11 MB at 9 (acrobot-small's: 0.5% more at 3) in a third of the time; grids with long
+// runs of equal values lose more in ratio and little in bytes (pendulum-4d's 62 KB against
+// 32 KB). The policy and admissible sets keep level 9 (at 3 the acrobot's policy is 28%
+// larger), and are compressed beside the values (write_container).
 constexpr SectionKind kSections[] = {
     {"meta", Dtype::kText, true},        {"spec", Dtype::kText, true},
-    {"values", Dtype::kF32, true},       {"policy", Dtype::kI8, true},
+    {"values", Dtype::kF32, true, 3},    {"policy", Dtype::kI8, true},
     {"admissible", Dtype::kU8, false},   {"log", Dtype::kSweepRecords, true},
 };
 
@@ -53,8 +58,8 @@ std::string explain(const std::string& origin, Flaw flaw, const std::string& det
   return origin + ": " + detail + "; " + kRegenerate;
 }
 
-// The \x1a and \n of the magic catch text-mode mangling. zstd level 9: an artifact is
-// written once and shipped, so size beats speed.
+// The \x1a and \n of the magic catch text-mode mangling. zstd level 9 (the values: 3,
+// above): an artifact is written once and shipped, so size beats speed.
 constexpr ContainerFormat kFormat = {
     {'T', 'E', 'R', 'N', 0x1a, '\n', 0, 0}, kArtifactVersion, "artifact",
     kSections, sizeof kSections / sizeof kSections[0], 9, explain};

@@ -80,7 +80,8 @@ std::vector<uint8_t> write_container(const ContainerFormat& format,
     const SectionData& s = sections[i];
     std::vector<uint8_t>& z = stored[i];
     z.resize(ZSTD_compressBound(s.raw.size()));
-    const size_t n = ZSTD_compress(z.data(), z.size(), s.raw.data(), s.raw.size(), format.zstd_level);
+    const int level = format.sections[s.kind].zstd_level ? format.sections[s.kind].zstd_level : format.zstd_level;
+    const size_t n = ZSTD_compress(z.data(), z.size(), s.raw.data(), s.raw.size(), level);
     if (ZSTD_isError(n)) {
       failure[i] = std::string("cannot compress ") + format.noun + " section '" + format.sections[s.kind].name +
                    "': " + ZSTD_getErrorName(n);

@@ -64,6 +64,7 @@ struct SectionKind {
   const char* name;  // at most 16 printable ASCII characters
   Dtype dtype;
   bool required;
+  int zstd_level = 0;  // 0: the format's
 };
 
 // What the reader found wrong, so that each kind of file words its own advice.
@@ -81,7 +82,7 @@ struct ContainerFormat {
   const char* noun;  // "artifact": "unsupported artifact format version 2"
   const SectionKind* sections;  // in write order; a reader accepts any order
   size_t section_count;
-  int zstd_level;  // ZSTD_compress is single-threaded, so a fixed level is deterministic
+  int zstd_level;  // ZSTD_compress is single-threaded, so a fixed level is deterministic (a section kind may set its own)
   // The whole message of the ArtifactError for a flaw in the file at origin; detail says
   // what is wrong, e.g. "header checksum mismatch (file corrupted)".
   std::string (*explain)(const std::string& origin, Flaw flaw, const std::string& detail);
