@@ -511,18 +511,17 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
   // The ghosts grouped by the slab of their source, in map order within each (a
   // counting sort; ghosts of unswept slabs last).
   const size_t slabs = sl.spans.size();
-  std::vector<uint32_t> key(ghosts.size());
+  auto key = [&](const std::pair<uint32_t, uint32_t>& gh) -> size_t {
+    const uint32_t slab = slab_of_index[gh.second / e.stride[0] - e.offset[0]];
+    return slab == kUnswept ? slabs : slab;
+  };
   std::vector<size_t> start(slabs + 2, 0);
-  for (size_t j = 0; j < ghosts.size(); ++j) {
-    const uint32_t slab = slab_of_index[ghosts[j].second / e.stride[0] - e.offset[0]];
-    key[j] = slab == kUnswept ? static_cast<uint32_t>(slabs) : slab;
-    ++start[key[j] + 1];
-  }
+  for (const auto& gh : ghosts) ++start[key(gh) + 1];
   for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
   sl.ghost_ranges.assign(slabs, {0, 0});
   for (size_t k = 0; k < slabs; ++k) sl.ghost_ranges[k] = {start[k], start[k + 1]};
   SlabSweeps::Ghosts sorted(ghosts.size());
-  for (size_t j = 0; j < ghosts.size(); ++j) sorted[start[key[j]]++] = ghosts[j];
+  for (const auto& gh : ghosts) sorted[start[key(gh)]++] = gh;
   ghosts.swap(sorted);
   sl.order.resize(sl.spans.size());
   for (uint32_t i = 0; i < sl.order.size(); ++i) sl.order[i] = i;
