@@ -109,6 +109,15 @@ TEST_CASE("slab sweeps in steps mode give the exact holds to the goal") {
   exact::check_exact_holds(ref, r.values);
 }
 
+TEST_CASE("slab sweeps where the mirror axis is not the first: its ghosts stand for nodes of other slabs") {
+  // The cartpole's mirror axis is its second: the ghosts beside theta = 0 and pi in slab
+  // x_i stand for reflected nodes in slab x_(n-1-i), which each slab's copy must refresh.
+  ProblemSpec s = preset("cartpole");
+  check_same_fixed_point(s);
+  s.sweep_order = SweepOrder::slabs;
+  test::check_thread_count_independent(s);
+}
+
 TEST_CASE("slab sweeps are bit-identical whatever the thread count") {
   // pendulum-4d: slabs of 186,624 nodes, so each slab's backup and copy run in parallel.
   for (const uint32_t held : {0u, 4u}) {

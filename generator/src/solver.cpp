@@ -452,9 +452,13 @@ void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nod
 // slabs before it and the last sweep's of itself and the rest, whatever the thread count.
 struct SlabSweeps {
   using Ghosts = std::vector<std::pair<uint32_t, uint32_t>>;
-  std::vector<Span> spans;                              // each slab's swept positions
-  std::vector<std::pair<size_t, size_t>> ghost_ranges;  // and its ghosts in the ghost map
-  std::vector<uint32_t> order;                          // the slabs' order this sweep
+  using Ranges = std::vector<std::pair<size_t, size_t>>;
+  std::vector<Span> spans;  // each slab's swept positions
+  Ranges blocks;            // its block of the extended array
+  Ranges ghost_ranges;      // the ghosts that stand for its nodes, in the ghost map
+  Ghosts foreign;           // the ghosts in its block that stand for other slabs' nodes
+  Ranges foreign_ranges;    // (none where the mirror axis is the first), by slab
+  std::vector<uint32_t> order;  // the slabs' order this sweep
 
   // Highest mean value first: the slabs nearest the goal before the slabs that lead
   // there. Each slab's mean summed in node order, ties kept in axis order.
@@ -475,20 +479,31 @@ struct SlabSweeps {
   // backup(span) for each slab in order, writing `to`; each slab's results then copied
   // into `from` with its ghosts.
   template <class Backup>
-  void each(float* from, const float* to, const std::vector<uint32_t>& ext_of, const Ghosts& ghosts,
-            Backup&& backup) const {
+  void each(float* from, const float* to, const Ghosts& ghosts, Backup&& backup) const {
     for (const uint32_t i : order) {
-      const Span sp = spans[i];
-      backup(sp);
-#pragma omp parallel for schedule(static) if (sp.size() > 50000)
-      for (int64_t k = static_cast<int64_t>(sp.first); k < static_cast<int64_t>(sp.last); ++k)
-        from[ext_of[static_cast<size_t>(k)]] = to[ext_of[static_cast<size_t>(k)]];
-      // Plain variables: clang does not capture a structured binding in an OpenMP region.
-      const size_t g0 = ghost_ranges[i].first, g1 = ghost_ranges[i].second;
-#pragma omp parallel for schedule(static) if (g1 - g0 > 50000)
-      for (int64_t j = static_cast<int64_t>(g0); j < static_cast<int64_t>(g1); ++j)
-        from[ghosts[static_cast<size_t>(j)].first] = from[ghosts[static_cast<size_t>(j)].second];
+      backup(spans[i]);
+      // The slab's whole block, a plain copy (faster than one through the node map): its
+      // unswept nodes hold the same values in both arrays, and its ghost slots, stale in
+      // `to`, are all rewritten below (those of this slab's nodes, then the foreign ones).
+      constexpr size_t kChunk = size_t{1} << 16;
+      const size_t b0 = blocks[i].first, b1 = blocks[i].second;
+      const int64_t chunks = static_cast<int64_t>((b1 - b0 + kChunk - 1) / kChunk);
+#pragma omp parallel for schedule(static)
+      for (int64_t c = 0; c < chunks; ++c) {
+        const size_t a = b0 + static_cast<size_t>(c) * kChunk;
+        std::copy(to + a, to + std::min(b1, a + kChunk), from + a);
+      }
+      copy_ghosts(from, ghosts, ghost_ranges[i]);
+      copy_ghosts(from, foreign, foreign_ranges[i]);
     }
+  }
+
+  static void copy_ghosts(float* v, const Ghosts& gs, std::pair<size_t, size_t> range) {
+    // Plain variables: clang does not capture a structured binding in an OpenMP region.
+    const size_t g0 = range.first, g1 = range.second;
+#pragma omp parallel for schedule(static) if (g1 - g0 > 50000)
+    for (int64_t j = static_cast<int64_t>(g0); j < static_cast<int64_t>(g1); ++j)
+      v[gs[static_cast<size_t>(j)].first] = v[gs[static_cast<size_t>(j)].second];
   }
 };
 
@@ -523,6 +538,25 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
   SlabSweeps::Ghosts sorted(ghosts.size());
   for (const auto& gh : ghosts) sorted[start[key(gh)]++] = gh;
   ghosts.swap(sorted);
+  // Each slab's block, and the ghosts in it whose node lies in another slab.
+  std::vector<uint32_t> slab_index(slabs);
+  for (uint32_t index = 0; index < g.axis[0].count; ++index)
+    if (slab_of_index[index] != kUnswept) slab_index[slab_of_index[index]] = index;
+  std::vector<SlabSweeps::Ghosts> foreign(slabs);
+  for (const auto& gh : ghosts) {
+    const int64_t at = static_cast<int64_t>(gh.first / e.stride[0]) - static_cast<int64_t>(e.offset[0]);
+    if (at < 0 || at >= static_cast<int64_t>(g.axis[0].count)) continue;  // a ghost layer of the first axis
+    const uint32_t slab = slab_of_index[static_cast<size_t>(at)];
+    if (slab != kUnswept && slab != key(gh)) foreign[slab].push_back(gh);
+  }
+  sl.blocks.resize(slabs);
+  sl.foreign_ranges.resize(slabs);
+  for (size_t k = 0; k < slabs; ++k) {
+    const size_t b0 = static_cast<size_t>(slab_index[k] + e.offset[0]) * e.stride[0];
+    sl.blocks[k] = {b0, b0 + e.stride[0]};
+    sl.foreign_ranges[k] = {sl.foreign.size(), sl.foreign.size() + foreign[k].size()};
+    sl.foreign.insert(sl.foreign.end(), foreign[k].begin(), foreign[k].end());
+  }
   sl.order.resize(sl.spans.size());
   for (uint32_t i = 0; i < sl.order.size(); ++i) sl.order[i] = i;
   return sl;
@@ -1565,7 +1599,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     if (slabs.spans.empty()) return backup_span(all, from, to, hold);
     slabs.order_by_values(ext_of, from);
     SweepOut out{0.0f, 0};
-    slabs.each(from, to, ext_of, ghosts, [&](Span sp) {
+    slabs.each(from, to, ghosts, [&](Span sp) {
       const SweepOut o = backup_span(sp, from, to, hold);
       out.max_delta = std::max(out.max_delta, o.max_delta);
       out.changed += o.changed;
@@ -1574,7 +1608,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   };
   auto held_backup = [&](float* from, float* to) {
     if (slabs.spans.empty()) return held_span(all, from, to);
-    slabs.each(from, to, ext_of, ghosts, [&](Span sp) { held_span(sp, from, to); });
+    slabs.each(from, to, ghosts, [&](Span sp) { held_span(sp, from, to); });
   };
 
   const int saved_threads = omp_get_max_threads();
