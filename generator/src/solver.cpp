@@ -562,17 +562,18 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
   return sl;
 }
 
-// Admissible actions of the swept nodes under the final values, by each rule of `outs`
-// (the spec's margin and the care region's shell): each node's Q-values computed once,
-// its corners requested ahead as the full sweep requests them.
+// The policy (greedy, as a full sweep picks it) and the admissible actions of the swept
+// nodes under the final values, by each rule of `outs` (the spec's margin and the care
+// region's shell): each node's Q-values computed once, by the sweep's own q_sets or
+// q_sparse, its corners requested ahead as the full sweep requests them.
 struct AdmissibleOut {
   AdmissibleRule rule;
   uint8_t* adm;
 };
 
 template <int D, bool Steps, int Mode>
-void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                      const DenseTables& t, const float* v, const std::vector<AdmissibleOut>& outs) {
+void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+                 const DenseTables& t, const float* v, int8_t* policy, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
   const CornerLines<D> lines(e);
   const int64_t ahead = prefetch_distance(e, kPrefetchAhead), count = static_cast<int64_t>(nodes.size());
@@ -581,27 +582,31 @@ void dense_admissible(const ProblemSpec& spec, const ExtendedLayout& e, const st
     if (ahead > 0 && k + ahead < count) prefetch_rows<D>(v, lines, t.succ[0], k + ahead);
     float q[kActions];
     q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v, bk, q);
-    for (const AdmissibleOut& o : outs) o.adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, o.rule);
+    const uint32_t node = nodes[static_cast<size_t>(k)];
+    policy[node] = greedy<Steps>(q);
+    for (const AdmissibleOut& o : outs) o.adm[node] = admissible_bits(q, o.rule);
   }
 }
 
 template <bool Steps>
-void sparse_admissible(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
-                       const float* v, const std::vector<AdmissibleOut>& outs) {
+void sparse_final(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
+                  const float* v, int8_t* policy, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
 #pragma omp parallel for schedule(static)
   for (int64_t k = 0; k < static_cast<int64_t>(nodes.size()); ++k) {
     float q[kActions];
-    q_sparse<Steps>(t, nodes[static_cast<size_t>(k)], v, bk, q);
-    for (const AdmissibleOut& o : outs) o.adm[nodes[static_cast<size_t>(k)]] = admissible_bits(q, o.rule);
+    const uint32_t node = nodes[static_cast<size_t>(k)];
+    q_sparse<Steps>(t, node, v, bk, q);
+    policy[node] = greedy<Steps>(q);
+    for (const AdmissibleOut& o : outs) o.adm[node] = admissible_bits(q, o.rule);
   }
 }
 
-void run_dense_admissible(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
-                          const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v,
-                          const std::vector<AdmissibleOut>& outs) {
+void run_dense_final(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
+                     const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v, int8_t* policy,
+                     const std::vector<AdmissibleOut>& outs) {
   dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    dense_admissible<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, outs);
+    dense_final<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, policy, outs);
   });
 }
 
@@ -1657,15 +1662,14 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     }
   }
   // v_old holds V_k; the policy of the last sweep is greedy with respect to V_{k-1},
-  // so extract it once more from the final values (Eq. 7).
-  if (!r.interrupted) backup_span(all, v_old.data(), v_new.data(), false);
-  if (r.interrupted) {
-  } else {
+  // so extract it once more from the final values (Eq. 7), with the admissible sets.
+  if (!r.interrupted) {
     std::vector<AdmissibleOut> outs{{rule, r.admissible.data()}};
     if (shell) outs.push_back({shell_rule, shell_admissible.data()});
-    if (!stochastic) run_dense_admissible(g.dims, spec, e, nodes, dense, v_old.data(), outs);
-    else if (steps) sparse_admissible<true>(spec, nodes, st, v_old.data(), outs);
-    else sparse_admissible<false>(spec, nodes, st, v_old.data(), outs);
+    int8_t* const policy = r.policy.data();
+    if (!stochastic) run_dense_final(g.dims, spec, e, nodes, dense, v_old.data(), policy, outs);
+    else if (steps) sparse_final<true>(spec, nodes, st, v_old.data(), policy, outs);
+    else sparse_final<false>(spec, nodes, st, v_old.data(), policy, outs);
   }
   omp_set_num_threads(saved_threads);
   if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
