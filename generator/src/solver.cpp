@@ -445,13 +445,23 @@ void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nod
   }
 }
 
+using detail::GhostMap;
+
+// v[ghost] = v[node] for the ghost map's entries [first, last): each ghost slot is written
+// once and read from a real node, so in any order and in parallel.
+void copy_ghosts(float* v, const GhostMap& gs, size_t first, size_t last) {
+#pragma omp parallel for schedule(static) if (last - first > 50000)
+  for (int64_t j = static_cast<int64_t>(first); j < static_cast<int64_t>(last); ++j)
+    v[gs[static_cast<size_t>(j)].first] = v[gs[static_cast<size_t>(j)].second];
+}
+
 // sweep_order = "slabs" (docs/SOLVER.md): Gauss-Seidel over the slabs of the first axis
 // (one slab per index along it). The slabs are backed up one after another, each in
 // parallel from `from`, into which a finished slab's new values, and the ghosts that
 // stand for its nodes, are copied at once. So a slab reads this sweep's values of the
 // slabs before it and the last sweep's of itself and the rest, whatever the thread count.
 struct SlabSweeps {
-  using Ghosts = std::vector<std::pair<uint32_t, uint32_t>>;
+  using Ghosts = GhostMap;
   using Ranges = std::vector<std::pair<size_t, size_t>>;
   std::vector<Span> spans;  // each slab's swept positions
   Ranges blocks;            // its block of the extended array
@@ -493,17 +503,9 @@ struct SlabSweeps {
         const size_t a = b0 + static_cast<size_t>(c) * kChunk;
         std::copy(to + a, to + std::min(b1, a + kChunk), from + a);
       }
-      copy_ghosts(from, ghosts, ghost_ranges[i]);
-      copy_ghosts(from, foreign, foreign_ranges[i]);
+      copy_ghosts(from, ghosts, ghost_ranges[i].first, ghost_ranges[i].second);
+      copy_ghosts(from, foreign, foreign_ranges[i].first, foreign_ranges[i].second);
     }
-  }
-
-  static void copy_ghosts(float* v, const Ghosts& gs, std::pair<size_t, size_t> range) {
-    // Plain variables: clang does not capture a structured binding in an OpenMP region.
-    const size_t g0 = range.first, g1 = range.second;
-#pragma omp parallel for schedule(static) if (g1 - g0 > 50000)
-    for (int64_t j = static_cast<int64_t>(g0); j < static_cast<int64_t>(g1); ++j)
-      v[gs[static_cast<size_t>(j)].first] = v[gs[static_cast<size_t>(j)].second];
   }
 };
 
@@ -1532,7 +1534,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     else detail::plan_dense(*ex, g, e, ghosts, own, dense.succ, nodes.size());
     ex->exchange(v_old.data());
   }
-  for (const auto& [ghost, src] : ghosts) v_old[ghost] = v_old[src];
+  copy_ghosts(v_old.data(), ghosts, 0, ghosts.size());
   uint32_t first_sweep = 1;
   SolveState shared;
   if (const SolveState* resume = detail::share_resume(ex, opt.resume, shared)) {
@@ -1626,7 +1628,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       out.max_delta = ex->max(out.max_delta);
       out.changed = static_cast<uint32_t>(ex->sum(out.changed));
     }
-    for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
+    copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
     std::swap(v_old, v_new);
     const double full_seconds = since(ts);
     const auto th = Clock::now();
@@ -1634,7 +1636,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
       for (uint32_t h = 0; h < held; ++h) {
         held_backup(v_old.data(), v_new.data());
         if (ex) ex->exchange(v_new.data());
-        for (const auto& [ghost, src] : ghosts) v_new[ghost] = v_new[src];
+        copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
         std::swap(v_old, v_new);
         ++r.evaluation_sweeps;
       }
