@@ -134,6 +134,14 @@ add_test(NAME sim_fixed_point_equals_float
                  $<TARGET_FILE:tern> sim ${TERN_PENDULUM_TERN} --trials 100 --encoder-counts 3600 --fixed-point 8 \
                    --noise-angle 1 --noise-velocity 5 --rate 50 -q")
 
+# tools/bench/hold_bench: times the pendulum's holds and prints the figure; refuses a call
+# without a problem, or with an unknown preset (exit 2), with a message.
+add_test(NAME hold_bench_times_holds_and_refuses_bad_input
+  COMMAND sh -c "$<TARGET_FILE:hold_bench> --preset pendulum --every 1 --repetitions 2 | \
+                   grep -E '^pendulum: [0-9.]+ us per 16-node hold \\(fastest of 2\\), 243 holds' && \
+                 ! $<TARGET_FILE:hold_bench> 2> /dev/null && \
+                 $<TARGET_FILE:hold_bench> --preset nope 2>&1 | grep -q \"unknown preset 'nope'\"")
+
 # ---- solver robustness ----
 add_test(NAME solve_killed_and_resumed_is_byte_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh $<TARGET_FILE:tern> ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)

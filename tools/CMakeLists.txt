@@ -52,6 +52,11 @@ include(GNUInstallDirs)
 install(TARGETS tern_bench_pendulum_library LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/tern)
 target_compile_definitions(tern_bench PRIVATE TERN_BENCH_INSTALLED_PLANT_DIR="${CMAKE_INSTALL_LIBDIR}/tern")
 
+# tools/bench/hold_bench.cpp: the solver's holds timed alone on one thread (docs/SOLVER.md).
+add_executable(hold_bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/hold_bench.cpp)
+target_link_libraries(hold_bench PRIVATE tern::generator CLI11::CLI11)
+target_compile_options(hold_bench PRIVATE -Wall -Wextra)
+
 add_executable(lookup_count ${CMAKE_CURRENT_SOURCE_DIR}/bench/lookup_count.cpp)
 target_link_libraries(lookup_count PRIVATE tern::runtime)
 target_compile_options(lookup_count PRIVATE -Wall -Wextra)

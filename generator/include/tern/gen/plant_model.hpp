@@ -247,7 +247,7 @@ class PlantModel final : public Plant {
     uint32_t taken = 0;
     float h_prev = 0.0f;
     for (;;) {
-      stage(x, x, 0.0f, u, k[0]);
+      f_lanes(x, u, k[0]);
       if (taken > 0) goal_between(x0, f0, x, k[0], h_prev, state0, state);
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
@@ -291,7 +291,7 @@ class PlantModel final : public Plant {
       if (running == 0 || last) break;
       speed = seen;
     }
-    stage(x, x, 0.0f, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
+    f_lanes(x, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
     goal_between(x0, f0, x, k[0], h_prev, state0, state);
     for (int l = 0; l < n; ++l) {
       end[l] = static_cast<HoldEnd>(state[l]);
@@ -347,6 +347,11 @@ class PlantModel final : public Plant {
       if constexpr (!kDiscrete) m_.deriv(y, u, dy);
       for (int d = 0; d < D; ++d) out[d][l] = dy[d];
     }
+  }
+  // f(x) for every lane, with the model inlined: in integrate_rk's large body GCC stops
+  // inlining the model into this stage, and the loop then ran one lane at a time.
+  [[gnu::flatten]] void f_lanes(const float (&x)[D][kLanes], float u, float (&out)[D][kLanes]) const {
+    stage(x, x, 0.0f, u, out);
   }
   static void axpy_init(float (&acc)[D][kLanes], const float (&k)[D][kLanes], float w) {
     for (int d = 0; d < D; ++d)
