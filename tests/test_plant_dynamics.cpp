@@ -5,15 +5,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <random>
 #include <vector>
 
 #include "tern/gen/grid_nodes.hpp"
 #include "tern/gen/plant.hpp"
+#include "tern/gen/plant_model.hpp"
 #include "tern/gen/rk_tableaux.hpp"
 #include "tern/gen/solver.hpp"
 #include "tern/gen/spec.hpp"
+#include "tern/plants/dynamics.hpp"
 
 using namespace tern;
 using namespace tern::gen;
@@ -251,4 +254,83 @@ TEST_CASE("work done by constant joint torques equals the energy gained (both ac
   plant->deriv(x, u, a);
   plant->deriv_disturbed(x, u, 0.0, b);
   for (int d = 0; d < 4; ++d) CHECK(a[d] == b[d]);
+}
+
+namespace {
+
+// The acrobot without its goal hint: maybe_in_goal deleted, so has_maybe_in_goal is false
+// and PlantModel evaluates in_goal on every test.
+struct AcrobotWithoutHint : plants::Acrobot<GenMath> {
+  template <class T>
+  bool maybe_in_goal(const T* x) const = delete;
+};
+
+plants::Acrobot<GenMath> default_acrobot() {
+  return plants::Acrobot<GenMath>{1.0, 1.0, 0.5, 1.0, 2.0, 1.0, 9.8, 0.0, 0.0, 0.0, 0.0, 2.0, 10.0 * M_PI / 180.0};
+}
+
+}  // namespace
+
+// A model's maybe_in_goal lets the solver skip in_goal on a batch where it fails on every
+// running lane (tern/gen/plant_model.hpp). It must be implied by in_goal, and the skip
+// must change no hold: checked on states near the acrobot's goal (upright, slow), where
+// holds do end in it, and on states anywhere.
+TEST_CASE("the acrobot's maybe_in_goal holds wherever in_goal does, and skipping on it changes no hold") {
+  static_assert(plants::has_maybe_in_goal<plants::Acrobot<GenMath>>, "");
+  static_assert(!plants::has_maybe_in_goal<AcrobotWithoutHint>, "");
+  const plants::Acrobot<GenMath> m = default_acrobot();
+  std::mt19937 rng(20261225);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), slow(-0.3, 0.3), near(-0.3, 0.3), fast(-20.0, 20.0);
+  int in = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const bool close = i % 2 == 0;
+    const double x[4] = {close ? M_PI + near(rng) : angle(rng), close ? near(rng) : angle(rng),
+                         close ? slow(rng) : fast(rng), close ? slow(rng) : fast(rng)};
+    const float xf[4] = {static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2]),
+                         static_cast<float>(x[3])};
+    if (m.in_goal(x)) CHECK(m.maybe_in_goal(x));
+    if (m.in_goal(xf)) CHECK(m.maybe_in_goal(xf));
+    in += m.in_goal(x) ? 1 : 0;
+  }
+  CHECK(in > 1000);
+
+  for (const Integrator method : {Integrator::rk4, Integrator::rk8}) {
+    ProblemSpec spec = preset("acrobot");
+    spec.integrator = method;
+    if (method == Integrator::rk8) spec.max_substep_angle = 0.6, spec.substeps_min = 1;
+    const PlantModel<plants::Acrobot<GenMath>> hinted(m, spec);
+    AcrobotWithoutHint plain_model;
+    static_cast<plants::Acrobot<GenMath>&>(plain_model) = m;
+    const PlantModel<AcrobotWithoutHint> plain(plain_model, spec);
+    int goals = 0, outs = 0;
+    for (int b = 0; b < 400; ++b) {
+      const bool close = b % 2 == 0;
+      Batch start{};
+      for (int l = 0; l < kLanes; ++l) {
+        start.x[0][l] = static_cast<float>(close ? M_PI + near(rng) : angle(rng));
+        start.x[1][l] = static_cast<float>(close ? near(rng) : angle(rng));
+        start.x[2][l] = static_cast<float>(close ? slow(rng) : fast(rng));
+        start.x[3][l] = static_cast<float>(close ? slow(rng) : fast(rng));
+      }
+      for (const float u : {-5.0f, 0.0f, 5.0f}) {
+        Batch a = start, c = start;
+        HoldEnd end_a[kLanes], end_c[kLanes];
+        const int lanes = b % 7 == 3 ? 11 : kLanes;  // a part batch too
+        REQUIRE(hinted.hold(a, lanes, u, end_a) == plain.hold(c, lanes, u, end_c));
+        for (int l = 0; l < lanes; ++l) {
+          CHECK(end_a[l] == end_c[l]);
+          for (int d = 0; d < 4; ++d) CHECK(std::memcmp(&a.x[d][l], &c.x[d][l], sizeof(float)) == 0);
+          goals += end_a[l] == HoldEnd::goal, outs += end_a[l] == HoldEnd::out;
+        }
+      }
+    }
+    MESSAGE((method == Integrator::rk8 ? "rk8" : "rk4") << ": " << goals << " holds ended in the goal, " << outs
+                                                        << " left the grid");
+    CHECK(goals > 100);
+    CHECK(outs > 100);
+    double xd[4] = {M_PI, 0.0, 0.0, 0.0};
+    CHECK(hinted.in_goal(xd) == plain.in_goal(xd));
+    xd[2] = 1.0;
+    CHECK(hinted.in_goal(xd) == plain.in_goal(xd));
+  }
 }

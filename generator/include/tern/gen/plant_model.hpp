@@ -111,7 +111,11 @@ class PlantModel final : public Plant {
     if constexpr (kDiscrete) m_.step(x, u, h);
     else (void)x, (void)u, (void)h;
   }
-  bool in_goal(const double* x) const override { return m_.in_goal(x); }
+  bool in_goal(const double* x) const override {
+    if constexpr (plants::has_maybe_in_goal<M>)
+      if (!m_.maybe_in_goal(x)) return false;
+    return m_.in_goal(x);
+  }
   double energy(const double* x) const override {
     if constexpr (plants::has_energy<M>) return m_.energy(x);
     else return (void)x, std::nan("");
@@ -137,7 +141,9 @@ class PlantModel final : public Plant {
   // comparison made conditional (it may trap, so GCC will not run it speculatively),
   // keeps the loop from vectorising (scalar, it cost the acrobot 15.9 s of transitions
   // against 10.0 s: docs/SOLVER.md).
-  void settle(float (&y)[D][kLanes], int32_t (&now)[kLanes], float (&speed)[kLanes]) const {
+  // The lanes that state marks running (0) are the ones whose results the callers keep.
+  void settle(float (&y)[D][kLanes], const int32_t (&state)[kLanes], int32_t (&now)[kLanes],
+              float (&speed)[kLanes]) const {
     alignas(64) int32_t out[kLanes], bad[kLanes];
     for (int l = 0; l < lanes_; ++l) out[l] = 0, bad[l] = 0, speed[l] = 0.0f;
     for (int d = 0; d < D; ++d) {
@@ -154,26 +160,49 @@ class PlantModel final : public Plant {
       if (bounded_[d])
         for (int l = 0; l < lanes_; ++l) speed[l] = std::max(speed[l], std::fabs(y[d][l]));
     }
-    for (int l = 0; l < lanes_; ++l) {
-      float yl[D];
-      for (int d = 0; d < D; ++d) yl[d] = y[d][l];
-      const bool goal = m_.in_goal(yl);
-      now[l] = bad[l] ? 3 : (goal ? 1 : (out[l] ? 2 : 0));
+    if (goal_possible(y, state)) {
+      for (int l = 0; l < lanes_; ++l) {
+        float yl[D];
+        for (int d = 0; d < D; ++d) yl[d] = y[d][l];
+        const bool goal = m_.in_goal(yl);
+        now[l] = bad[l] ? 3 : (goal ? 1 : (out[l] ? 2 : 0));
+      }
+    } else {
+      for (int l = 0; l < lanes_; ++l) now[l] = bad[l] ? 3 : (out[l] ? 2 : 0);
+    }
+  }
+
+  // Whether in_goal can hold on a running lane (state 0) of y: not when the model's
+  // optional maybe_in_goal, which in_goal implies, fails on all of them. The acrobot's
+  // goal takes two cosines, its velocity half none, and nearly every batch fails that.
+  bool goal_possible(const float (&y)[D][kLanes], const int32_t (&state)[kLanes]) const {
+    if constexpr (!plants::has_maybe_in_goal<M>) {
+      (void)y, (void)state;
+      return true;
+    } else {
+      int maybe = 0;
+      for (int l = 0; l < lanes_; ++l) {
+        float yl[D];
+        for (int d = 0; d < D; ++d) yl[d] = y[d][l];
+        maybe |= ((state[l] == 0) & m_.maybe_in_goal(yl)) ? 1 : 0;
+      }
+      return maybe != 0;
     }
   }
 
   void step_lanes(Batch& b, int n, float u, HoldEnd* end) const {
     alignas(64) float y[D][kLanes];
-    alignas(64) int32_t now[kLanes];
+    alignas(64) int32_t state[kLanes], now[kLanes];
     alignas(64) float speed[kLanes];
     for (int l = 0; l < kLanes; ++l) {
+      state[l] = l < n ? 0 : 2;
       float yl[D];
       for (int d = 0; d < D; ++d) yl[d] = l < n ? b.x[d][l] : 0.0f;
       if constexpr (kDiscrete)
         if (l < n) m_.step(yl, u, dt_);
       for (int d = 0; d < D; ++d) y[d][l] = yl[d];
     }
-    settle(y, now, speed);
+    settle(y, state, now, speed);
     for (int l = 0; l < n; ++l) {
       end[l] = static_cast<HoldEnd>(now[l]);
       for (int d = 0; d < D; ++d) b.x[d][l] = y[d][l];
@@ -203,7 +232,7 @@ class PlantModel final : public Plant {
       axpy(acc, tmp, h / 6.0f);
       for (int d = 0; d < D; ++d)
         for (int l = 0; l < lanes_; ++l) y[d][l] = x[d][l] + acc[d][l];
-      settle(y, now, speed);
+      settle(y, state, now, speed);
       int running = 0;
 #pragma omp simd reduction(max : seen) reduction(+ : running)
       for (int l = 0; l < lanes_; ++l) {
@@ -276,7 +305,7 @@ class PlantModel final : public Plant {
       combine(acc, k, T::b, S, h);
       for (int d = 0; d < D; ++d)
         for (int l = 0; l < lanes_; ++l) y[d][l] = x[d][l] + acc[d][l];
-      settle(y, now, sp);
+      settle(y, state, now, sp);
       int running = 0;
       float seen = 0.0f;
 #pragma omp simd reduction(max : seen) reduction(+ : running)
@@ -309,16 +338,24 @@ class PlantModel final : public Plant {
   void goal_between(const float (&xa)[D][kLanes], const float (&fa)[D][kLanes], const float (&xb)[D][kLanes],
                     const float (&fb)[D][kLanes], float h, const int32_t (&before)[kLanes],
                     int32_t (&state)[kLanes]) const {
-    alignas(64) int32_t hit[kLanes] = {};
+    alignas(64) float y[kGoalTests - 1][D][kLanes];
     for (int m = 1; m < kGoalTests; ++m) {
       const float t = static_cast<float>(m) / kGoalTests, t2 = t * t, t3 = t2 * t;
       const float ca = 2 * t3 - 3 * t2 + 1, da = h * (t3 - 2 * t2 + t), cb = 3 * t2 - 2 * t3, db = h * (t3 - t2);
-      for (int l = 0; l < lanes_; ++l) {
-        float y[D];
-        for (int d = 0; d < D; ++d) y[d] = ca * xa[d][l] + da * fa[d][l] + cb * xb[d][l] + db * fb[d][l];
-        hit[l] |= m_.in_goal(y) ? 1 : 0;
-      }
+      for (int d = 0; d < D; ++d)
+        for (int l = 0; l < lanes_; ++l)
+          y[m - 1][d][l] = ca * xa[d][l] + da * fa[d][l] + cb * xb[d][l] + db * fb[d][l];
     }
+    bool possible = false;
+    for (int m = 0; m < kGoalTests - 1; ++m) possible |= goal_possible(y[m], before);
+    if (!possible) return;
+    alignas(64) int32_t hit[kLanes] = {};
+    for (int m = 0; m < kGoalTests - 1; ++m)
+      for (int l = 0; l < lanes_; ++l) {
+        float yl[D];
+        for (int d = 0; d < D; ++d) yl[d] = y[m][d][l];
+        hit[l] |= m_.in_goal(yl) ? 1 : 0;
+      }
     for (int l = 0; l < kLanes; ++l) state[l] = (before[l] == 0 && hit[l]) ? 1 : state[l];
   }
 

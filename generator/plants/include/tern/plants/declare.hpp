@@ -46,6 +46,10 @@
 //   template <class T> void deriv(const T* x, T u, T* dx, T e1) const;  // external torque on joint 1
 //   double energy(const double* x) const;       // tests
 //   double tip_height(const double* x) const;   // with a "height" goal parameter: tern sim's height metric
+//   template <class T> bool maybe_in_goal(const T* x) const;  // true wherever in_goal is, and
+//       // cheaper (e.g. in_goal's velocity half, without its trigonometry): where it is false on
+//       // every state the solver is about to test, in_goal is not evaluated. Write it with the
+//       // same comparisons in_goal makes, so that in_goal(x) implies it exactly.
 //
 // Nothing here allocates or needs a library: the firmware image calls declare() with
 // configure() below to build its plant model from the spec's values.
@@ -187,6 +191,12 @@ struct has_in_goal<P, void_t<decltype(bool(val<const P&>().in_goal(val<const dou
   static constexpr bool value = true;
 };
 template <class P, class = void>
+struct has_maybe_in_goal { static constexpr bool value = false; };
+template <class P>
+struct has_maybe_in_goal<P, void_t<decltype(bool(val<const P&>().maybe_in_goal(val<const double*>())))>> {
+  static constexpr bool value = true;
+};
+template <class P, class = void>
 struct has_energy { static constexpr bool value = false; };
 template <class P>
 struct has_energy<P, void_t<decltype(double(val<const P&>().energy(val<const double*>())))>> {
@@ -204,6 +214,8 @@ template <class P>
 inline constexpr bool is_discrete = detail::has_step<P>::value;
 template <class P>
 inline constexpr bool has_joint1_input = detail::has_deriv_e1<P>::value;
+template <class P>
+inline constexpr bool has_maybe_in_goal = detail::has_maybe_in_goal<P>::value;
 template <class P>
 inline constexpr bool has_energy = detail::has_energy<P>::value;
 template <class P>

@@ -188,6 +188,12 @@ struct Acrobot {
     return (tip >= static_cast<T>(height)) & (Math::fabs(x[2]) <= static_cast<T>(vel_tol)) &
            (Math::fabs(x[3]) <= static_cast<T>(vel_tol));
   }
+  // in_goal's velocity half, the same comparisons: nearly every state tested fails it,
+  // and it needs no cosine.
+  template <class T>
+  bool maybe_in_goal(const T* x) const {
+    return (Math::fabs(x[2]) <= static_cast<T>(vel_tol)) & (Math::fabs(x[3]) <= static_cast<T>(vel_tol));
+  }
   double energy(const double* x) const {
     const double I1 = m1 * l1 * l1 / 12.0, I2 = m2 * l2 * l2 / 12.0, a = m2 * l1 * lc2;
     const double c2 = Math::cos(x[1]);
