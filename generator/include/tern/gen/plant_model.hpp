@@ -276,7 +276,7 @@ class PlantModel final : public Plant {
     uint32_t taken = 0;
     float h_prev = 0.0f;
     for (;;) {
-      f_lanes(x, u, k[0]);
+      f_lanes(x, x, 0.0f, u, k[0]);
       if (taken > 0) goal_between(x0, f0, x, k[0], h_prev, state0, state);
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
@@ -298,11 +298,8 @@ class PlantModel final : public Plant {
       for (int l = 0; l < kLanes; ++l) state0[l] = state[l];
       // Stage i: k_i = f(x + sum_j h a_ij k_j); the sum built apart from x, as RK4's
       // increment is, and one pass over the lanes per nonzero a_ij.
-      for (int i = 1; i < S; ++i) {
-        combine(acc, k, T::a[i], i, h);
-        stage(x, acc, 1.0f, u, k[i]);
-      }
-      combine(acc, k, T::b, S, h);
+      later_stages<T>(x, k, acc, h, u, std::make_integer_sequence<int, S - 1>{});
+      combine<T, S>(acc, k, h, std::make_integer_sequence<int, S>{});
       for (int d = 0; d < D; ++d)
         for (int l = 0; l < lanes_; ++l) y[d][l] = x[d][l] + acc[d][l];
       settle(y, state, now, sp);
@@ -320,7 +317,7 @@ class PlantModel final : public Plant {
       if (running == 0 || last) break;
       speed = seen;
     }
-    f_lanes(x, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
+    f_lanes(x, x, 0.0f, u, k[0]);  // f at the hold's end, for the last sub-step's goal tests
     goal_between(x0, f0, x, k[0], h_prev, state0, state);
     for (int l = 0; l < n; ++l) {
       end[l] = static_cast<HoldEnd>(state[l]);
@@ -359,20 +356,42 @@ class PlantModel final : public Plant {
     for (int l = 0; l < kLanes; ++l) state[l] = (before[l] == 0 && hit[l]) ? 1 : state[l];
   }
 
-  // acc = sum_{j < count} h c_j k_j, skipping the zero c_j.
-  template <int S>
-  static void combine(float (&acc)[D][kLanes], const float (&k)[S][D][kLanes], const double* c, int count, float h) {
+  // Stages 1..S-1 of tableau T, unrolled: k_i = f(x + acc_i), acc_i = sum_j h a_ij k_j.
+  // Unrolled, each sum stays in registers and skips its zero a_ij at compile time
+  // (a loop over j kept acc in memory, so every term waited on the last one's store);
+  // flattened, so that every stage's model is inlined and vectorised.
+  template <class T, int... I>
+  void later_stages(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes],
+                                     float (&acc)[D][kLanes], float h, float u, std::integer_sequence<int, I...>) const {
+    ((combine<T, I + 1>(acc, k, h, std::make_integer_sequence<int, I + 1>{}), f_lanes(x, acc, 1.0f, u, k[I + 1])), ...);
+  }
+
+  // Row I of tableau T: a[I] for a stage, b for I == kStages.
+  template <class T, int I, int J>
+  static constexpr double coefficient() {
+    if constexpr (I == T::kStages) return T::b[J];
+    else return T::a[I][J];
+  }
+
+  // acc = sum_{j < I} h c_j k_j over row I's nonzero c_j, in j order (0 if none).
+  template <class T, int I, int... J>
+  static void combine(float (&acc)[D][kLanes], const float (&k)[T::kStages][D][kLanes], float h,
+                      std::integer_sequence<int, J...>) {
     bool first = true;
-    for (int j = 0; j < count; ++j) {
-      if (c[j] == 0.0) continue;
-      const float w = h * static_cast<float>(c[j]);
-      if (first) axpy_init(acc, k[j], w);
-      else axpy(acc, k[j], w);
-      first = false;
-    }
+    (add_term<T, I, J>(acc, k[J], h, first), ...);
     if (first)
       for (int d = 0; d < D; ++d)
         for (int l = 0; l < kLanes; ++l) acc[d][l] = 0.0f;
+  }
+  template <class T, int I, int J>
+  static void add_term(float (&acc)[D][kLanes], const float (&kj)[D][kLanes], float h, bool& first) {
+    constexpr double c = coefficient<T, I, J>();
+    if constexpr (c != 0.0) {
+      const float w = h * static_cast<float>(c);
+      if (first) axpy_init(acc, kj, w);
+      else axpy(acc, kj, w);
+      first = false;
+    }
   }
 
   // out = f(x + a * k, u) for every lane.
@@ -387,8 +406,9 @@ class PlantModel final : public Plant {
   }
   // f(x) for every lane, with the model inlined: in integrate_rk's large body GCC stops
   // inlining the model into this stage, and the loop then ran one lane at a time.
-  [[gnu::flatten]] void f_lanes(const float (&x)[D][kLanes], float u, float (&out)[D][kLanes]) const {
-    stage(x, x, 0.0f, u, out);
+  [[gnu::flatten]] void f_lanes(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
+                                float (&out)[D][kLanes]) const {
+    stage(x, kin, a, u, out);
   }
   static void axpy_init(float (&acc)[D][kLanes], const float (&k)[D][kLanes], float w) {
     for (int d = 0; d < D; ++d)
