@@ -2,6 +2,7 @@
 
 #include "tern/gen/care.hpp"
 #include "tern/gen/grid_nodes.hpp"
+#include "tern/gen/interpolate.hpp"
 
 #include "distributed.hpp"
 
@@ -68,45 +69,6 @@ std::vector<std::pair<uint32_t, uint32_t>> ghost_map(const GridSpec& g, const Ex
     }
   }
   return map;
-}
-
-template <int D>
-inline float interpolate(const float* v, const ExtendedLayout& e, const Successor& s) {
-  constexpr float kScale = 1.0f / 65535.0f;
-  const float* p = v + s.base;
-  if constexpr (D == 1) {
-    const float f0 = s.frac[0] * kScale;
-    return p[0] + f0 * (p[e.stride[0]] - p[0]);
-  } else if constexpr (D == 2) {
-    const float f0 = s.frac[0] * kScale, f1 = s.frac[1] * kScale;
-    const uint32_t s0 = e.stride[0];
-    const float a = p[0] + f1 * (p[1] - p[0]);
-    const float b = p[s0] + f1 * (p[s0 + 1] - p[s0]);
-    return a + f0 * (b - a);
-  } else if constexpr (D == 3) {
-    const float f0 = s.frac[0] * kScale, f1 = s.frac[1] * kScale, f2 = s.frac[2] * kScale;
-    const uint32_t s0 = e.stride[0], s1 = e.stride[1];
-    float c[4];
-    for (int k = 0; k < 4; ++k) {
-      const float* q = p + (k >> 1) * s0 + (k & 1) * s1;
-      c[k] = q[0] + f2 * (q[1] - q[0]);
-    }
-    const float a = c[0] + f1 * (c[1] - c[0]), b = c[2] + f1 * (c[3] - c[2]);
-    return a + f0 * (b - a);
-  } else {
-    const float f0 = s.frac[0] * kScale, f1 = s.frac[1] * kScale, f2 = s.frac[2] * kScale,
-                f3 = s.frac[3] * kScale;
-    const uint32_t s0 = e.stride[0], s1 = e.stride[1], s2 = e.stride[2];
-    float c[8];
-    for (int k = 0; k < 8; ++k) {
-      const float* q = p + (k >> 2) * s0 + ((k >> 1) & 1) * s1 + (k & 1) * s2;
-      c[k] = q[0] + f3 * (q[1] - q[0]);
-    }
-    float b[4];
-    for (int k = 0; k < 4; ++k) b[k] = c[2 * k] + f2 * (c[2 * k + 1] - c[2 * k]);
-    const float a0 = b[0] + f1 * (b[1] - b[0]), a1 = b[2] + f1 * (b[3] - b[2]);
-    return a0 + f0 * (a1 - a0);
-  }
 }
 
 // The sweeps wait on their corner gathers once the values outgrow the caches: then each
@@ -186,18 +148,20 @@ Backup backup_of(const ProblemSpec& spec) {
 }
 
 // The Q-value of one successor.
-template <int D, bool Steps>
+template <int D, bool Steps, bool Skip = false>
 inline float q_one(const Successor& s, const ExtendedLayout& e, const float* v, const Backup& b) {
   if constexpr (Steps)
-    return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : std::max(b.floor, -1.0f + interpolate<D>(v, e, s));
+    return s.base == kSuccOut    ? b.r_out
+           : s.base == kSuccGoal ? b.r_goal
+                                 : std::max(b.floor, -1.0f + interpolate<D, Skip>(v, e, s));
   else
-    return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D>(v, e, s);
+    return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D, Skip>(v, e, s);
 }
 
 // Q-values of one node from the deterministic table.
-template <int D, bool Steps>
+template <int D, bool Steps, bool Skip>
 inline void q_dense(const Successor* s, const ExtendedLayout& e, const float* v, const Backup& b, float* q) {
-  for (int a = 0; a < kActions; ++a) q[a] = q_one<D, Steps>(s[a], e, v, b);
+  for (int a = 0; a < kActions; ++a) q[a] = q_one<D, Steps, Skip>(s[a], e, v, b);
 }
 
 // An action whose Q-value is the best, for the held sweeps. Not the greedy policy's
@@ -275,7 +239,30 @@ struct DenseTables {
   // sweep found best, written by that sweep. A held sweep streams these 12 bytes a node
   // instead of reading one row in three of succ (36 bytes a node, whole cache lines).
   std::vector<Successor*> held;
+  // Most successors sit on a grid line along some axis (pendulum-4d's passive coordinates,
+  // a one-node axis): then each interpolation tests its fractions for zero and skips
+  // those axes' upper corners. Elsewhere the test costs more than it saves (measured on
+  // the acrobot: its sweeps 10-50% slower, in four pairs of runs), so it is made only where it pays.
+  bool skip_zero_axes = false;
 };
+
+// Whether most non-terminal successors of table (rows rows) have a zero fraction along
+// some axis (DenseTables::skip_zero_axes). Only grids of 3 or 4 axes skip.
+bool most_on_grid_lines(const Successor* table, size_t rows, uint32_t dims) {
+  if (dims < 3) return false;
+  uint64_t on_line = 0, inside = 0;
+  const int64_t count = static_cast<int64_t>(rows);
+#pragma omp parallel for schedule(static) reduction(+ : on_line, inside)
+  for (int64_t i = 0; i < count; ++i) {
+    const Successor& s = table[i];
+    if (s.base >= kSuccGoal) continue;
+    ++inside;
+    bool zero = false;
+    for (uint32_t d = 0; d < dims; ++d) zero |= s.frac[d] == 0;
+    on_line += zero ? 1 : 0;
+  }
+  return inside > 0 && 2 * on_line >= inside;
+}
 
 // How the sets' Q-values combine (a template argument, so a nominal solve runs the
 // single-table code and its results stay bit-identical).
@@ -283,15 +270,15 @@ enum : int { kOneSet = 0, kMeanOfSets = 1, kWorstOfSets = 2 };
 
 // Q-values of the node at swept position k: one table's, or the mean or the smallest
 // over the parameter sets (sets summed in order, then divided: thread-independent).
-template <int D, bool Steps, int Mode>
+template <int D, bool Steps, int Mode, bool Skip>
 inline void q_sets(const DenseTables& t, size_t k, const ExtendedLayout& e, const float* v, const Backup& b,
                    float* q) {
-  q_dense<D, Steps>(t.succ[0] + k * kActions, e, v, b, q);
+  q_dense<D, Steps, Skip>(t.succ[0] + k * kActions, e, v, b, q);
   if constexpr (Mode != kOneSet) {
     const size_t n = t.succ.size();
     for (size_t p = 1; p < n; ++p) {
       float qp[kActions];
-      q_dense<D, Steps>(t.succ[p] + k * kActions, e, v, b, qp);
+      q_dense<D, Steps, Skip>(t.succ[p] + k * kActions, e, v, b, qp);
       for (int a = 0; a < kActions; ++a) q[a] = Mode == kMeanOfSets ? q[a] + qp[a] : std::min(q[a], qp[a]);
     }
     if constexpr (Mode == kMeanOfSets)
@@ -299,13 +286,19 @@ inline void q_sets(const DenseTables& t, size_t k, const ExtendedLayout& e, cons
   }
 }
 
-// Calls f(D, Steps, Mode) with the three as compile-time constants.
+// Calls f(D, Steps, Mode, Skip) with the four as compile-time constants (Skip:
+// DenseTables::skip_zero_axes, only for 3 and 4 axes).
 template <class F>
-auto dispatch(uint32_t dims, bool steps, int mode, F&& f) {
+auto dispatch(uint32_t dims, bool steps, int mode, bool skip, F&& f) {
+  auto by_skip = [&](auto d, auto st, auto m) {
+    if constexpr (decltype(d)::value >= 3)
+      if (skip) return f(d, st, m, std::true_type{});
+    return f(d, st, m, std::false_type{});
+  };
   auto by_mode = [&](auto d, auto st) {
-    if (mode == kMeanOfSets) return f(d, st, std::integral_constant<int, kMeanOfSets>{});
-    if (mode == kWorstOfSets) return f(d, st, std::integral_constant<int, kWorstOfSets>{});
-    return f(d, st, std::integral_constant<int, kOneSet>{});
+    if (mode == kMeanOfSets) return by_skip(d, st, std::integral_constant<int, kMeanOfSets>{});
+    if (mode == kWorstOfSets) return by_skip(d, st, std::integral_constant<int, kWorstOfSets>{});
+    return by_skip(d, st, std::integral_constant<int, kOneSet>{});
   };
   auto by_steps = [&](auto d) {
     return steps ? by_mode(d, std::true_type{}) : by_mode(d, std::false_type{});
@@ -325,7 +318,7 @@ int set_mode(const DenseTables& t) {
 
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
 // (the others keep the value their terminal rewards give them).
-template <int D, bool Steps, int Mode>
+template <int D, bool Steps, int Mode, bool Skip>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                int8_t* policy, bool hold) {
@@ -339,7 +332,7 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     if (ahead > 0 && k + ahead < count) prefetch_rows<D>(v_old, lines, t.succ[0], k + ahead);
     float q[kActions];
-    q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v_old, bk, q);
+    q_sets<D, Steps, Mode, Skip>(t, static_cast<size_t>(k), e, v_old, bk, q);
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
@@ -362,16 +355,17 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                    const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                    int8_t* policy, bool hold) {
-  return dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, ext_of, t, span, v_old,
-                                                                               v_new, policy, hold);
+  const bool steps = spec.value == ValueKind::steps;
+  return dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
+    return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value, decltype(z)::value>(
+        spec, e, nodes, ext_of, t, span, v_old, v_new, policy, hold);
   });
 }
 
 // A sweep of modified policy iteration: every swept node backs up only the action
 // the last full sweep found best (its row in t.held), over every parameter set as a
 // full sweep would. Its max |dV| is not a convergence test: only a full sweep's is.
-template <int D, bool Steps, int Mode>
+template <int D, bool Steps, int Mode, bool Skip>
 void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
                 const DenseTables& t, Span span, const float* v_old, float* v_new) {
   const Backup bk = backup_of(spec);
@@ -381,11 +375,11 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
 #pragma omp parallel for schedule(dynamic, 4096) if (span.size() > 50000)
   for (int64_t k = static_cast<int64_t>(span.first); k < count; ++k) {
     if (ahead > 0 && k + ahead < count) prefetch_row<D>(v_old, lines, t.held[0][k + ahead]);
-    float q = q_one<D, Steps>(t.held[0][k], e, v_old, bk);
+    float q = q_one<D, Steps, Skip>(t.held[0][k], e, v_old, bk);
     if constexpr (Mode != kOneSet) {
       const size_t n = t.held.size();
       for (size_t p = 1; p < n; ++p) {
-        const float qp = q_one<D, Steps>(t.held[p][k], e, v_old, bk);
+        const float qp = q_one<D, Steps, Skip>(t.held[p][k], e, v_old, bk);
         q = Mode == kMeanOfSets ? q + qp : std::min(q, qp);
       }
       if constexpr (Mode == kMeanOfSets) q /= static_cast<float>(n);
@@ -396,8 +390,10 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
 
 void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
                     const DenseTables& t, Span span, const float* v_old, float* v_new) {
-  dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, ext_of, t, span, v_old, v_new);
+  const bool steps = spec.value == ValueKind::steps;
+  dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
+    held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value, decltype(z)::value>(spec, e, ext_of, t,
+                                                                                                 span, v_old, v_new);
   });
 }
 
@@ -573,7 +569,7 @@ struct AdmissibleOut {
   uint8_t* adm;
 };
 
-template <int D, bool Steps, int Mode>
+template <int D, bool Steps, int Mode, bool Skip>
 void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
                  const DenseTables& t, const float* v, int8_t* policy, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
@@ -583,7 +579,7 @@ void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const std::ve
   for (int64_t k = 0; k < count; ++k) {
     if (ahead > 0 && k + ahead < count) prefetch_rows<D>(v, lines, t.succ[0], k + ahead);
     float q[kActions];
-    q_sets<D, Steps, Mode>(t, static_cast<size_t>(k), e, v, bk, q);
+    q_sets<D, Steps, Mode, Skip>(t, static_cast<size_t>(k), e, v, bk, q);
     const uint32_t node = nodes[static_cast<size_t>(k)];
     policy[node] = greedy<Steps>(q);
     for (const AdmissibleOut& o : outs) o.adm[node] = admissible_bits(q, o.rule);
@@ -607,8 +603,10 @@ void sparse_final(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, c
 void run_dense_final(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
                      const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v, int8_t* policy,
                      const std::vector<AdmissibleOut>& outs) {
-  dispatch(dims, spec.value == ValueKind::steps, set_mode(t), [&](auto d, auto st, auto m) {
-    dense_final<decltype(d)::value, decltype(st)::value, decltype(m)::value>(spec, e, nodes, t, v, policy, outs);
+  const bool steps = spec.value == ValueKind::steps;
+  dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
+    dense_final<decltype(d)::value, decltype(st)::value, decltype(m)::value, decltype(z)::value>(spec, e, nodes, t, v,
+                                                                                                  policy, outs);
   });
 }
 
@@ -1528,6 +1526,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   });
   if (ex) detail::reduce_stats(*ex, r.transition_stats);
   for (const HugeBuffer<Successor>& t : tables) dense.succ.push_back(t.data());
+  if (!dense.succ.empty()) dense.skip_zero_axes = most_on_grid_lines(dense.succ[0], nodes.size() * kActions, g.dims);
   auto ghosts = ghost_map(g, e);  // sorted by slab for sweep_order = "slabs"
   if (ex) {  // plan what crosses between ranks; the other ranks' fixed values arrive here
     if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes);
