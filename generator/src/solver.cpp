@@ -148,12 +148,12 @@ Backup backup_of(const ProblemSpec& spec) {
 }
 
 // The Q-value of one successor.
-template <int D, bool Steps, bool Skip = false>
+template <int D, bool Steps, bool Skip>
 inline float q_one(const Successor& s, const ExtendedLayout& e, const float* v, const Backup& b) {
   if constexpr (Steps)
-    return s.base == kSuccOut    ? b.r_out
+    return s.base == kSuccOut ? b.r_out
            : s.base == kSuccGoal ? b.r_goal
-                                 : std::max(b.floor, -1.0f + interpolate<D, Skip>(v, e, s));
+           : std::max(b.floor, -1.0f + interpolate<D, Skip>(v, e, s));
   else
     return s.base == kSuccOut ? b.r_out : s.base == kSuccGoal ? b.r_goal : b.gamma * interpolate<D, Skip>(v, e, s);
 }
@@ -241,8 +241,8 @@ struct DenseTables {
   std::vector<Successor*> held;
   // Most successors sit on a grid line along some axis (pendulum-4d's passive coordinates,
   // a one-node axis): then each interpolation tests its fractions for zero and skips
-  // those axes' upper corners. Elsewhere the test costs more than it saves (measured on
-  // the acrobot: its sweeps 10-50% slower, in four pairs of runs), so it is made only where it pays.
+  // those axes' upper corners. Elsewhere the test costs more than it saves (the acrobot's
+  // sweeps 10-50% slower in four pairs of runs), so it is made only where it pays.
   bool skip_zero_axes = false;
 };
 

@@ -39,7 +39,8 @@ inline float interpolate_zero_axes(unsigned zero, const float* p, const Extended
   return interpolate_skipping<D, Z>(p, e, s);
 }
 
-// SkipZeroAxes (DenseTables::skip_zero_axes): a successor with a zero fraction along
+// SkipZeroAxes (chosen per solve, where most successors sit on a grid line along some
+// axis: solver.cpp, DenseTables::skip_zero_axes): a successor with a zero fraction along
 // some axis reads only the corners it needs, half of them or fewer per such axis.
 template <int D, bool SkipZeroAxes = false>
 inline float interpolate(const float* v, const ExtendedLayout& e, const Successor& s) {

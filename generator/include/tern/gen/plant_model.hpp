@@ -359,10 +359,10 @@ class PlantModel final : public Plant {
   // Stages 1..S-1 of tableau T, unrolled: k_i = f(x + acc_i), acc_i = sum_j h a_ij k_j.
   // Unrolled, each sum stays in registers and skips its zero a_ij at compile time
   // (a loop over j kept acc in memory, so every term waited on the last one's store);
-  // flattened, so that every stage's model is inlined and vectorised.
+  // each f through f_lanes, where the model is inlined and vectorised.
   template <class T, int... I>
-  void later_stages(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes],
-                                     float (&acc)[D][kLanes], float h, float u, std::integer_sequence<int, I...>) const {
+  void later_stages(const float (&x)[D][kLanes], float (&k)[T::kStages][D][kLanes], float (&acc)[D][kLanes],
+                    float h, float u, std::integer_sequence<int, I...>) const {
     ((combine<T, I + 1>(acc, k, h, std::make_integer_sequence<int, I + 1>{}), f_lanes(x, acc, 1.0f, u, k[I + 1])), ...);
   }
 
@@ -404,8 +404,9 @@ class PlantModel final : public Plant {
       for (int d = 0; d < D; ++d) out[d][l] = dy[d];
     }
   }
-  // f(x) for every lane, with the model inlined: in integrate_rk's large body GCC stops
-  // inlining the model into this stage, and the loop then ran one lane at a time.
+  // stage(), out of line with the model inlined into it, for rk8: in integrate_rk's large
+  // body GCC stopped inlining the model into its stages, which then ran one lane at a
+  // time. rk4's integrate calls stage() itself, and so compiles (and rounds) as before.
   [[gnu::flatten]] void f_lanes(const float (&x)[D][kLanes], const float (&kin)[D][kLanes], float a, float u,
                                 float (&out)[D][kLanes]) const {
     stage(x, kin, a, u, out);
