@@ -242,7 +242,7 @@ struct DenseTables {
   // Most successors sit on a grid line along some axis (pendulum-4d's passive coordinates,
   // a one-node axis): then each interpolation tests its fractions for zero and skips
   // those axes' upper corners. Elsewhere the test costs more than it saves (the acrobot's
-  // sweeps 10-50% slower in four pairs of runs), so it is made only where it pays.
+  // sweeps 10-53% slower in four pairs of runs), so it is made only where it pays.
   bool skip_zero_axes = false;
 };
 
