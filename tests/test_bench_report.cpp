@@ -261,22 +261,38 @@ TEST_CASE("the bench report states the solver's targets against a full run's fig
   bench::Report r = fixed_report();
   r.quick = false;
   bench::SolveFigures s = r.solves.at(0);
-  s.preset = s.spec = "pendulum-4d";
+  s.preset = s.spec = s.problem = "pendulum-4d";
   s.total_seconds = 0.9;
   r.solves = {s};
-  s.preset = s.spec = "acrobot-small";
+  bench::SolveFigures ranks = s;  // a distributed solve is not judged against the targets
+  ranks.ranks = 2;
+  ranks.total_seconds = 0.5;
+  r.solves.push_back(ranks);
+  s.preset = s.spec = s.problem = "acrobot-small";
   s.total_seconds = 25;
   s.peak_rss_bytes = 900000000;
   r.solves.push_back(s);
+  s.preset = s.spec = "pendulum-4d-slabs";  // a spec file posing the preset's problem
+  s.problem = "pendulum-4d";
+  s.total_seconds = 1.5;
+  r.solves.push_back(s);
+  s.preset = s.spec = "my-acrobot";  // and one posing none
+  s.problem = "";
+  r.solves.push_back(s);
   const std::string md = bench::to_markdown(r);
   CHECK(contains(md, "| pendulum-4d | whole solve | 2.81 s | <= 1.00 s | 0.90 s | met |"));
+  CHECK(contains(md, "| pendulum-4d (spec pendulum-4d-slabs) | whole solve | 2.81 s | <= 1.00 s | 1.50 s | not met |"));
+  CHECK(!contains(md, "0.50 s | met"));
   CHECK(contains(md, "| acrobot-small | whole solve | 48.00 s | <= 20.00 s | 25.00 s | not met |"));
   CHECK(contains(md, "| acrobot-small | peak memory | 1.88 GB | <= 1.00 GB | 0.90 GB | met |"));
   CHECK(!contains(md, "| acrobot | whole solve"));  // not solved in this run
+  CHECK(!contains(md, "my-acrobot) |"));
   const bench::Json j = bench::parse_json(bench::to_json(r));
-  REQUIRE(j.at("solver_targets").size() == 3);
+  REQUIRE(j.at("solver_targets").size() == 4);
   CHECK(j.at("solver_targets")[0].at("met").get<bool>());
+  CHECK(j.at("solver_targets")[1].at("solve").get<std::string>() == "pendulum-4d-slabs");
   CHECK(!j.at("solver_targets")[1].at("met").get<bool>());
+  CHECK(!j.at("solver_targets")[2].at("met").get<bool>());
 }
 
 TEST_CASE("the bench report's Markdown and JSON from a fixed result") {

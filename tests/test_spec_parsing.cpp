@@ -402,6 +402,37 @@ TEST_CASE("spec_hash is stable and tells specs apart") {
   CHECK(spec_hash(b) != spec_hash(a));
 }
 
+TEST_CASE("same_problem: only the name, the hold integrator and the sweep method may differ") {
+  const ProblemSpec a = preset("acrobot");
+  CHECK(same_problem(a, a));
+  ProblemSpec b = a;
+  b.name = "acrobot-rk8-slabs";
+  b.integrator = Integrator::rk8;
+  b.substeps_min = 1;
+  b.max_substep_angle = 0.6;
+  b.sweep_order = SweepOrder::slabs;
+  b.evaluation_sweeps = 2;
+  CHECK(same_problem(b, a));
+  CHECK(same_problem(a, b));
+  CHECK_FALSE(same_problem(a, preset("acrobot-small")));  // another grid
+  ProblemSpec c = b;
+  c.epsilon = 0.01;  // a looser stop is another answer, not another method
+  CHECK_FALSE(same_problem(c, a));
+  c = b;
+  c.torque = 4.0;
+  CHECK_FALSE(same_problem(c, a));
+  c = b;
+  c.care.trials = 16;
+  CHECK_FALSE(same_problem(c, a));
+  c = b;
+  c.samples_per_cell = 4;
+  CHECK_FALSE(same_problem(c, a));
+  // The specs behind the README's fastest solver rows pose their presets' problems.
+  CHECK(same_problem(load_spec_file(TERN_SOURCE_DIR "/docs/figures/solver/acrobot-rk8-slabs.toml"), a));
+  CHECK(same_problem(load_spec_file(TERN_SOURCE_DIR "/docs/figures/solver/pendulum-4d-slabs.toml"),
+                     preset("pendulum-4d")));
+}
+
 TEST_CASE("bad specs: the message names the key and the line") {
   const auto& cases = bad_cases();
   CHECK(cases.size() >= 25);

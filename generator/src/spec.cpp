@@ -1288,4 +1288,16 @@ uint64_t spec_hash(const ProblemSpec& spec) {
   return h;
 }
 
+bool same_problem(const ProblemSpec& a, const ProblemSpec& b) {
+  ProblemSpec how = a;  // a, solved as b is
+  how.name = b.name;
+  how.integrator = b.integrator;
+  how.substeps_min = b.substeps_min;
+  how.substeps_max = b.substeps_max;
+  how.max_substep_angle = b.max_substep_angle;
+  how.sweep_order = b.sweep_order;
+  how.evaluation_sweeps = b.evaluation_sweeps;
+  return to_toml(how) == to_toml(b);
+}
+
 }  // namespace tern::gen

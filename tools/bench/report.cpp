@@ -45,6 +45,27 @@ template <class T>
 Json opt_json(const std::optional<T>& v) {
   return v ? Json(*v) : Json();
 }
+
+// Each target with each one-process solve of its preset's problem (the preset itself, or
+// a spec file that solves it another way), in the targets' order; none for a quick run,
+// whose coarsened grids are not the targets' grids.
+struct TargetRow {
+  const SolverTarget* target;
+  const SolveFigures* solve;
+  // The preset, and the spec that solved it when that was not the preset itself.
+  std::string label() const {
+    return solve->preset == target->preset ? target->preset
+                                           : std::string(target->preset) + " (spec " + solve->preset + ")";
+  }
+};
+std::vector<TargetRow> target_rows(const Report& r) {
+  std::vector<TargetRow> rows;
+  if (r.quick) return rows;
+  for (const SolverTarget& t : solver_targets())
+    for (const SolveFigures& s : r.solves)
+      if (s.problem == t.preset && s.ranks == 1) rows.push_back({&t, &s});
+  return rows;
+}
 }  // namespace
 
 std::string to_json(const Report& r) {
@@ -101,16 +122,18 @@ std::string to_json(const Report& r) {
   j["solver"] = std::move(solver);
   j["stream_triad_bytes_per_second"] = opt_json(r.stream_bytes_per_second);
   Json targets = Json::array();
-  for (const SolverTarget& t : solver_targets())
-    for (const SolveFigures& s : r.solves)
-      if (s.preset == t.preset && !r.quick)
-        targets.push_back(Json::object({{"preset", t.preset},
-                                        {"what", t.what},
-                                        {"unit", t.unit},
-                                        {"before", t.before},
-                                        {"target", t.target},
-                                        {"measured", target_figure(t, s)},
-                                        {"met", target_figure(t, s) <= t.target}}));
+  for (const TargetRow& row : target_rows(r)) {
+    const SolverTarget& t = *row.target;
+    const double m = target_figure(t, *row.solve);
+    targets.push_back(Json::object({{"preset", t.preset},
+                                    {"solve", row.solve->preset},
+                                    {"what", t.what},
+                                    {"unit", t.unit},
+                                    {"before", t.before},
+                                    {"target", t.target},
+                                    {"measured", m},
+                                    {"met", m <= t.target}}));
+  }
   j["solver_targets"] = std::move(targets);
   const ReferenceFigures ref;
   j["reference"] = Json::object({{"what", ref.what},
@@ -256,18 +279,18 @@ std::string to_markdown(const Report& r) {
           " GB/s. Streamed: the successor rows, node maps, policy and each node's value per sweep; gathered: the "
           "interpolations' corner reads (mostly served by the caches).\n\n";
   std::string targets;
-  for (const SolverTarget& t : solver_targets())
-    for (const SolveFigures& s : r.solves)
-      if (s.preset == t.preset && s.ranks == 1 && !r.quick) {
-        const double m = target_figure(t, s);
-        const int digits = std::string(t.unit) == "sweeps" ? 0 : 2;
-        const std::string held = std::string(t.unit) == "sweeps" && s.evaluation_sweeps
-                                     ? " (+" + std::to_string(s.evaluation_sweeps) + " held)"
-                                     : std::string();
-        targets += std::string("| ") + t.preset + " | " + t.what + " | " + fixed(t.before, digits) + " " + t.unit +
-                   " | <= " + fixed(t.target, digits) + " " + t.unit + " | " + fixed(m, digits) + " " + t.unit + held + " | " +
-                   (m <= t.target ? "met" : "not met") + " |\n";
-      }
+  for (const TargetRow& row : target_rows(r)) {
+    const SolverTarget& t = *row.target;
+    const SolveFigures& s = *row.solve;
+    const double m = target_figure(t, s);
+    const int digits = std::string(t.unit) == "sweeps" ? 0 : 2;
+    const std::string held = std::string(t.unit) == "sweeps" && s.evaluation_sweeps
+                                 ? " (+" + std::to_string(s.evaluation_sweeps) + " held)"
+                                 : std::string();
+    targets += "| " + markdown_cell(row.label()) + " | " + t.what + " | " + fixed(t.before, digits) + " " + t.unit +
+               " | <= " + fixed(t.target, digits) + " " + t.unit + " | " + fixed(m, digits) + " " + t.unit + held + " | " +
+               (m <= t.target ? "met" : "not met") + " |\n";
+  }
   if (!targets.empty())
     md += "Solver targets (before: measured 2026-12 on this machine kind, run alone):\n\n| preset | figure | before | "
           "target | this run | |\n|---|---|---:|---:|---:|---|\n" + targets + "\n";

@@ -240,13 +240,22 @@ Report run(const Options& in) {
   std::vector<TableJob> tables;
   bool objects_done = false;
   // What to measure: the presets, then the spec files (named by their spec's name).
-  std::vector<std::pair<std::string, gen::ProblemSpec>> problems;
-  for (const std::string& p : o.presets) problems.emplace_back(p, gen::preset(p));
+  struct Problem {
+    std::string name, preset;  // preset: the one whose problem it poses ("" if none)
+    gen::ProblemSpec spec;
+  };
+  std::vector<Problem> problems;
+  for (const std::string& p : o.presets) problems.push_back({p, p, gen::preset(p)});
   for (const std::string& f : o.spec_files) {
     gen::ProblemSpec s = gen::load_spec_file(f);
-    problems.emplace_back(s.name.empty() ? ident(f) : s.name, s);
+    std::string same;
+    for (const std::string& p : gen::preset_names())
+      if (same.empty() && gen::same_problem(s, gen::preset(p))) same = p;
+    problems.push_back({s.name.empty() ? ident(f) : s.name, same, s});
   }
-  for (const auto& [preset, problem] : problems) {
+  for (const Problem& pr : problems) {
+    const std::string& preset = pr.name;
+    const gen::ProblemSpec& problem = pr.spec;
     gen::ProblemSpec spec = problem;
     if (o.quick) spec = gen::quick_spec(spec, o.quick_max_nodes);
     const std::string id = ident(preset);
@@ -272,6 +281,7 @@ Report run(const Options& in) {
                                "): " + tail(p.err));
     SolveFigures f = parse_solve_json(read_file(json));
     f.preset = preset;
+    f.problem = pr.preset;
     f.peak_rss_bytes = p.max_rss_bytes;
     f.estimate_bytes = gen::solve_memory_bytes(spec);
     f.wall_seconds = p.wall_seconds;
@@ -282,6 +292,7 @@ Report run(const Options& in) {
       say("solve " + preset + " on 2 ranks (mpirun)");
       SolveFigures d = distributed_solve(o.tern, o.threads, r.machine.cores, dir, id, toml, artifact, plant_args);
       d.preset = preset;
+      d.problem = pr.preset;
       if (d.not_run.empty()) d.estimate_bytes = gen::solve_memory_bytes(spec, 2);
       say(d.not_run.empty() ? "  " + seconds_text(d.total_seconds) + (*d.identical ? ", identical" : ", DIFFERENT artifact")
                             : "  n/a: " + d.not_run);

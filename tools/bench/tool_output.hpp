@@ -15,6 +15,9 @@ namespace tern::bench {
 // `tern solve --json` (tools/cmd_solve.cpp).
 struct SolveFigures {
   std::string preset;        // the preset it came from (not in the solve's JSON)
+  // The preset whose problem it solves (gen::same_problem; the preset itself for a
+  // preset, "" for a spec file that poses none): its solver targets apply.
+  std::string problem;
   std::string spec;
   uint64_t nodes = 0, dynamic_nodes = 0, transitions = 0;
   int threads = 0;

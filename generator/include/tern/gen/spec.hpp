@@ -247,4 +247,11 @@ GridSpec grid_of(const ProblemSpec& spec);
 // FNV-1a 64 of to_toml(spec): identifies a spec in artifacts and headers.
 uint64_t spec_hash(const ProblemSpec& spec);
 
+// Whether a and b pose the same problem and differ at most in how it is solved: their
+// names, the hold integrator and its sub-step settings (held to one accuracy by the
+// integrator tests), the sweep order and the held sweeps (one fixed point). Everything
+// else (plant, grid, goal, actions, hold time, rewards, epsilon, care region, ...)
+// must be equal. `tern bench` judges such a spec against its preset's targets.
+bool same_problem(const ProblemSpec& a, const ProblemSpec& b);
+
 }  // namespace tern::gen
