@@ -99,8 +99,9 @@ void add_bench(CLI::App& app) {
   c->add_option("--markdown", args->markdown, "Write the bench report as Markdown (also printed)")->capture_default_str();
   c->add_option("--preset", args->presets, "Preset(s) to measure (repeatable; default: every preset)");
   c->add_option("--spec", args->specs,
-                "Spec file(s) to measure after the presets (repeatable; with --spec alone, no presets); a plant "
-                "library's plant needs --plants, which the child solves get too");
+                "Spec file(s) to measure after the presets (repeatable; with --spec alone, no presets); one that "
+                "poses a preset's problem, solved another way (hold integrator, sweep method), is judged against "
+                "that preset's solver targets; a plant library's plant needs --plants, which the child solves get too");
   c->add_option("--format", args->formats, "Table format(s) (repeatable; default: every format tern compile offers)");
   c->add_option("--threads", args->threads, "Solver threads (default: all cores)");
   c->add_option("--trials", args->trials, "Closed-loop trials per table (default 400, --quick 40)")
