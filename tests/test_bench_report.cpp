@@ -291,6 +291,7 @@ TEST_CASE("the bench report states the solver's targets against a full run's fig
   REQUIRE(j.at("solver_targets").size() == 4);
   CHECK(j.at("solver_targets")[0].at("met").get<bool>());
   CHECK(j.at("solver_targets")[1].at("solve").get<std::string>() == "pendulum-4d-slabs");
+  CHECK(j.at("solver").at(3).at("problem").get<std::string>() == "pendulum-4d");
   CHECK(!j.at("solver_targets")[1].at("met").get<bool>());
   CHECK(!j.at("solver_targets")[2].at("met").get<bool>());
 }

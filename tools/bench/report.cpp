@@ -89,6 +89,7 @@ std::string to_json(const Report& r) {
   for (const SolveFigures& s : r.solves) {
     Json o = Json::object();
     o["preset"] = s.preset;
+    o["problem"] = s.problem;  // the preset whose problem (and targets) it solves; "" for none
     o["spec"] = s.spec;
     o["nodes"] = s.nodes;
     o["dynamic_nodes"] = s.dynamic_nodes;
