@@ -531,10 +531,15 @@ Report run(const Options& in) {
       r.embedded = read_embedded(o.embedded, &r.embedded_source);
       // Named from the source tree when it lies there, so that a report names no path of this machine.
       const std::string tree = std::string(TERN_BENCH_SOURCE_DIR) + "/";
-      if (tree.size() > 1 && r.embedded_source.rfind(tree, 0) == 0) r.embedded_source.erase(0, tree.size());
+      auto from_tree = [&](std::string path) {
+        if (tree.size() > 1 && path.rfind(tree, 0) == 0) path.erase(0, tree.size());
+        return path;
+      };
+      r.embedded_source = from_tree(r.embedded_source);
+      const std::string looked = from_tree(o.embedded);
       if (r.embedded_source.empty())
-        r.notes.push_back("no embedded numbers: neither " + o.embedded + "/bench.json nor " + o.embedded +
-                          "/results.txt (nor the file " + o.embedded + ") exists");
+        r.notes.push_back("no embedded numbers: neither " + looked + "/bench.json nor " + looked +
+                          "/results.txt (nor the file " + looked + ") exists");
       else if (embedded_markdown(r.embedded).empty())
         r.notes.push_back(r.embedded_source + ": no rows to show");
     } catch (const std::exception& e) {
