@@ -402,7 +402,7 @@ TEST_CASE("spec_hash is stable and tells specs apart") {
   CHECK(spec_hash(b) != spec_hash(a));
 }
 
-TEST_CASE("same_problem: only the name, the hold integrator and the sweep method may differ") {
+TEST_CASE("same_problem: only the name and how the problem is solved may differ") {
   const ProblemSpec a = preset("acrobot");
   CHECK(same_problem(a, a));
   ProblemSpec b = a;
@@ -415,6 +415,9 @@ TEST_CASE("same_problem: only the name, the hold integrator and the sweep method
   CHECK(same_problem(b, a));
   CHECK(same_problem(a, b));
   CHECK_FALSE(same_problem(a, preset("acrobot-small")));  // another grid
+  ProblemSpec merged = preset("acrobot-small");
+  merged.stochastic_rows = StochasticRows::merged;  // the K samples' rows kept another way
+  CHECK(same_problem(merged, preset("acrobot-small")));
   ProblemSpec c = b;
   c.epsilon = 0.01;  // a looser stop is another answer, not another method
   CHECK_FALSE(same_problem(c, a));

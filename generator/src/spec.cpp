@@ -1297,6 +1297,7 @@ bool same_problem(const ProblemSpec& a, const ProblemSpec& b) {
   how.max_substep_angle = b.max_substep_angle;
   how.sweep_order = b.sweep_order;
   how.evaluation_sweeps = b.evaluation_sweeps;
+  how.stochastic_rows = b.stochastic_rows;
   return to_toml(how) == to_toml(b);
 }
 

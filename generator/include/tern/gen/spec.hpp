@@ -249,7 +249,8 @@ uint64_t spec_hash(const ProblemSpec& spec);
 
 // Whether a and b pose the same problem and differ at most in how it is solved: their
 // names, the hold integrator and its sub-step settings (held to one accuracy by the
-// integrator tests), the sweep order and the held sweeps (one fixed point). Everything
+// integrator tests), the sweep order and the held sweeps (one fixed point), and how a
+// stochastic solve keeps its samples' rows (merged or per sample). Everything
 // else (plant, grid, goal, actions, hold time, rewards, epsilon, care region, ...)
 // must be equal. `tern bench` judges such a spec against its preset's targets.
 bool same_problem(const ProblemSpec& a, const ProblemSpec& b);
