@@ -1183,6 +1183,12 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
   size_t kept = 0;
   constexpr uint32_t kNotSwept = ~uint32_t{0};
   std::vector<uint32_t> place(std::min<size_t>(own.size(), kWaveNodes));  // a wave node's place among its swept ones
+  // Room for every owned node at once: grown wave by wave, both arrays were reallocated,
+  // copied and faulted in again at each doubling, on one thread (pendulum-4d's transitions
+  // 0.77 s against 0.67 s). Not shrunk afterwards either: the capacity past the swept
+  // nodes is never written, so it never becomes resident.
+  nodes.reserve(own.size());
+  ext_of.reserve(own.size());
   for (uint32_t w = own.first; w < own.last;) {
     const uint32_t end = own.last - w > kWaveNodes ? w + kWaveNodes : own.last;
     if (per_sample) {
@@ -1260,8 +1266,6 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
     w = end;
   }
   for (size_t p = 0; p < sets; ++p) bad[p].raise(spec, *sources[p].plant);
-  nodes.shrink_to_fit();  // push_back left up to twice the capacity
-  ext_of.shrink_to_fit();
   record(counts, static_cast<uint64_t>(sets) * own.size() * kActions, since(t0), stats);
   return tables;
 }
