@@ -434,6 +434,8 @@ TEST_CASE("same_problem: only the name and how the problem is solved may differ"
   CHECK(same_problem(load_spec_file(TERN_SOURCE_DIR "/docs/figures/solver/acrobot-rk8-slabs.toml"), a));
   CHECK(same_problem(load_spec_file(TERN_SOURCE_DIR "/docs/figures/solver/pendulum-4d-slabs.toml"),
                      preset("pendulum-4d")));
+  CHECK(same_problem(load_spec_file(TERN_SOURCE_DIR "/docs/figures/solver/acrobot-small-rk8-slabs.toml"),
+                     preset("acrobot-small")));
 }
 
 TEST_CASE("bad specs: the message names the key and the line") {

@@ -290,7 +290,13 @@ Report run(const Options& in) {
         bytes_text(f.peak_rss_bytes));
     if (r.solves.size() == 1) {  // the first problem, once more on 2 ranks
       say("solve " + preset + " on 2 ranks (mpirun)");
-      SolveFigures d = distributed_solve(o.tern, o.threads, r.machine.cores, dir, id, toml, artifact, plant_args);
+      SolveFigures d;
+      if (spec.sweep_order == gen::SweepOrder::slabs) {  // tern solve refuses it on ranks: say so, run nothing
+        d.ranks = 2;
+        d.not_run = "sweep_order = \"slabs\" solves in one process (a distributed solve sweeps in Jacobi order)";
+      } else {
+        d = distributed_solve(o.tern, o.threads, r.machine.cores, dir, id, toml, artifact, plant_args);
+      }
       d.preset = preset;
       d.problem = pr.preset;
       if (d.not_run.empty()) d.estimate_bytes = gen::solve_memory_bytes(spec, 2);
