@@ -415,6 +415,38 @@ TEST_CASE("embedded numbers: JSON rows and @result lines") {
 }
 
 #ifdef TERN_BENCH_TEST_TERN
+TEST_CASE("a quick bench of a spec that solves a preset with slabs: judged as the preset, no 2-rank solve") {
+  const std::string dir = std::filesystem::temp_directory_path() / "tern_bench_slabs_spec";
+  std::filesystem::create_directories(dir);
+  gen::ProblemSpec spec = gen::preset("pendulum");
+  spec.name = "pendulum-slabs";
+  spec.sweep_order = gen::SweepOrder::slabs;
+  const std::string file = dir + "/pendulum-slabs.toml";
+  std::ofstream(file) << gen::to_toml(spec);
+  bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
+  o.lookup_count = TERN_BENCH_TEST_LOOKUP_COUNT;
+  o.quick = true;
+  o.presets.clear();
+  o.spec_files = {file};
+  o.formats = {"packed2"};
+  o.trials = 8;
+  o.min_time = 0.01;
+  o.repetitions = 1;
+  o.threads = 1;
+  o.valgrind.clear();
+  o.embedded.clear();
+  o.command = "test_bench_report";
+  const bench::Report r = bench::run(o);
+  REQUIRE(r.solves.size() == 2);
+  CHECK(r.solves[0].preset == "pendulum-slabs");
+  CHECK(r.solves[0].problem == "pendulum");
+  CHECK(r.solves[0].converged);
+  CHECK(r.solves[1].ranks == 2);
+  // Said, not attempted (mpirun's own failure would start with the command it ran).
+  CHECK(r.solves[1].not_run.rfind("sweep_order = \"slabs\" solves in one process", 0) == 0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("a quick bench of the pendulum runs through every stage") {
   bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
 #ifdef TERN_BENCH_TEST_LOOKUP_BENCH
