@@ -415,6 +415,23 @@ TEST_CASE("embedded numbers: JSON rows and @result lines") {
 }
 
 #ifdef TERN_BENCH_TEST_TERN
+// A quick bench with this build's tools: short benchmarks, 8 trials, one thread, no embedded numbers.
+bench::Options quick_test_options() {
+  bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
+#ifdef TERN_BENCH_TEST_LOOKUP_BENCH
+  o.lookup_bench = TERN_BENCH_TEST_LOOKUP_BENCH;
+#endif
+  o.lookup_count = TERN_BENCH_TEST_LOOKUP_COUNT;
+  o.quick = true;
+  o.trials = 8;
+  o.min_time = 0.01;
+  o.repetitions = 1;
+  o.threads = 1;
+  o.embedded.clear();
+  o.command = "test_bench_report";
+  return o;
+}
+
 TEST_CASE("a quick bench of a spec that solves a preset with slabs: judged as the preset, no 2-rank solve") {
   const std::string dir = std::filesystem::temp_directory_path() / "tern_bench_slabs_spec";
   std::filesystem::create_directories(dir);
@@ -423,19 +440,11 @@ TEST_CASE("a quick bench of a spec that solves a preset with slabs: judged as th
   spec.sweep_order = gen::SweepOrder::slabs;
   const std::string file = dir + "/pendulum-slabs.toml";
   std::ofstream(file) << gen::to_toml(spec);
-  bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
-  o.lookup_count = TERN_BENCH_TEST_LOOKUP_COUNT;
-  o.quick = true;
+  bench::Options o = quick_test_options();
   o.presets.clear();
   o.spec_files = {file};
   o.formats = {"packed2"};
-  o.trials = 8;
-  o.min_time = 0.01;
-  o.repetitions = 1;
-  o.threads = 1;
   o.valgrind.clear();
-  o.embedded.clear();
-  o.command = "test_bench_report";
   const bench::Report r = bench::run(o);
   REQUIRE(r.solves.size() == 2);
   CHECK(r.solves[0].preset == "pendulum-slabs");
@@ -448,19 +457,8 @@ TEST_CASE("a quick bench of a spec that solves a preset with slabs: judged as th
 }
 
 TEST_CASE("a quick bench of the pendulum runs through every stage") {
-  bench::Options o = bench::default_options(TERN_BENCH_TEST_TERN);
-#ifdef TERN_BENCH_TEST_LOOKUP_BENCH
-  o.lookup_bench = TERN_BENCH_TEST_LOOKUP_BENCH;
-#endif
-  o.lookup_count = TERN_BENCH_TEST_LOOKUP_COUNT;
-  o.quick = true;
+  bench::Options o = quick_test_options();
   o.presets = {"pendulum"};
-  o.trials = 8;
-  o.min_time = 0.01;
-  o.repetitions = 1;
-  o.threads = 1;
-  o.embedded.clear();
-  o.command = "test_bench_report";
   const bench::Report r = bench::run(o);
 
   REQUIRE(r.solves.size() == 2);  // the solve, and the distributed row (mpirun -np 2), n/a without MPI
