@@ -152,6 +152,11 @@ if(TARGET tern_generator_mpi AND MPIEXEC_EXECUTABLE)
     add_test(NAME distributed_solve_${case}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/distributed_solve.sh $<TARGET_FILE:tern> ${MPIEXEC_EXECUTABLE}
               ${CMAKE_CURRENT_BINARY_DIR}/distributed_${case} ${case})
+    # Open MPI's runtime leaves its own allocations behind at MPI_Finalize, which
+    # LeakSanitizer reports from every rank; tern's leaks are checked by every other test.
+    if(TERN_SANITIZE)
+      set_tests_properties(distributed_solve_${case} PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+    endif()
   endforeach()
 endif()
 add_test(NAME fuzz_spec_artifact_lookup_briefly

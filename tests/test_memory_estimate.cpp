@@ -42,9 +42,17 @@ uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
   MESSAGE(spec.name << ": " << r.dynamic_nodes << " nodes swept, " << predicted << " predicted");
   CHECK(predicted >= 0.98 * r.dynamic_nodes);
   CHECK(predicted <= 1.02 * r.dynamic_nodes);
+#ifdef TERN_SANITIZED
+  // AddressSanitizer's shadow memory, redzones and quarantine are resident too, and its
+  // allocator ignores mallopt: the peak would measure the sanitizer (tools/sanitize.sh).
+  (void)before;
+  MESSAGE("sanitized build: the peak is not compared");
+  return 0;
+#else
   const uint64_t peak = status_bytes("VmHWM");
   REQUIRE(peak > before);
   return peak - before;
+#endif
 }
 
 }  // namespace
@@ -52,7 +60,7 @@ uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
 TEST_CASE("the memory estimate is within 10% of a dense solve's measured peak") {
   const tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
   const uint64_t peak = measured_peak(spec);
-  if (peak == 0) return;  // no /proc (not Linux): nothing to compare
+  if (peak == 0) return;  // no /proc (not Linux), or a sanitized build: nothing to compare
   const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
   MESSAGE("pendulum-4d: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6 << " MB");
   CHECK(estimate >= 0.9 * static_cast<double>(peak));
@@ -65,6 +73,7 @@ TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak")
   spec.robust.sets = 4;
   spec.robust.params.push_back({"m", 0.9, 1.1});
   const uint64_t peak = measured_peak(spec);
+  if (peak == 0) return;
   const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
   MESSAGE("pendulum-4d, 4 sets: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
                                            << " MB");
