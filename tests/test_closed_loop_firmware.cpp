@@ -149,6 +149,20 @@ TEST_CASE("the controller and scheduler allocate nothing") {
   CHECK(g_allocations.load() >= 1);
 }
 
+TEST_CASE("a rate's period: rounded to the nanosecond, 0 for no rate, saturated past 2^64 ns") {
+  CHECK(fw::period_ns_from_hz(50.0) == 20000000u);
+  CHECK(fw::period_ns_from_hz(300.0) == 3333333u);
+  CHECK(fw::period_ns_from_hz(0.0) == 0u);
+  CHECK(fw::period_ns_from_hz(-5.0) == 0u);
+  CHECK(fw::period_ns_from_hz(std::nan("")) == 0u);
+  CHECK(fw::period_ns_from_hz(std::numeric_limits<double>::infinity()) == 0u);
+  // 1e9 / 5e-11 = 2e19 ns is past 2^64: converting it was undefined (UBSan's float-cast-overflow).
+  CHECK(fw::period_ns_from_hz(5.0e-11) == ~uint64_t{0});
+  CHECK(fw::period_ns_from_hz(6.0e-11) == 16666666666666665984u);  // 1e9 / 6e-11, under 2^64
+  CHECK(fw::period_ns_from_hz(1.0e-300) == ~uint64_t{0});
+  CHECK(fw::period_ns_from_hz(1.0e-9) == 1000000000000000000u);
+}
+
 TEST_CASE("the scheduler runs at the rate asked") {
   for (double hz : {5.0, 50.0, 100.0, 1000.0}) {
     CAPTURE(hz);

@@ -109,9 +109,13 @@ class Controller {
   uint32_t steps_ = 0, invalid_ = 0, clamped_ = 0, reserved_ = 0;
 };
 
-// The control period of a rate in Hz, rounded to the nearest nanosecond.
+// The control period of a rate in Hz, rounded to the nearest nanosecond; 0 for a rate that
+// is not positive (or NaN). A rate so low that the period reaches 2^64 ns (about 585 years)
+// saturates, where converting the double would be undefined.
 inline constexpr uint64_t period_ns_from_hz(double hz) {
-  return hz > 0.0 ? static_cast<uint64_t>(1.0e9 / hz + 0.5) : 0u;
+  if (!(hz > 0.0)) return 0u;
+  const double ns = 1.0e9 / hz + 0.5;
+  return ns < 18446744073709551616.0 ? static_cast<uint64_t>(ns) : ~uint64_t{0};
 }
 
 // What the scheduler counted.
