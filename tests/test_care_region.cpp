@@ -84,6 +84,10 @@ TEST_CASE("bad [care] input names the key and what is wrong") {
   CHECK(parse_error(base + "\n[care]\ntrials = 16\n").find("care.rates") != std::string::npos);
   CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [5, -1]\n").find("care.rates") != std::string::npos);
   CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = \"5\"\n").find("care.rates") != std::string::npos);
+  // Slower than one lookup in a run's 10 s (a period of 1e300 s overflowed the run's step count).
+  CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [1e-300]\n").find("care.rates") != std::string::npos);
+  CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [0.05]\n").find("at least one lookup") != std::string::npos);
+  CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [0.1]\n") == "");
   CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [5]\ndilation = 9\n").find("care.dilation") !=
         std::string::npos);
   CHECK(parse_error(base + "\n[care]\ntrials = 16\nrates = [5]\nradius = 1\n").find("radius") != std::string::npos);

@@ -283,10 +283,15 @@ void check_care(const ProblemSpec& s, const Reporter& r) {
     r.fail("care.trials", "must be between 1 and " + std::to_string(kMaxCareTrials) + " (got " +
                               std::to_string(c.trials) + ")");
   if (c.rates.empty()) r.fail("care.rates", "is missing; list the control rates the firmware runs at, e.g. [5, 50]");
+  // A run lasts the plant's trial time, so a slower rate would not look the policy up even
+  // once per run (and a period of years would overflow the run's step count).
+  const PlantInfo* plant = find_plant(s.plant);
+  const double trial = plant ? plant->trial_seconds : 10.0;
   for (const double hz : c.rates) {
     require_finite(r, "care.rates", hz);
-    if (!(hz > 0) || hz > 1e4)
-      r.fail("care.rates", "every rate must be in (0, 10000] Hz (got " + shortest(hz) + ")");
+    if (!(hz * trial >= 1.0 - 1e-12) || hz > 1e4)
+      r.fail("care.rates", "every rate must be in [" + shortest(1.0 / trial) + ", 10000] Hz, at least one lookup in the " +
+                               shortest(trial) + " s of a run (got " + shortest(hz) + ")");
   }
   if (c.dilation > kMaxCareDilation)
     r.fail("care.dilation", "must be between 0 and " + std::to_string(kMaxCareDilation) + " cells (got " +
