@@ -227,6 +227,8 @@ const std::vector<BadCase>& bad_cases() {
       {"samples_per_cell too large", kPendulum, 38, 38, "samples_per_cell = 5000", "solver.samples_per_cell", 38, "4096"},
       {"goal reward not above out", kPendulum, 41, 41, "goal = -2000.0", "rewards.goal", 41, "greater than rewards.out"},
       {"missing default reward compared", kPendulum, 41, 42, "out = 2000", "rewards.goal", 40, "goal = 1000"},
+      {"goal reward past float's range", kPendulum, 41, 41, "goal = 1e38", "rewards.goal", 41, "(1 - gamma)"},
+      {"out reward past float's range", kPendulum, 42, 42, "out = -1e35", "rewards.out", 42, "+-1e+29"},
   };
   return cases;
 }
@@ -360,7 +362,7 @@ TEST_CASE("to_toml round-trips awkward numbers and strings") {
   s.torque = 0.1 + 0.2;  // 0.30000000000000004 needs 17 digits
   s.dt = 1.0 / 3.0;
   s.epsilon = 1e-300;
-  s.reward_goal = 1e300;
+  s.reward_goal = 1.0000000000000002e28;  // 17 digits, and as large as the values allow (within 1e30 (1 - gamma))
   s.reward_out = -0.0;
   s.max_substep_angle = 5e-324;  // smallest subnormal
   s.plant_params = {{"g", 9.81}, {"m", 2.5}, {"l", 0.75}};  // out of declared order

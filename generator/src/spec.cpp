@@ -33,6 +33,7 @@ constexpr uint32_t kMaxSamplesPerRow = 16;
 constexpr uint32_t kMaxEvaluationSweeps = 1000;
 constexpr uint32_t kMaxHorizon = 1000000;
 constexpr double kMaxAdmissibleHolds = 1000;  // beyond it gamma^m underflows float: every action would pass
+constexpr double kMaxValueMagnitude = 1e30;  // a discounted value's bound, well inside float's 3.4e38
 // The defaults that steps mode leaves unused (and discounted mode the horizon): a spec
 // that changes them in the wrong mode is refused, so that to_toml, which does not
 // write them there, still round-trips.
@@ -501,6 +502,16 @@ void check_spec(const ProblemSpec& s, const Reporter& r) {
   }
   require_finite(r, "rewards.goal", s.reward_goal);
   require_finite(r, "rewards.out", s.reward_out);
+  // The values (single precision) reach |reward| / (1 - gamma); past float's range a solve
+  // would run to the end and then fail to write its infinite values.
+  const double bound = kMaxValueMagnitude * (1.0 - s.gamma);
+  char bound_text[32];
+  std::snprintf(bound_text, sizeof bound_text, "%.3g", bound);
+  for (const auto& [key, v] : {std::pair<const char*, double>{"rewards.goal", s.reward_goal}, {"rewards.out", s.reward_out}})
+    if (std::isfinite(v) && std::fabs(v) > bound && s.gamma > 0 && s.gamma < 1)
+      r.fail(key, "must be within +-" + std::string(bound_text) + " (got " + shortest(v) +
+                      "): the values reach |reward| / (1 - gamma), which must stay under " +
+                      shortest(kMaxValueMagnitude) + " in single precision");
   if (!(s.reward_goal > s.reward_out))
     r.fail("rewards.goal", "must be greater than rewards.out (got goal = " + shortest(s.reward_goal) +
                                ", out = " + shortest(s.reward_out) + "); reaching the goal must pay more than leaving the grid");
