@@ -11,6 +11,10 @@ foreach(src ${TERN_TEST_SOURCES})
                                               TERN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+# Compiled for the generator's CPU, so that it checks the generator's interpolation path.
+if(TERN_NATIVE)
+  target_compile_options(test_interpolation PRIVATE -march=native)
+endif()
 
 # ---- Compiled policies (tern compile): build-time generated headers and header guards ----
 # One block, kept together. At build time: solve the pendulum preset and compile it in

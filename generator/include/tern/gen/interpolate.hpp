@@ -1,9 +1,20 @@
 // The sweeps' multilinear interpolation of a successor's value from its cell's corners in
 // the extended value array (tern/gen/solver.hpp: ExtendedLayout, Successor). In a header
-// so that tests/test_interpolation.cpp checks its zero-fraction path against the full one.
+// so that tests/test_interpolation.cpp checks its zero-fraction path against the full one,
+// and the full one against its tree of std::fma.
 #pragma once
 
 #include <cstdint>
+
+// With AVX2 and FMA (a -march=native build on x86-64), the 4-D interpolation's lerps run
+// several at a time (interpolate4_pairs): the same bits as the scalar tree, which GCC
+// fuses into the same multiply-adds there.
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define TERN_INTERPOLATE_PAIRS 1
+#else
+#define TERN_INTERPOLATE_PAIRS 0
+#endif
 
 #include "tern/gen/solver.hpp"
 
@@ -39,6 +50,46 @@ inline float interpolate_zero_axes(unsigned zero, const float* p, const Extended
   return interpolate_skipping<D, Z>(p, e, s);
 }
 
+#if TERN_INTERPOLATE_PAIRS
+// The 4-D tree of lerps of interpolate() below, its levels as vectors: the 8 corner pairs
+// along the last axis loaded 64 bits each, then 8, 4, 2 and 1 lerps, each lo + f (hi - lo)
+// with one rounding in the multiply-add, as the scalar tree is compiled with FMA at hand
+// (tests/test_interpolation.cpp checks both against std::fma). Once its corners are
+// requested ahead, a backup waits on its own instructions as much as on memory: the scalar
+// tree compiled to about 80 of a held backup's 130 instructions, this to about 45, and the
+// acrobot's sweeps take 10-13% less (docs/SOLVER.md).
+inline float interpolate4_pairs(const float* p, const ExtendedLayout& e, const Successor& s) {
+  const uint32_t s0 = e.stride[0], s1 = e.stride[1], s2 = e.stride[2];
+  auto two_pairs = [](const float* a, const float* b) {
+    const __m128 lo = _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(a)));
+    return _mm_loadh_pi(lo, reinterpret_cast<const __m64*>(b));
+  };
+  // Pair k (k = 0..7) at p + (k >> 2) s0 + ((k >> 1) & 1) s1 + (k & 1) s2, as in interpolate().
+  const __m128 c01 = two_pairs(p, p + s2), c23 = two_pairs(p + s1, p + s1 + s2);
+  const __m128 c45 = two_pairs(p + s0, p + s0 + s2), c67 = two_pairs(p + s0 + s1, p + s0 + s1 + s2);
+  const __m256 pa = _mm256_insertf128_ps(_mm256_castps128_ps256(c01), c23, 1);  // pairs 0 1 | 2 3
+  const __m256 pb = _mm256_insertf128_ps(_mm256_castps128_ps256(c45), c67, 1);  // pairs 4 5 | 6 7
+  const __m128i frac = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(s.frac));
+  const __m128 f = _mm_mul_ps(_mm_cvtepi32_ps(_mm_cvtepu16_epi32(frac)), _mm_set1_ps(1.0f / 65535.0f));
+  // Along the last axis: c = [c0 c1 c4 c5 | c2 c3 c6 c7].
+  const __m256 lo = _mm256_shuffle_ps(pa, pb, _MM_SHUFFLE(2, 0, 2, 0));
+  const __m256 hi = _mm256_shuffle_ps(pa, pb, _MM_SHUFFLE(3, 1, 3, 1));
+  const __m256 f3 = _mm256_broadcastss_ps(_mm_shuffle_ps(f, f, _MM_SHUFFLE(3, 3, 3, 3)));
+  const __m256 c = _mm256_fmadd_ps(f3, _mm256_sub_ps(hi, lo), lo);
+  // Along axis 2, b_k from c_2k and c_2k+1: b = [b0 b2 . . | b1 b3 . .].
+  const __m256 ce = _mm256_shuffle_ps(c, c, _MM_SHUFFLE(2, 0, 2, 0));
+  const __m256 co = _mm256_shuffle_ps(c, c, _MM_SHUFFLE(3, 1, 3, 1));
+  const __m256 f2 = _mm256_broadcastss_ps(_mm_shuffle_ps(f, f, _MM_SHUFFLE(2, 2, 2, 2)));
+  const __m256 b = _mm256_fmadd_ps(f2, _mm256_sub_ps(co, ce), ce);
+  // Along axis 1: a = [a0 a1 . .], a0 from b0 and b1, a1 from b2 and b3.
+  const __m128 bl = _mm256_castps256_ps128(b), bh = _mm256_extractf128_ps(b, 1);
+  const __m128 f1 = _mm_shuffle_ps(f, f, _MM_SHUFFLE(1, 1, 1, 1));
+  const __m128 a = _mm_fmadd_ps(f1, _mm_sub_ps(bh, bl), bl);
+  // Along axis 0.
+  return _mm_cvtss_f32(_mm_fmadd_ss(f, _mm_sub_ss(_mm_movehdup_ps(a), a), a));
+}
+#endif
+
 // SkipZeroAxes (chosen per solve, where most successors sit on a grid line along some
 // axis: solver.cpp, DenseTables::skip_zero_axes): a successor with a zero fraction along
 // some axis reads only the corners it needs, half of them or fewer per such axis.
@@ -71,6 +122,12 @@ inline float interpolate(const float* v, const ExtendedLayout& e, const Successo
     const float a = c[0] + f1 * (c[1] - c[0]), b = c[2] + f1 * (c[3] - c[2]);
     return a + f0 * (b - a);
   } else {
+#if TERN_INTERPOLATE_PAIRS
+    // Not where zero axes are skipped: there the few successors with no zero fraction took
+    // it, and pendulum-4d's sweeps got slower (1.22 s against 1.06 s; how the skipping
+    // function then compiled was not looked into).
+    if constexpr (!SkipZeroAxes) return interpolate4_pairs(p, e, s);
+#endif
     const float f0 = s.frac[0] * kScale, f1 = s.frac[1] * kScale, f2 = s.frac[2] * kScale,
                 f3 = s.frac[3] * kScale;
     const uint32_t s0 = e.stride[0], s1 = e.stride[1], s2 = e.stride[2];
