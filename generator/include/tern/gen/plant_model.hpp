@@ -280,8 +280,12 @@ class PlantModel final : public Plant {
       if (taken > 0) goal_between(x0, f0, x, k[0], h_prev, state0, state);
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
-        if (bounded_[d])
+        if (bounded_[d]) {
+          // As a reduction: a plain max of floats stays scalar (the order of a max
+          // matters to GCC only for NaN, and a running lane's derivative is finite).
+#pragma omp simd reduction(max : accel)
           for (int l = 0; l < kLanes; ++l) accel = std::max(accel, state[l] == 0 ? std::fabs(k[0][d][l]) : 0.0f);
+        }
       // The largest h with h * (v + 2 h a) <= alpha, written without a division by a.
       const float fit = 2.0f * alpha_ / (speed + std::sqrt(speed * speed + 8.0f * accel * alpha_));
       // The rest in parts of at most fit (and of at most h_max, at least h_min); the
