@@ -281,8 +281,8 @@ class PlantModel final : public Plant {
       float accel = 0.0f;
       for (int d = 0; d < D; ++d)
         if (bounded_[d]) {
-          // As a reduction: a plain max of floats stays scalar (the order of a max
-          // matters to GCC only for NaN, and a running lane's derivative is finite).
+          // As a reduction: a plain max of floats stays scalar (GCC keeps its order, which
+          // matters only for a NaN, and a NaN derivative ends its hold as bad either way).
 #pragma omp simd reduction(max : accel)
           for (int l = 0; l < kLanes; ++l) accel = std::max(accel, state[l] == 0 ? std::fabs(k[0][d][l]) : 0.0f);
         }
