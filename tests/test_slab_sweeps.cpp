@@ -148,3 +148,21 @@ TEST_CASE("sweep_order: written only when set, round-trips, an unknown order ref
     CHECK(what.find("slabs") != std::string::npos);  // the suggestion
   }
 }
+
+// The slabs go from the end of the first axis nearer the goal: the pendulum's goal is at
+// theta = 180 deg, the high end of its mirror axis, so its slabs are swept in descending
+// order, the same for any thread count.
+TEST_CASE("slab sweeps start at the first axis's end nearer the goal") {
+  ProblemSpec s = preset("pendulum");
+  s.samples_per_cell = 1;
+  s.sweep_order = SweepOrder::slabs;
+  const GridSpec g = grid_of(s);
+  SolveOptions one, two;
+  one.threads = 1, two.threads = 2;
+  const SolveResult r = solve(s, one), r2 = solve(s, two);
+  REQUIRE(r.slab_order.size() == g.axis[0].count);
+  for (size_t k = 0; k < r.slab_order.size(); ++k) CHECK(r.slab_order[k] == g.axis[0].count - 1 - k);
+  CHECK(r2.slab_order == r.slab_order);
+  CHECK(r2.values == r.values);
+  CHECK(solve(preset("pendulum")).slab_order.empty());  // Jacobi has no slabs
+}

@@ -464,22 +464,25 @@ struct SlabSweeps {
   Ranges ghost_ranges;      // the ghosts that stand for its nodes, in the ghost map
   Ghosts foreign;           // the ghosts in its block that stand for other slabs' nodes
   Ranges foreign_ranges;    // (none where the mirror axis is the first), by slab
-  std::vector<uint32_t> order;  // the slabs' order this sweep
+  std::vector<uint32_t> index;  // its index along the first axis
+  std::vector<uint32_t> order;  // the order the slabs are backed up in
 
-  // Highest mean value first: the slabs nearest the goal before the slabs that lead
-  // there. Each slab's mean summed in node order, ties kept in axis order.
-  void order_by_values(const std::vector<uint32_t>& ext_of, const float* v) {
-    std::vector<double> mean(spans.size());
-    const int64_t count = static_cast<int64_t>(spans.size());
-#pragma omp parallel for schedule(dynamic, 1)
-    for (int64_t i = 0; i < count; ++i) {
-      const Span sp = spans[static_cast<size_t>(i)];
-      double sum = 0.0;
-      for (size_t k = sp.first; k < sp.last; ++k) sum += v[ext_of[k]];
-      mean[static_cast<size_t>(i)] = sum / static_cast<double>(sp.size());
-    }
-    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return mean[a] > mean[b]; });
+  // In axis order from the end of the first axis nearer the goal: descending where the
+  // holds that meet the goal (goal_holds, per slab) lie above the axis's middle on average,
+  // ascending otherwise and where none does. Values flow from the goal back along the
+  // holds, so a slab then mostly reads this sweep's values of the slabs its holds lead to.
+  // Fixed for the solve. Measured against the alternatives on the acrobot, acrobot-small
+  // and pendulum-4d (docs/SOLVER.md): the highest mean value first (this order until
+  // 2026-12-25, which came out as the ascending order there, away from the goal), outward
+  // from the slab that meets the goal most, and an order minimising the successors' weight
+  // in slabs backed up later all took as many sweeps or more.
+  void order_from_goal(const GridSpec& g, const std::vector<uint64_t>& goal_holds) {
+    const size_t n = spans.size();
+    order.resize(n);
+    for (uint32_t i = 0; i < n; ++i) order[i] = i;
+    uint64_t holds = 0, moment = 0;  // sums of goal holds and of index times goal holds
+    for (size_t i = 0; i < n; ++i) holds += goal_holds[i], moment += goal_holds[i] * index[i];
+    if (2 * moment > static_cast<uint64_t>(g.axis[0].count - 1) * holds) std::reverse(order.begin(), order.end());
   }
 
   // backup(span) for each slab in order, writing `to`; each slab's results then copied
@@ -547,6 +550,7 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::ve
     const uint32_t slab = slab_of_index[static_cast<size_t>(at)];
     if (slab != kUnswept && slab != key(gh)) foreign[slab].push_back(gh);
   }
+  sl.index = slab_index;
   sl.blocks.resize(slabs);
   sl.foreign_ranges.resize(slabs);
   for (size_t k = 0; k < slabs; ++k) {
@@ -788,7 +792,30 @@ namespace {
 struct HoldCounts {
   uint64_t goal = 0, out = 0, substeps_total = 0;
   uint32_t substeps_max = 0;
+  // TransitionStats::goal_by_index, shared by the threads (such holds are rare enough to
+  // count atomically); null: not counted.
+  uint64_t* goal_by_index = nullptr;
+  uint32_t nodes_per_index = 1;
+  HoldCounts sharing() const {  // zero counts that count the goal into the same array
+    HoldCounts c;
+    c.goal_by_index = goal_by_index, c.nodes_per_index = nodes_per_index;
+    return c;
+  }
+  void goal_from(uint32_t node) const {
+    if (!goal_by_index) return;
+#pragma omp atomic
+    ++goal_by_index[node / nodes_per_index];
+  }
 };
+
+// Counts of a solve's holds, with the goal counted by first-axis index into st.
+HoldCounts counting_goal_by_index(const GridSpec& g, TransitionStats& st) {
+  st.goal_by_index.assign(g.axis[0].count, 0);
+  HoldCounts c;
+  c.goal_by_index = st.goal_by_index.data();
+  c.nodes_per_index = grid_size(g) / g.axis[0].count;
+  return c;
+}
 
 // Where one deterministic table's holds start: its plant (a robust parameter set's),
 // and for per-sample stochastic rows the sample's offset in grid steps (null: the node).
@@ -851,6 +878,7 @@ void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout&
         } else if (end[l] == HoldEnd::goal) {
           s = Successor{kSuccGoal, {0, 0, 0, 0}};
           ++goal;
+          counts.goal_from(batch_first + static_cast<uint32_t>(l));
         } else if (end[l] == HoldEnd::out) {
           s = Successor{kSuccOut, {0, 0, 0, 0}};
           ++out;
@@ -1074,6 +1102,7 @@ void sparse_block(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayo
         if (h.ends[it] == HoldEnd::goal) {
           terminal += inv_k * r_goal;
           ++counts.goal;
+          counts.goal_from(i);
           continue;
         }
         if (h.ends[it] == HoldEnd::out) {
@@ -1141,6 +1170,7 @@ void per_sample_block(const ProblemSpec& spec, const GridSpec& g, const Extended
         } else if (h.ends[it] == HoldEnd::goal) {
           s = Successor{kSuccGoal, {0, 0, 0, 0}};
           ++counts.goal;
+          counts.goal_from(i);
         } else if (h.ends[it] == HoldEnd::out) {
           s = Successor{kSuccOut, {0, 0, 0, 0}};
           ++counts.out;
@@ -1177,7 +1207,7 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
   for (size_t p = 0; p < sets; ++p) tables.emplace_back(static_cast<size_t>(own.size()) * kActions);
   std::vector<std::vector<Successor>> wave(sets, std::vector<Successor>(wave_bytes(own.size()) / sizeof(Successor)));
   std::vector<BadHold> bad(sets);
-  HoldCounts counts;
+  HoldCounts counts = counting_goal_by_index(g, stats);
   int64_t done = 0;
   const int64_t total_batches = static_cast<int64_t>(sets) * ((static_cast<int64_t>(own.size()) + kLanes - 1) / kLanes);
   size_t kept = 0;
@@ -1202,7 +1232,7 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
     reduction(max : sub_max)
       for (int64_t b = b0; b < b1; ++b) {
         const uint32_t first = static_cast<uint32_t>(b) * kSparseBlock, last = std::min(end, first + kSparseBlock);
-        HoldCounts c;
+        HoldCounts c = counts.sharing();
         per_sample_block(spec, g, e, plants, offsets, first, last, w, rows.data(), c, bad[0]);
         goal += c.goal, out += c.out, sub_total += c.substeps_total, sub_max = std::max(sub_max, c.substeps_max);
 #pragma omp atomic
@@ -1289,11 +1319,12 @@ SparseTransitions compute_sparse_transitions(const ProblemSpec& spec, const std:
   uint64_t goal = 0, outside = 0, sub_total = 0;
   uint32_t sub_max = 0;
   BadHold bad;
+  const HoldCounts shared = counting_goal_by_index(g, t.stats);
 #pragma omp parallel for schedule(dynamic, 4) num_threads(thread_count(opt.threads)) \
     reduction(+ : goal, outside, sub_total) reduction(max : sub_max)
   for (int64_t b = own.first / kSparseBlock; b < (static_cast<int64_t>(own.last) + kSparseBlock - 1) / kSparseBlock; ++b) {
     const uint32_t first = static_cast<uint32_t>(b) * kSparseBlock, last = std::min(n, first + kSparseBlock);
-    HoldCounts c;
+    HoldCounts c = shared.sharing();
     sparse_block(spec, g, e, plants, offsets, first, last, t.blocks[static_cast<size_t>(b)], c, bad);
     goal += c.goal, outside += c.out, sub_total += c.substeps_total, sub_max = std::max(sub_max, c.substeps_max);
   }
@@ -1604,10 +1635,15 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   };
   // sweep_order = "slabs": Gauss-Seidel over the first axis's slabs (SlabSweeps).
   SlabSweeps slabs;
-  if (spec.sweep_order == SweepOrder::slabs) slabs = slab_sweeps(g, e, nodes, ghosts);
+  if (spec.sweep_order == SweepOrder::slabs) {
+    slabs = slab_sweeps(g, e, nodes, ghosts);
+    std::vector<uint64_t> goal_holds(slabs.spans.size(), 0);  // per slab: its nodes' holds that meet the goal
+    for (size_t i = 0; i < goal_holds.size(); ++i) goal_holds[i] = r.transition_stats.goal_by_index[slabs.index[i]];
+    slabs.order_from_goal(g, goal_holds);
+    for (const uint32_t i : slabs.order) r.slab_order.push_back(slabs.index[i]);
+  }
   auto backup = [&](float* from, float* to, bool hold) {
     if (slabs.spans.empty()) return backup_span(all, from, to, hold);
-    slabs.order_by_values(ext_of, from);
     SweepOut out{0.0f, 0};
     slabs.each(from, to, ghosts, [&](Span sp) {
       const SweepOut o = backup_span(sp, from, to, hold);

@@ -25,6 +25,9 @@ struct TransitionStats {
   uint64_t substeps_total = 0;  // sum over batches x actions of sub-steps used
   uint32_t substeps_max = 0;
   double seconds = 0;
+  // The holds that meet the goal, by the start node's index along the first axis (a
+  // solve's own nodes; where the slab sweeps start, SweepOrder::slabs).
+  std::vector<uint64_t> goal_by_index;
 };
 
 // What one sweep moves through memory, counted from the tables it reads (a model of
@@ -61,6 +64,9 @@ struct SolveResult {
   SweepTraffic traffic;        // per sweep
   uint32_t sweeps = 0;             // full sweeps (the max over actions), the ones the log records
   uint32_t evaluation_sweeps = 0;  // sweeps with the best actions held (spec.evaluation_sweeps after each full one)
+  // sweep_order = "slabs": the first axis's indices (of the slabs with swept nodes) in the
+  // order every sweep backs them up.
+  std::vector<uint32_t> slab_order;
   bool converged = false;
   bool interrupted = false;  // stop_requested() ended the solve early; values are partial
   double total_seconds = 0;

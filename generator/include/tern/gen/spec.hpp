@@ -75,9 +75,9 @@ enum class SweepOrder : uint8_t {
   // Every node from the last sweep's values.
   jacobi,
   // Gauss-Seidel over the slabs of the first axis (one per index along it): one slab after
-  // another, the highest mean value first, each from this sweep's values of the slabs
-  // before it. The same fixed point in fewer sweeps; results independent of the thread
-  // count; one process only.
+  // another in axis order from the end nearer the goal, each from this sweep's values of
+  // the slabs before it. The same fixed point in fewer sweeps; results independent of the
+  // thread count; one process only.
   slabs,
 };
 const char* sweep_order_name(SweepOrder o);  // "jacobi", "slabs"
