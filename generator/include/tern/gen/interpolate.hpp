@@ -60,8 +60,10 @@ inline float interpolate_zero_axes(unsigned zero, const float* p, const Extended
 // acrobot's sweeps take 10-13% less (docs/SOLVER.md).
 inline float interpolate4_pairs(const float* p, const ExtendedLayout& e, const Successor& s) {
   const uint32_t s0 = e.stride[0], s1 = e.stride[1], s2 = e.stride[2];
+  // 64-bit loads that may be unaligned (a pair starts at any float): _mm_load_sd would
+  // read them as a double, misaligned (undefined; the sanitizer build reports it).
   auto two_pairs = [](const float* a, const float* b) {
-    const __m128 lo = _mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(a)));
+    const __m128 lo = _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a)));
     return _mm_loadh_pi(lo, reinterpret_cast<const __m64*>(b));
   };
   // Pair k (k = 0..7) at p + (k >> 2) s0 + ((k >> 1) & 1) s1 + (k & 1) s2, as in interpolate().
