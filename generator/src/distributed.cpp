@@ -56,11 +56,11 @@ void plan_dense(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const 
 }
 
 void plan_sparse(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
-                 const SparseTransitions& t, const std::vector<uint32_t>& nodes) {
+                 const SparseTransitions& t, const uint32_t* nodes, size_t count) {
   std::vector<bool> mark(e.size, false);  // a bit per extended entry
-  for (const uint32_t node : nodes)
+  for (size_t k = 0; k < count; ++k)
     for (int a = 0; a < kActions; ++a) {
-      t.row(node, a).for_each([&](uint32_t corner, uint32_t) { mark[corner] = true; });
+      t.row(nodes[k], a).for_each([&](uint32_t corner, uint32_t) { mark[corner] = true; });
     }
   plan_marked(ex, g, e, ghosts, own, mark);
 }

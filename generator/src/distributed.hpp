@@ -28,7 +28,7 @@ inline NodeRange owned_range(uint32_t n, const SolveOptions& opt) {
 void plan_dense(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
                 const std::vector<const Successor*>& tables, size_t swept);
 void plan_sparse(Exchange& ex, const GridSpec& g, const ExtendedLayout& e, const GhostMap& ghosts, NodeRange own,
-                 const SparseTransitions& t, const std::vector<uint32_t>& nodes);
+                 const SparseTransitions& t, const uint32_t* nodes, size_t count);
 
 // Rank 0's resume state (or none) on every rank: returns `mine` alone, else `shared`.
 const SolveState* share_resume(Exchange* ex, const SolveState* mine, SolveState& shared);

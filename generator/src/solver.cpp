@@ -24,6 +24,30 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 int thread_count(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
+// An allocator whose resize() leaves new integers unwritten, for arrays that a parallel
+// loop fills right after: a std::vector zero-fills them first, on one core, and on this
+// machine kind that is mostly page faults (docs/SOLVER.md, "Faulting memory in").
+template <class T>
+struct UnwrittenAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UnwrittenAllocator<U>;
+  };
+  UnwrittenAllocator() = default;
+  template <class U>
+  UnwrittenAllocator(const UnwrittenAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+// The swept nodes (`nodes`) and their extended indices (`ext_of`), in node order.
+using NodeList = std::vector<uint32_t, UnwrittenAllocator<uint32_t>>;
+
 // Writes to[0, n) with from's values, or with v when from is null. A fresh value array
 // is written here for the first time, and on this machine kind most of that is the page
 // faults (docs/SOLVER.md, "Faulting memory in"), which both cores then take.
@@ -319,8 +343,8 @@ int set_mode(const DenseTables& t) {
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
 // (the others keep the value their terminal rewards give them).
 template <int D, bool Steps, int Mode, bool Skip>
-SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-               const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
+SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& nodes,
+               const NodeList& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                int8_t* policy, bool hold) {
   const Backup bk = backup_of(spec);
   const CornerLines<D> lines(e);
@@ -352,8 +376,8 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vect
 }
 
 // hold: write t.held for the held sweeps that follow.
-SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
-                   const std::vector<uint32_t>& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
+SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& nodes,
+                   const NodeList& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
                    int8_t* policy, bool hold) {
   const bool steps = spec.value == ValueKind::steps;
   return dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
@@ -366,7 +390,7 @@ SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout&
 // the last full sweep found best (its row in t.held), over every parameter set as a
 // full sweep would. Its max |dV| is not a convergence test: only a full sweep's is.
 template <int D, bool Steps, int Mode, bool Skip>
-void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
+void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& ext_of,
                 const DenseTables& t, Span span, const float* v_old, float* v_new) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
@@ -388,7 +412,7 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const std::vec
   }
 }
 
-void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& ext_of,
+void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& ext_of,
                     const DenseTables& t, Span span, const float* v_old, float* v_new) {
   const bool steps = spec.value == ValueKind::steps;
   dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
@@ -399,7 +423,7 @@ void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout
 
 // One Jacobi sweep with sparse rows (stochastic backups).
 template <bool Steps>
-SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
+SweepOut sparse_sweep(const ProblemSpec& spec, const NodeList& nodes, const NodeList& ext_of,
                       const SparseTransitions& t, Span span, const float* v_old, float* v_new, int8_t* policy,
                       uint8_t* best_action) {
   const Backup bk = backup_of(spec);
@@ -426,7 +450,7 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& node
 }
 
 template <bool Steps>
-void sparse_held_sweep(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const std::vector<uint32_t>& ext_of,
+void sparse_held_sweep(const ProblemSpec& spec, const NodeList& nodes, const NodeList& ext_of,
                        const SparseTransitions& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
@@ -511,7 +535,7 @@ struct SlabSweeps {
 // The slabs of the swept nodes (in node order, so each slab's positions are contiguous),
 // and the ghost map sorted by the slab of the node each ghost stands for (ghosts of
 // unswept nodes, whose values never change, last).
-SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const NodeList& nodes,
                        SlabSweeps::Ghosts& ghosts) {
   SlabSweeps sl;
   const uint32_t per_slab = grid_size(g) / g.axis[0].count;
@@ -574,7 +598,7 @@ struct AdmissibleOut {
 };
 
 template <int D, bool Steps, int Mode, bool Skip>
-void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const std::vector<uint32_t>& nodes,
+void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& nodes,
                  const DenseTables& t, const float* v, int8_t* policy, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
   const CornerLines<D> lines(e);
@@ -591,7 +615,7 @@ void dense_final(const ProblemSpec& spec, const ExtendedLayout& e, const std::ve
 }
 
 template <bool Steps>
-void sparse_final(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, const SparseTransitions& t,
+void sparse_final(const ProblemSpec& spec, const NodeList& nodes, const SparseTransitions& t,
                   const float* v, int8_t* policy, const std::vector<AdmissibleOut>& outs) {
   const Backup bk = backup_of(spec);
 #pragma omp parallel for schedule(static)
@@ -605,7 +629,7 @@ void sparse_final(const ProblemSpec& spec, const std::vector<uint32_t>& nodes, c
 }
 
 void run_dense_final(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e,
-                     const std::vector<uint32_t>& nodes, const DenseTables& t, const float* v, int8_t* policy,
+                     const NodeList& nodes, const DenseTables& t, const float* v, int8_t* policy,
                      const std::vector<AdmissibleOut>& outs) {
   const bool steps = spec.value == ValueKind::steps;
   dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
@@ -618,7 +642,7 @@ void run_dense_final(uint32_t dims, const ProblemSpec& spec, const ExtendedLayou
 // its rows (and with held sweeps to follow, its held rows written), its entries in
 // `nodes` and `ext_of`, its policy byte and its value read and written; per
 // non-terminal successor (dense) or row entry (sparse), the corners.
-SweepTraffic sweep_traffic(uint32_t dims, const std::vector<uint32_t>& nodes, const DenseTables* dense,
+SweepTraffic sweep_traffic(uint32_t dims, const NodeList& nodes, const DenseTables* dense,
                            const SparseTransitions* sparse) {
   SweepTraffic t;
   const uint64_t swept = nodes.size();
@@ -722,6 +746,114 @@ Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const flo
   (void)outside;
   s.base = base;
   return s;
+}
+
+void encode_successors(const GridSpec& g, const ExtendedLayout& e, const Batch& b, Successor* out) {
+  // fold(): every coordinate checked and angles wrapped, then the mirror applied. Each step
+  // is its own loop over the lanes, with the axis kinds tested outside it: GCC vectorises
+  // loops like these, but not one that selects a lane's input and then wraps it (it folds
+  // the wrap of the constant into a branch).
+  float f[kMaxAxes][kLanes] = {};
+  int32_t valid[kLanes];
+  for (int l = 0; l < kLanes; ++l) valid[l] = 1;
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const float bound = g.axis[d].kind == AxisKind::bounded ? 3.402823466e38f : kMaxAngle;
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) valid[l] &= tern::detail::within(b.x[d][l], bound) ? 1 : 0;
+  }
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    // An invalid lane's coordinates become 0, so that its arithmetic below stays defined.
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) f[d][l] = valid[l] ? b.x[d][l] : 0.0f;
+    if (g.axis[d].kind != AxisKind::bounded) {
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) f[d][l] = wrap_two_pi(f[d][l]);
+    }
+  }
+  const int m = mirror_axis(g);
+  if (m >= 0) {
+    int32_t flip[kLanes];
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) flip[l] = f[m][l] > kPi ? 1 : 0;
+    for (uint32_t d = 0; d < g.dims; ++d) {
+      if (g.axis[d].kind == AxisKind::bounded) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) f[d][l] = flip[l] ? -f[d][l] : f[d][l];
+      } else {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          const float r = kTwoPi - f[d][l];
+          const float folded = r >= kTwoPi ? r - kTwoPi : r;  // -0 maps to 0, never to 2*pi
+          f[d][l] = flip[l] ? folded : f[d][l];
+        }
+      }
+    }
+  }
+  // locate() along each axis, then the corner index and the 16-bit fractions.
+  uint32_t base[kLanes] = {};
+  uint16_t frac[kMaxAxes][kLanes] = {};
+  for (uint32_t d = 0; d < g.dims; ++d) {
+    const Axis& a = g.axis[d];
+    const uint32_t offset = e.offset[d], stride = e.stride[d];
+    int32_t cell[kLanes];
+    float t[kLanes];
+    if (a.kind == AxisKind::bounded && a.count < 2) {
+      for (int l = 0; l < kLanes; ++l) cell[l] = 0, t[l] = 0.0f;
+    } else if (a.kind == AxisKind::bounded) {
+      const float top = static_cast<float>(a.count - 1);
+      const int32_t last = static_cast<int32_t>(a.count) - 2;
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        float u = node_units(a, f[d][l]);
+        u = u < 0.0f ? 0.0f : u;
+        t[l] = u > top ? top : u;
+      }
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const int32_t c = static_cast<int32_t>(t[l]);
+        cell[l] = c > last ? last : c;
+      }
+    } else if (a.kind == AxisKind::periodic) {
+      const float n = static_cast<float>(a.count);
+      const int32_t count = static_cast<int32_t>(a.count);
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const float u = node_units(a, f[d][l]);
+        t[l] = u - n * tern::detail::floor_small(u / n);
+      }
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const int32_t c = static_cast<int32_t>(t[l]);
+        cell[l] = c >= count ? 0 : c;  // rounding at the top
+        t[l] = c >= count ? 0.0f : t[l];
+      }
+    } else {
+      const float lo = -1.0f, hi = static_cast<float>(a.count);
+      const int32_t last = static_cast<int32_t>(a.count) - 1;
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        float u = node_units(a, f[d][l]);
+        u = u < lo ? lo : u;
+        t[l] = u > hi ? hi : u;
+      }
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const int32_t c = static_cast<int32_t>(tern::detail::floor_small(t[l]));
+        cell[l] = c > last ? last : c;
+      }
+    }
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l) {
+      base[l] += static_cast<uint32_t>(cell[l] + static_cast<int32_t>(offset)) * stride;
+      float q = (t[l] - static_cast<float>(cell[l])) * 65535.0f + 0.5f;
+      q = q < 0.0f ? 0.0f : (q > 65535.0f ? 65535.0f : q);
+      frac[d][l] = static_cast<uint16_t>(q);
+    }
+  }
+  for (int l = 0; l < kLanes; ++l) {
+    out[l] = valid[l] ? Successor{base[l], {frac[0][l], frac[1][l], frac[2][l], frac[3][l]}}
+                      : Successor{kSuccOut, {0, 0, 0, 0}};
+  }
 }
 
 // The first (lowest) node whose hold went non-finite, kept across threads so that
@@ -867,6 +999,10 @@ void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout&
       const uint32_t used = source.plant->hold(cur, lanes, torque * action_sign(a), end);
       sub_total += used;
       sub_max = std::max(sub_max, used);
+      // Most of the acrobot's batches leave the grid on every lane: nothing to encode.
+      Successor inside[kLanes];
+      if (std::any_of(end, end + lanes, [](HoldEnd h) { return h == HoldEnd::inside; }))
+        encode_successors(g, e, cur, inside);
       for (int l = 0; l < lanes; ++l) {
         Successor& s = rows[(static_cast<size_t>(batch_first - first) + static_cast<size_t>(l)) * kActions + static_cast<size_t>(a)];
         if (end[l] == HoldEnd::bad) {
@@ -883,9 +1019,7 @@ void hold_rows(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout&
           s = Successor{kSuccOut, {0, 0, 0, 0}};
           ++out;
         } else {
-          float x[kMaxAxes] = {0, 0, 0, 0};
-          for (uint32_t d = 0; d < g.dims; ++d) x[d] = cur.x[d][l];
-          s = encode_successor(g, e, x);
+          s = inside[l];
           if (s.base == kSuccOut) ++out;
         }
       }
@@ -1193,7 +1327,7 @@ template <class Fix>
 std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const GridSpec& g, const ExtendedLayout& e,
                                                 const std::vector<const Plant*>& plants,
                                                 const std::vector<float>& offsets, const NodeRange& own, const Backup& bk, const SolveOptions& opt,
-                                                std::vector<uint32_t>& nodes, std::vector<uint32_t>& ext_of,
+                                                NodeList& nodes, NodeList& ext_of,
                                                 TransitionStats& stats, Fix&& fix) {
   static_assert(kWaveNodes % kLanes == 0 && kWaveNodes % kSparseBlock == 0, "waves must not split a batch or block");
   const auto t0 = Clock::now();
@@ -1531,7 +1665,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     r.admissible[i] = admissible_bits(q, rule);
     if (shell) shell_admissible[i] = admissible_bits(q, shell_rule);
   };
-  std::vector<uint32_t> nodes, ext_of;
+  NodeList nodes, ext_of;
   if (opt.on_phase) opt.on_phase("transitions", 0.0);
   // Deterministic: one table per robust parameter set (one for a nominal spec).
   std::vector<HugeBuffer<Successor>> tables;
@@ -1564,7 +1698,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   if (!dense.succ.empty()) dense.skip_zero_axes = most_on_grid_lines(dense.succ[0], nodes.size() * kActions, g.dims);
   auto ghosts = ghost_map(g, e);  // sorted by slab for sweep_order = "slabs"
   if (ex) {  // plan what crosses between ranks; the other ranks' fixed values arrive here
-    if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes);
+    if (stochastic) detail::plan_sparse(*ex, g, e, ghosts, own, st, nodes.data(), nodes.size());
     else detail::plan_dense(*ex, g, e, ghosts, own, dense.succ, nodes.size());
     ex->exchange(v_old.data());
   }

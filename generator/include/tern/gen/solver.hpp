@@ -59,6 +59,11 @@ inline constexpr uint32_t kSuccOut = 0xFFFFFFFFu;
 // Where a continuous end-of-hold state lands on the grid (uses the runtime's fold
 // and locate). Returns kSuccOut when a bounded coordinate is outside the grid.
 Successor encode_successor(const GridSpec& g, const ExtendedLayout& e, const float* x);
+// encode_successor of each of a batch's kLanes lanes into out[0 .. kLanes), bit for bit
+// (tests/test_successor_encoding.cpp), as loops over the lanes that the compiler can
+// vectorise: called lane by lane, the scalar one took 4% of the acrobot's transitions.
+// Any float is fine, NaN included: such a lane gets kSuccOut, as encode_successor gives.
+void encode_successors(const GridSpec& g, const ExtendedLayout& e, const Batch& b, Successor* out);
 
 struct Transitions {
   HugeBuffer<Successor> succ;  // [node * kActions + action]
