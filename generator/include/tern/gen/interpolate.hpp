@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 
 // With AVX2 and FMA (a -march=native build on x86-64), the 4-D interpolation's lerps run
 // several at a time (interpolate4_pairs): the same bits as the scalar tree, which GCC
@@ -41,13 +42,18 @@ inline float interpolate_skipping(const float* p, const ExtendedLayout& e, const
   }
 }
 
-// interpolate_skipping<D, Z> for the runtime mask zero (Z in 1 .. 2^D - 1).
-template <int D, unsigned Z = 1>
+// interpolate_skipping<D, Z> for the runtime mask zero (Z in 1 .. 2^D - 1): one jump
+// through a table, where a chain of comparisons took up to 14 before the common mask.
+template <int D, unsigned... Z>
+inline float interpolate_zero_axes(unsigned zero, const float* p, const ExtendedLayout& e, const Successor& s,
+                                   std::integer_sequence<unsigned, Z...>) {
+  float r = 0.0f;
+  (void)((zero == Z + 1 ? (r = interpolate_skipping<D, Z + 1>(p, e, s), true) : false) || ...);
+  return r;
+}
+template <int D>
 inline float interpolate_zero_axes(unsigned zero, const float* p, const ExtendedLayout& e, const Successor& s) {
-  if constexpr (Z + 1 < (1u << D)) {
-    if (zero != Z) return interpolate_zero_axes<D, Z + 1>(zero, p, e, s);
-  }
-  return interpolate_skipping<D, Z>(p, e, s);
+  return interpolate_zero_axes<D>(zero, p, e, s, std::make_integer_sequence<unsigned, (1u << D) - 1>{});
 }
 
 #if TERN_INTERPOLATE_PAIRS
