@@ -199,7 +199,7 @@ TEST_CASE("the care region holds every node the simulator's closed loop looks up
 
 TEST_CASE("the care region of a plant with track limits, 4 axes and a start box in all of them") {
   gen::ProblemSpec spec = gen::coarsen(gen::preset("cartpole"), 2);
-  spec.care.trials = 16;
+  spec.care.trials = 13;  // runs are stepped 8 at a time: a group of 5 as well
   spec.care.rates = {20, 200};
   spec.care.dilation = 0;
   gen::validate(spec);

@@ -25,6 +25,34 @@ struct FloorMath {
   static double floor(double x) { return std::floor(x); }
 };
 
+// Closed-loop runs stepped together (rk4_lockstep): on the rk8 + slabs acrobot the care
+// region took 1.73 s against 2.30 s one run at a time (docs/SOLVER.md), 1.79 s in fours.
+constexpr uint32_t kLockstep = 8;
+
+// plants::rk4 of the states x[live[0 .. count)], stage by stage across them: each state's
+// arithmetic is plants::rk4's, written the same way, so its bits are too (the artifacts
+// are cmp-identical); the states' chains are independent, so the core overlaps one state's
+// libm calls (the acrobot's sincos and two sines a derivative, each waiting on its latency)
+// with another's.
+template <class F>
+void rk4_lockstep(F&& f, uint32_t n, const uint32_t* live, uint32_t count, double (*x)[kMaxAxes], double h) {
+  double k1[kLockstep][4], k2[kLockstep][4], k3[kLockstep][4], k4[kLockstep][4];
+  double y[kLockstep][4] = {};  // y past n: defined, unused
+  for (uint32_t i = 0; i < count; ++i) f(live[i], x[live[i]], k1[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + 0.5 * h * k1[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k2[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + 0.5 * h * k2[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k3[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + h * k3[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k4[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d)
+      x[live[i]][d] += h / 6.0 * (k1[i][d] + 2.0 * k2[i][d] + 2.0 * k3[i][d] + k4[i][d]);
+}
+
 // One bit per node.
 struct NodeBits {
   std::vector<uint64_t> word;
@@ -135,50 +163,78 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
                         static_cast<uint32_t>(table.size())};
 
   const uint32_t runs = care.trials * static_cast<uint32_t>(care.rates.size());
+  // Runs in groups of kLockstep trials at one rate, stepped together (rk4_lockstep).
+  const uint32_t groups_per_rate = (care.trials + kLockstep - 1) / kLockstep;
+  const int64_t groups = static_cast<int64_t>(groups_per_rate) * static_cast<int64_t>(care.rates.size());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   std::vector<NodeBits> bits(static_cast<size_t>(nt), NodeBits(n)), core(static_cast<size_t>(nt), NodeBits(n));
   uint32_t reached = 0;
   uint64_t lookups = 0;
-#pragma omp parallel for schedule(dynamic, 8) num_threads(nt) reduction(+ : reached, lookups)
-  for (uint32_t run = 0; run < runs; ++run) {
+#pragma omp parallel for schedule(dynamic, 2) num_threads(nt) reduction(+ : reached, lookups)
+  for (int64_t group = 0; group < groups; ++group) {
     NodeBits& mine = bits[static_cast<size_t>(omp_get_thread_num())];
     NodeBits& looked_up = core[static_cast<size_t>(omp_get_thread_num())];
     std::vector<uint32_t> box;  // the dilation box's nodes at one lookup
-    const uint32_t trial = run % care.trials;
-    const double rate = care.rates[run / care.trials];
-    // Start: a Halton point over the axes that have a spread (primes 2, 3, 5, 7 in order).
-    static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
-    double x[kMaxAxes] = {0, 0, 0, 0};
-    for (uint32_t d = 0, k = 0; d < dims; ++d)
-      x[d] = lo[d] == hi[d] ? lo[d] : lo[d] + (hi[d] - lo[d]) * radical_inverse(trial + 1u, primes[k++]);
+    const double rate = care.rates[static_cast<size_t>(group / groups_per_rate)];
+    const uint32_t first = static_cast<uint32_t>(group % groups_per_rate) * kLockstep;
+    const uint32_t count = std::min(kLockstep, care.trials - first);
     const double period = 1.0 / rate;
     const uint64_t per_tick = static_cast<uint64_t>(std::max(1.0, std::ceil(period / plant_step - 1e-9)));
     const double h = period / static_cast<double>(per_tick);
     const uint64_t ticks = static_cast<uint64_t>(std::ceil(duration / period - 1e-9));
-    bool done = plant->in_goal(x);  // a start in the goal needs no lookup
-    reached += done ? 1u : 0u;
-    for (uint64_t k = 0; k < ticks && !done; ++k) {
-      float y[kMaxAxes] = {0, 0, 0, 0};
-      for (uint32_t d = 0; d < dims; ++d)
-        y[d] = static_cast<float>(angle[d] ? plants::wrap_two_pi<FloorMath>(x[d]) : x[d]);
-      ++lookups;
-      const NodeRef at = nearest_node(g, y);
-      if (at.status != Status::invalid) looked_up.set(at.index);
-      dilation_nodes(g, y, care.dilation, box);
-      for (const uint32_t node : box) mine.set(node);
-      const Action a = lookup(view, y);
-      const double u = a.torque;
-      for (uint64_t j = 0; j < per_tick && !done; ++j) {
-        if (plant->discrete()) plant->step(x, u, h);
-        else plants::rk4([&](const double* s, double* dx) { plant->deriv(s, u, dx); }, dims, x, h);
-        bool inside = true;
-        for (uint32_t d = 0; d < dims; ++d) {
-          if (saturate[d]) x[d] = std::min(spec.axes[d].max_rad(), std::max(spec.axes[d].min_rad(), x[d]));
-          inside = inside && std::isfinite(x[d]);
-          if (limited[d] && !(x[d] >= limit_lo[d] && x[d] <= limit_hi[d])) inside = false;
+    double x[kLockstep][kMaxAxes] = {};
+    double u[kLockstep] = {};
+    bool done[kLockstep] = {};
+    for (uint32_t r = 0; r < count; ++r) {
+      // Start: a Halton point over the axes that have a spread (primes 2, 3, 5, 7 in order).
+      static const uint32_t primes[kMaxAxes] = {2, 3, 5, 7};
+      const uint32_t trial = first + r;
+      for (uint32_t d = 0, k = 0; d < dims; ++d)
+        x[r][d] = lo[d] == hi[d] ? lo[d] : lo[d] + (hi[d] - lo[d]) * radical_inverse(trial + 1u, primes[k++]);
+      done[r] = plant->in_goal(x[r]);  // a start in the goal needs no lookup
+      reached += done[r] ? 1u : 0u;
+    }
+    uint32_t live[kLockstep];
+    auto gather_live = [&] {
+      uint32_t m = 0;
+      for (uint32_t r = 0; r < count; ++r)
+        if (!done[r]) live[m++] = r;
+      return m;
+    };
+    for (uint64_t k = 0; k < ticks; ++k) {
+      uint32_t m = gather_live();
+      if (m == 0) break;
+      for (uint32_t i = 0; i < m; ++i) {
+        const uint32_t r = live[i];
+        float y[kMaxAxes] = {0, 0, 0, 0};
+        for (uint32_t d = 0; d < dims; ++d)
+          y[d] = static_cast<float>(angle[d] ? plants::wrap_two_pi<FloorMath>(x[r][d]) : x[r][d]);
+        ++lookups;
+        const NodeRef at = nearest_node(g, y);
+        if (at.status != Status::invalid) looked_up.set(at.index);
+        dilation_nodes(g, y, care.dilation, box);
+        for (const uint32_t node : box) mine.set(node);
+        u[r] = lookup(view, y).torque;
+      }
+      for (uint64_t j = 0; j < per_tick && m > 0; ++j) {
+        if (plant->discrete()) {
+          for (uint32_t i = 0; i < m; ++i) plant->step(x[live[i]], u[live[i]], h);
+        } else {
+          rk4_lockstep([&](uint32_t r, const double* s, double* dx) { plant->deriv(s, u[r], dx); }, dims, live, m, x,
+                       h);
         }
-        if (plant->in_goal(x)) done = true, ++reached;
-        else if (!inside) done = true;
+        for (uint32_t i = 0; i < m; ++i) {
+          double* const xr = x[live[i]];
+          bool inside = true;
+          for (uint32_t d = 0; d < dims; ++d) {
+            if (saturate[d]) xr[d] = std::min(spec.axes[d].max_rad(), std::max(spec.axes[d].min_rad(), xr[d]));
+            inside = inside && std::isfinite(xr[d]);
+            if (limited[d] && !(xr[d] >= limit_lo[d] && xr[d] <= limit_hi[d])) inside = false;
+          }
+          if (plant->in_goal(xr)) done[live[i]] = true, ++reached;
+          else if (!inside) done[live[i]] = true;
+        }
+        m = gather_live();
       }
     }
   }
