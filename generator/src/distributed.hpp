@@ -6,12 +6,19 @@
 #include <vector>
 
 #include "tern/gen/exchange.hpp"
+#include "tern/gen/huge_buffer.hpp"
 #include "tern/gen/plant.hpp"
 #include "tern/gen/solver.hpp"
 
 namespace tern::gen::detail {
 
-using GhostMap = std::vector<std::pair<uint32_t, uint32_t>>;  // (ghost slot, its source)
+// A ghost slot of the extended value array and the extended index of the real node whose
+// value it holds.
+struct Ghost {
+  uint32_t slot;
+  uint32_t source;
+};
+using GhostMap = UnwrittenVector<Ghost>;
 
 // The exchange when there are several ranks, else null (the single-process path).
 inline Exchange* distributed(const SolveOptions& opt) {

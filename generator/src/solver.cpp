@@ -24,29 +24,8 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 int thread_count(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
-// An allocator whose resize() leaves new integers unwritten, for arrays that a parallel
-// loop fills right after: a std::vector zero-fills them first, on one core, and on this
-// machine kind that is mostly page faults (docs/SOLVER.md, "Faulting memory in").
-template <class T>
-struct UnwrittenAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = UnwrittenAllocator<U>;
-  };
-  UnwrittenAllocator() = default;
-  template <class U>
-  UnwrittenAllocator(const UnwrittenAllocator<U>&) noexcept {}
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... Args>
-  void construct(U* p, Args&&... args) {
-    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-  }
-};
 // The swept nodes (`nodes`) and their extended indices (`ext_of`), in node order.
-using NodeList = std::vector<uint32_t, UnwrittenAllocator<uint32_t>>;
+using NodeList = UnwrittenVector<uint32_t>;
 
 // Writes to[0, n) with from's values, or with v when from is null. A fresh value array
 // is written here for the first time, and on this machine kind most of that is the page
@@ -62,34 +41,42 @@ void first_write(float* to, size_t n, const float* from, float v, int threads) {
   }
 }
 
-// Ghost layer map: for each ghost slot of the extended array, the extended index of
-// the real node it mirrors or repeats.
-std::vector<std::pair<uint32_t, uint32_t>> ghost_map(const GridSpec& g, const ExtendedLayout& e) {
-  std::vector<std::pair<uint32_t, uint32_t>> map;
+// Ghost layer map: for each ghost slot of the extended array, in slot order, the extended
+// index of the real node it mirrors or repeats. Row by row along the last axis: a row whose
+// leading indices are all inside the grid has ghosts at its ends only, so each row's count
+// is known beforehand and the rows are filled in parallel (serially, with the map grown
+// slot by slot, it took 0.46 s of the acrobot's solve).
+detail::GhostMap ghost_map(const GridSpec& g, const ExtendedLayout& e) {
   const int last = static_cast<int>(e.dims) - 1;
-  auto outside = [&](int d, int32_t i) { return i < 0 || i >= static_cast<int32_t>(g.axis[d].count); };
-  auto add = [&](size_t flat, const int32_t* idx) {
-    map.emplace_back(static_cast<uint32_t>(flat), extended_index(g, e, corner_node(g, idx).index));
-  };
-  // Row by row along the last axis, in flat order: a row whose leading indices are all
-  // inside the grid has ghosts at its ends only.
-  int32_t idx[kMaxAxes] = {0, 0, 0, 0};
-  for (int d = 0; d < last; ++d) idx[d] = -static_cast<int32_t>(e.offset[d]);
   const uint32_t row = e.count[last];
-  for (size_t base = 0; base < e.size; base += row) {
+  const int64_t rows = static_cast<int64_t>(e.size / row);
+  auto outside = [&](int d, int32_t i) { return i < 0 || i >= static_cast<int32_t>(g.axis[d].count); };
+  // A row's leading indices (in node units: a ghost layer's are -1 or count).
+  auto leading = [&](int64_t r, int32_t* idx) {
     bool ghost_row = false;
-    for (int d = 0; d < last; ++d) ghost_row = ghost_row || outside(d, idx[d]);
+    for (int d = last - 1; d >= 0; --d) {
+      idx[d] = static_cast<int32_t>(r % e.count[d]) - static_cast<int32_t>(e.offset[d]);
+      r /= e.count[d];
+      ghost_row = ghost_row || outside(d, idx[d]);
+    }
+    return ghost_row;
+  };
+  std::vector<size_t> at(static_cast<size_t>(rows) + 1, 0);  // each row's first entry
+  for (int64_t r = 0; r < rows; ++r) {
+    int32_t idx[kMaxAxes] = {0, 0, 0, 0};
+    at[static_cast<size_t>(r) + 1] = at[static_cast<size_t>(r)] + (leading(r, idx) ? row : row - g.axis[last].count);
+  }
+  detail::GhostMap map(at.back());
+#pragma omp parallel for schedule(static)
+  for (int64_t r = 0; r < rows; ++r) {
+    int32_t idx[kMaxAxes] = {0, 0, 0, 0};
+    const bool ghost_row = leading(r, idx);
+    size_t k = at[static_cast<size_t>(r)];
     for (uint32_t j = 0; j < row; ++j) {
       idx[last] = static_cast<int32_t>(j) - static_cast<int32_t>(e.offset[last]);
-      if (!ghost_row && !outside(last, idx[last])) {
-        j = std::max(j, e.offset[last] + g.axis[last].count - 1);  // on to the row's far end
-        continue;
-      }
-      add(base + j, idx);
-    }
-    for (int d = last - 1; d >= 0; --d) {  // the next row's leading indices
-      if (++idx[d] < static_cast<int32_t>(e.count[d] - e.offset[d])) break;
-      idx[d] = -static_cast<int32_t>(e.offset[d]);
+      if (!ghost_row && !outside(last, idx[last])) continue;
+      map[k++] = detail::Ghost{static_cast<uint32_t>(static_cast<size_t>(r) * row + j),
+                               extended_index(g, e, corner_node(g, idx).index)};
     }
   }
   return map;
@@ -472,7 +459,7 @@ using detail::GhostMap;
 void copy_ghosts(float* v, const GhostMap& gs, size_t first, size_t last) {
 #pragma omp parallel for schedule(static) if (last - first > 50000)
   for (int64_t j = static_cast<int64_t>(first); j < static_cast<int64_t>(last); ++j)
-    v[gs[static_cast<size_t>(j)].first] = v[gs[static_cast<size_t>(j)].second];
+    v[gs[static_cast<size_t>(j)].slot] = v[gs[static_cast<size_t>(j)].source];
 }
 
 // sweep_order = "slabs" (docs/SOLVER.md): Gauss-Seidel over the slabs of the first axis
@@ -551,8 +538,8 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const NodeLis
   // The ghosts grouped by the slab of their source, in map order within each (a
   // counting sort; ghosts of unswept slabs last).
   const size_t slabs = sl.spans.size();
-  auto key = [&](const std::pair<uint32_t, uint32_t>& gh) -> size_t {
-    const uint32_t slab = slab_of_index[gh.second / e.stride[0] - e.offset[0]];
+  auto key = [&](const detail::Ghost& gh) -> size_t {
+    const uint32_t slab = slab_of_index[gh.source / e.stride[0] - e.offset[0]];
     return slab == kUnswept ? slabs : slab;
   };
   std::vector<size_t> start(slabs + 2, 0);
@@ -569,7 +556,7 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const NodeLis
     if (slab_of_index[index] != kUnswept) slab_index[slab_of_index[index]] = index;
   std::vector<SlabSweeps::Ghosts> foreign(slabs);
   for (const auto& gh : ghosts) {
-    const int64_t at = static_cast<int64_t>(gh.first / e.stride[0]) - static_cast<int64_t>(e.offset[0]);
+    const int64_t at = static_cast<int64_t>(gh.slot / e.stride[0]) - static_cast<int64_t>(e.offset[0]);
     if (at < 0 || at >= static_cast<int64_t>(g.axis[0].count)) continue;  // a ghost layer of the first axis
     const uint32_t slab = slab_of_index[static_cast<size_t>(at)];
     if (slab != kUnswept && slab != key(gh)) foreign[slab].push_back(gh);
@@ -1901,7 +1888,6 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
   copy_out_of_extended(g, e, v_old.data(), 0, n, r.values.data());
-  r.total_seconds = since(t0);
   return r;
 }
 
