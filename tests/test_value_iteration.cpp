@@ -147,6 +147,20 @@ TEST_CASE("the pendulum converges and its policy uses all three actions") {
   CHECK(count[2] > 0);
 }
 
+TEST_CASE("a solve's total time holds its transitions, sweeps and care region") {
+  ProblemSpec spec = preset("pendulum");
+  spec.care.trials = 16;
+  spec.care.rates = {5.0};
+  validate(spec);
+  const SolveResult r = solve(spec);
+  double sweeps = r.evaluation_seconds;
+  for (const double s : r.sweep_seconds) sweeps += s;
+  CHECK(r.transition_stats.seconds > 0.0);
+  CHECK(sweeps > 0.0);
+  CHECK(r.care.seconds > 0.0);
+  CHECK(r.total_seconds >= r.transition_stats.seconds + sweeps + r.care.seconds);
+}
+
 TEST_CASE("mirror_pairs lists what mirror_partner finds over every node, in node order") {
   for (const char* name : {"pendulum", "pendulum-4d"}) {
     ProblemSpec s = preset(name);

@@ -1888,6 +1888,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
   copy_out_of_extended(g, e, v_old.data(), 0, n, r.values.data());
+  r.total_seconds = since(t0);
   return r;
 }
 
