@@ -528,27 +528,43 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const NodeLis
   const uint32_t per_slab = grid_size(g) / g.axis[0].count;
   constexpr uint32_t kUnswept = ~uint32_t{0};
   std::vector<uint32_t> slab_of_index(g.axis[0].count, kUnswept);  // axis-0 index -> slab
-  for (size_t k = 0; k < nodes.size();) {
-    const uint32_t index = nodes[k] / per_slab;
-    const size_t first = k;
-    while (k < nodes.size() && nodes[k] / per_slab == index) ++k;
+  for (uint32_t index = 0; index < g.axis[0].count; ++index) {  // nodes are sorted: a search per slab
+    const auto first = std::lower_bound(nodes.begin(), nodes.end(), index * per_slab);
+    const auto last = std::lower_bound(first, nodes.end(), (index + 1) * per_slab);
+    if (first == last) continue;
     slab_of_index[index] = static_cast<uint32_t>(sl.spans.size());
-    sl.spans.push_back(Span{first, k});
+    sl.spans.push_back(Span{static_cast<size_t>(first - nodes.begin()), static_cast<size_t>(last - nodes.begin())});
   }
-  // The ghosts grouped by the slab of their source, in map order within each (a
-  // counting sort; ghosts of unswept slabs last).
+  // The ghosts grouped by the slab of their source, in map order within each (ghosts of
+  // unswept slabs last): a counting sort, each thread's share of the map counted and then
+  // placed after the shares before it.
   const size_t slabs = sl.spans.size();
   auto key = [&](const detail::Ghost& gh) -> size_t {
     const uint32_t slab = slab_of_index[gh.source / e.stride[0] - e.offset[0]];
     return slab == kUnswept ? slabs : slab;
   };
-  std::vector<size_t> start(slabs + 2, 0);
-  for (const auto& gh : ghosts) ++start[key(gh) + 1];
+  const int shares = omp_get_max_threads();
+  const size_t keys = slabs + 1;
+  std::vector<size_t> start(static_cast<size_t>(shares) * keys + 1, 0);  // [key][share]
+  auto share_range = [&](int t) {
+    return std::pair<size_t, size_t>{ghosts.size() * static_cast<size_t>(t) / static_cast<size_t>(shares),
+                                     ghosts.size() * static_cast<size_t>(t + 1) / static_cast<size_t>(shares)};
+  };
+#pragma omp parallel for schedule(static) num_threads(shares)
+  for (int t = 0; t < shares; ++t) {
+    const auto [a, b] = share_range(t);
+    for (size_t j = a; j < b; ++j) ++start[key(ghosts[j]) * static_cast<size_t>(shares) + static_cast<size_t>(t) + 1];
+  }
   for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
   sl.ghost_ranges.assign(slabs, {0, 0});
-  for (size_t k = 0; k < slabs; ++k) sl.ghost_ranges[k] = {start[k], start[k + 1]};
+  for (size_t k = 0; k < slabs; ++k)
+    sl.ghost_ranges[k] = {start[k * static_cast<size_t>(shares)], start[(k + 1) * static_cast<size_t>(shares)]};
   SlabSweeps::Ghosts sorted(ghosts.size());
-  for (const auto& gh : ghosts) sorted[start[key(gh)]++] = gh;
+#pragma omp parallel for schedule(static) num_threads(shares)
+  for (int t = 0; t < shares; ++t) {
+    const auto [a, b] = share_range(t);
+    for (size_t j = a; j < b; ++j) sorted[start[key(ghosts[j]) * static_cast<size_t>(shares) + static_cast<size_t>(t)]++] = ghosts[j];
+  }
   ghosts.swap(sorted);
   // Each slab's block, and the ghosts in it whose node lies in another slab.
   std::vector<uint32_t> slab_index(slabs);
