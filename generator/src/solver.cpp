@@ -1323,7 +1323,7 @@ constexpr uint32_t kSparseBlock = 64;  // nodes per work item of the sparse rows
 
 // The deterministic tables (one per source) of the swept nodes only: the holds are
 // computed a wave of nodes at a time, and a wave's nodes whose every successor in
-// every table is terminal go to fix(node, q) instead of into the tables,
+// every table is terminal go to fix(node, its extended index, q) instead of into the tables,
 // so the whole grid's rows are never held (the acrobot preset sweeps 37% of its
 // nodes). Swept nodes keep node order: row k * kActions + a is swept node k's.
 template <class Fix>
@@ -1350,6 +1350,7 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
   size_t kept = 0;
   constexpr uint32_t kNotSwept = ~uint32_t{0};
   std::vector<uint32_t> place(std::min<size_t>(own.size(), kWaveNodes));  // a wave node's place among its swept ones
+  std::vector<uint32_t> ext_in_wave(place.size());
   // Room for every owned node at once: grown wave by wave, both arrays were reallocated,
   // copied and faulted in again at each doubling, on one thread (pendulum-4d's transitions
   // 0.77 s against 0.67 s). Not shrunk afterwards either: the capacity past the swept
@@ -1392,6 +1393,11 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
     // order. Both passes in parallel: serial, they left a core idle for 4% of the acrobot's
     // transitions.
     const int64_t count = static_cast<int64_t>(end - w);
+    // The wave's extended indices, a row of the last axis at a time (a division per axis
+    // per row, where one per node took a tenth of the acrobot's transitions outside the holds).
+    each_row_run(g, e, w, end, [&](uint32_t node, uint32_t ext, uint32_t len) {
+      for (uint32_t t = 0; t < len; ++t) ext_in_wave[node - w + t] = ext + t;
+    });
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (int64_t j = 0; j < count; ++j) {
       const uint32_t i = w + static_cast<uint32_t>(j);
@@ -1409,7 +1415,7 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
         if (sets > 1 && !worst) q[a] /= static_cast<float>(sets);
       }
       place[static_cast<size_t>(j)] = dynamic ? 1 : 0;
-      if (!dynamic) fix(i, q);
+      if (!dynamic) fix(i, ext_in_wave[static_cast<size_t>(j)], q);
     }
     uint32_t swept = 0;
     for (int64_t j = 0; j < count; ++j) {
@@ -1427,7 +1433,7 @@ std::vector<HugeBuffer<Successor>> swept_tables(const ProblemSpec& spec, const G
       for (size_t p = 0; p < sets; ++p)
         std::copy_n(wave[p].data() + static_cast<size_t>(j) * kActions, kActions, tables[p].data() + k * kActions);
       nodes[k] = i;
-      ext_of[k] = extended_index(g, e, i);
+      ext_of[k] = ext_in_wave[static_cast<size_t>(j)];
     }
     kept += swept;
     w = end;
@@ -1662,8 +1668,8 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   if (shell) shell_spec.admissible_holds = spec.care.shell_holds;
   const AdmissibleRule shell_rule = admissible_rule(shell_spec);
   std::vector<uint8_t> shell_admissible(shell ? n : 0, 0);
-  auto fix = [&](uint32_t i, const float* q) {
-    v_old[extended_index(g, e, i)] = std::max(q[0], std::max(q[1], q[2]));
+  auto fix = [&](uint32_t i, uint32_t ext, const float* q) {
+    v_old[ext] = std::max(q[0], std::max(q[1], q[2]));
     r.policy[i] = steps ? greedy_action_steps(q) : greedy_action(q);
     r.admissible[i] = admissible_bits(q, rule);
     if (shell) shell_admissible[i] = admissible_bits(q, shell_rule);
@@ -1685,11 +1691,12 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
         dynamic |= sr.words > 0;
         q[a] = steps ? std::max(bk.floor, -1.0f + sr.terminal) : sr.terminal;
       }
+      const uint32_t ext = extended_index(g, e, i);
       if (dynamic) {
         nodes.push_back(i);
-        ext_of.push_back(extended_index(g, e, i));
+        ext_of.push_back(ext);
       } else {
-        fix(i, q);
+        fix(i, ext, q);
       }
     }
   } else {
