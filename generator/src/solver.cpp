@@ -45,7 +45,7 @@ void first_write(float* to, size_t n, const float* from, float v, int threads) {
 // index of the real node it mirrors or repeats. Row by row along the last axis: a row whose
 // leading indices are all inside the grid has ghosts at its ends only, so each row's count
 // is known beforehand and the rows are filled in parallel (serially, with the map grown
-// slot by slot, it took 0.46 s of the acrobot's solve).
+// slot by slot and a lookup per slot, it took 0.46 s of the acrobot's solve).
 detail::GhostMap ghost_map(const GridSpec& g, const ExtendedLayout& e) {
   const int last = static_cast<int>(e.dims) - 1;
   const uint32_t row = e.count[last];
@@ -67,16 +67,30 @@ detail::GhostMap ghost_map(const GridSpec& g, const ExtendedLayout& e) {
     at[static_cast<size_t>(r) + 1] = at[static_cast<size_t>(r)] + (leading(r, idx) ? row : row - g.axis[last].count);
   }
   detail::GhostMap map(at.back());
+  auto source = [&](int32_t* idx, uint32_t j) {
+    idx[last] = static_cast<int32_t>(j) - static_cast<int32_t>(e.offset[last]);
+    return extended_index(g, e, corner_node(g, idx).index);
+  };
 #pragma omp parallel for schedule(static)
   for (int64_t r = 0; r < rows; ++r) {
     int32_t idx[kMaxAxes] = {0, 0, 0, 0};
     const bool ghost_row = leading(r, idx);
     size_t k = at[static_cast<size_t>(r)];
+    const uint32_t slot = static_cast<uint32_t>(static_cast<size_t>(r) * row);
+    if (ghost_row && row > 1 && g.axis[last].kind == AxisKind::bounded) {
+      // A whole ghost row along a bounded last axis stands for one real row, in order or
+      // reversed (a mirror), so its sources step by +1 or -1: three lookups a row instead of
+      // one a slot (the last one a check).
+      const uint32_t first = source(idx, 0), step = source(idx, 1) - first;
+      if (source(idx, row - 1) == first + (row - 1) * step) {
+        for (uint32_t j = 0; j < row; ++j) map[k++] = detail::Ghost{slot + j, first + j * step};
+        continue;
+      }
+    }
     for (uint32_t j = 0; j < row; ++j) {
       idx[last] = static_cast<int32_t>(j) - static_cast<int32_t>(e.offset[last]);
       if (!ghost_row && !outside(last, idx[last])) continue;
-      map[k++] = detail::Ghost{static_cast<uint32_t>(static_cast<size_t>(r) * row + j),
-                               extended_index(g, e, corner_node(g, idx).index)};
+      map[k++] = detail::Ghost{slot + j, source(idx, j)};
     }
   }
   return map;
