@@ -12,8 +12,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <mutex>
 #include <stdexcept>
+#include <thread>
 #include <type_traits>
 
 namespace tern::gen {
@@ -26,6 +28,41 @@ int thread_count(int requested) { return requested > 0 ? requested : omp_get_max
 
 // The swept nodes (`nodes`) and their extended indices (`ext_of`), in node order.
 using NodeList = UnwrittenVector<uint32_t>;
+
+// Runs f on a thread of its own until join() when `beside`, else at once: for an array's
+// zero fill, which a std::vector makes on one core and which on this machine kind is mostly
+// page faults (docs/SOLVER.md, "Faulting memory in"), beside work of both cores. join()
+// rethrows what f threw (std::bad_alloc); the destructor only waits.
+class Beside {
+ public:
+  template <class F>
+  Beside(bool beside, F&& f) {
+    if (!beside) {
+      f();
+      return;
+    }
+    thread_ = std::thread([this, f = std::forward<F>(f)]() mutable {
+      try {
+        f();
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+    });
+  }
+  Beside(const Beside&) = delete;
+  Beside& operator=(const Beside&) = delete;
+  ~Beside() {
+    if (thread_.joinable()) thread_.join();
+  }
+  void join() {
+    if (thread_.joinable()) thread_.join();
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  std::thread thread_;
+  std::exception_ptr error_;
+};
 
 // Writes to[0, n) with from's values, or with v when from is null. A fresh value array
 // is written here for the first time, and on this machine kind most of that is the page
@@ -1671,9 +1708,16 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   const bool steps = spec.value == ValueKind::steps;
   const Backup bk = backup_of(spec);
   HugeBuffer<float> v_old(e.size, HugeBuffer<float>::Access::gathered), v_new(e.size, HugeBuffer<float>::Access::gathered);
-  first_write(v_old.data(), e.size, nullptr, steps ? bk.floor : 0.0f, threads);
-  r.policy.assign(n, 0);
-  r.admissible.assign(n, 0);
+  {
+    // The result's policy and admissible sets zero-filled while both cores write the first
+    // value array: 0.13 s for the acrobot's 60 MB on one core, mostly page faults.
+    Beside fill(threads > 1, [&] {
+      r.policy.assign(n, 0);
+      r.admissible.assign(n, 0);
+    });
+    first_write(v_old.data(), e.size, nullptr, steps ? bk.floor : 0.0f, threads);
+    fill.join();
+  }
   const AdmissibleRule rule = admissible_rule(spec);
   // The care region's shell may have a margin of its own (CareSpec::shell_holds): its
   // sets are computed beside the solver's, from the same Q-values.
@@ -1910,8 +1954,13 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
         if (shell) shell_admissible[j] = mirror_sets(shell_admissible[i]);
       }
     }
-    // Compressed tables need the policy only where its closed loop goes (spec.care).
+    // Compressed tables need the policy only where its closed loop goes (spec.care). The
+    // result's values are zero-filled meanwhile: on one core, and on this machine kind that
+    // is its page faults (0.26 s for the acrobot's 121 MB), which the care region's runs on
+    // both cores then share the machine with.
+    Beside fill(!ex && !spec.care.empty() && threads > 1, [&] { r.values.resize(n); });
     r.care = apply_care_region(spec, r.policy, r.admissible, shell ? &shell_admissible : nullptr, opt.threads);
+    fill.join();
   }
   if (r.interrupted) {
     r.total_seconds = since(t0);

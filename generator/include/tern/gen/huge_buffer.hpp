@@ -3,8 +3,8 @@
 // value arrays of up to ~140 MB, where 4 KiB pages miss the TLB on nearly every gather.
 // Arrays that are streamed (the transition tables, read in order) stay on 4 KiB pages:
 // on this project's machine kind (a VM) faulting huge pages in cost 2.4-2.8 s per GB
-// against 0.4 s for 4 KiB pages, and streaming gains little from them (docs/SOLVER.md,
-// "Memory").
+// against 0.4 s for 4 KiB pages on 2026-12-24 (the next day the host gave the reverse
+// order), and streaming gains little from them (docs/SOLVER.md, "Memory").
 #pragma once
 
 #include <sys/mman.h>
