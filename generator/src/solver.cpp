@@ -1651,11 +1651,14 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
                                              wave_bytes(own.size()));
     return tables + r.swept * (2 * sizeof(uint32_t) + held);
   };
-  // The care region (spec.care), made at the end beside the rest: a level per node, the
-  // packed policy, two bit sets per thread, and the shell's sets when it has a margin.
-  const uint64_t care = spec.care.empty() ? 0
-                        : uint64_t{n} * (spec.care.shell_holds ? 2 : 1) + uint64_t{n} / 4 +
-                              uint64_t{static_cast<uint32_t>(omp_get_max_threads())} * 2 * (uint64_t{n} / 8 + 8);
+  // The care region (spec.care): the shell's sets when it has a margin (a byte per node,
+  // from the start), and at the end a level per node, the packed policy and two bit sets
+  // per thread.
+  const uint64_t shell_sets = !spec.care.empty() && spec.care.shell_holds ? uint64_t{n} : 0;
+  const uint64_t care_runs = spec.care.empty() ? 0
+                             : uint64_t{n} + uint64_t{n} / 4 +
+                                   uint64_t{static_cast<uint32_t>(omp_get_max_threads())} * 2 * (uint64_t{n} / 8 + 8);
+  const uint64_t care = shell_sets + care_runs;
   if (ranks > 1) {
     // Each rank: its own nodes' part; full-size value arrays, policy, admissible bits
     // and ghost map; the exchange buffers (4 bytes per value sent or received: half
@@ -1666,11 +1669,15 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
     return most + 2 * e.size * sizeof(float) + uint64_t{n} * 2 + (e.size - n) * 8 + uint64_t{n} * 4 + e.size * 4 +
            uint64_t{n} * 4 + care;
   }
-  return owned_bytes(NodeRange{0, n})
-         + 2 * e.size * sizeof(float)      // two value arrays (Jacobi)
-         + (e.size - n) * 8                // ghost map
-         + uint64_t{n} * (sizeof(float) + 2)  // the result: a value, a policy byte and an admissible byte per node
-         + care;
+  // One process: the sweeps' arrays, or, after them, what the care region and the result
+  // need (the tables, held rows and second value array freed), whichever is more.
+  const uint64_t kept = uint64_t{n} * 2 + shell_sets  // a policy byte and an admissible byte per node
+                        + e.size * sizeof(float)      // the values
+                        + (e.size - n) * 8;           // ghost map
+  const uint64_t sweeping = owned_bytes(NodeRange{0, n}) + kept + e.size * sizeof(float);  // and the second value array
+  const uint64_t after = kept + range_estimate(profile, NodeRange{0, n}, n).swept * 2 * sizeof(uint32_t)  // index maps
+                         + care_runs + uint64_t{n} * sizeof(float);  // and the result's values
+  return std::max(sweeping, after);
 }
 
 uint64_t estimated_swept_nodes(const ProblemSpec& spec) {
@@ -1915,6 +1922,17 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     else sparse_final<false>(spec, nodes, st, v_old.data(), policy, outs);
   }
   omp_set_num_threads(saved_threads);
+  r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
+  if (!ex) {
+    // What the care region and the result do not need: then the solve's peak is its
+    // sweeps' (solve_memory_bytes), not the sweeps' arrays and the result's together.
+    dense.succ.clear();
+    dense.held.clear();
+    std::vector<HugeBuffer<Successor>>().swap(tables);
+    std::vector<HugeBuffer<Successor>>().swap(held_rows);
+    st = SparseTransitions();
+    v_new = HugeBuffer<float>();
+  }
   if (ex && !r.interrupted) {  // the whole result on rank 0, which finishes it as a single process does
     std::vector<float> mine(own.size());
     copy_out_of_extended(g, e, v_old.data(), own.first, own.last, mine.data());
@@ -1925,7 +1943,6 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     ex->gather(r.admissible.data() + own.first, own, 1, r.admissible.data());
     if (shell) ex->gather(shell_admissible.data() + own.first, own, 1, shell_admissible.data());
     r.dynamic_nodes = static_cast<uint32_t>(ex->sum(nodes.size()));
-    r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
     r.traffic.state_actions = ex->sum(r.traffic.state_actions);  // every rank's sweep
     r.traffic.streamed_bytes = ex->sum(r.traffic.streamed_bytes);
     r.traffic.gathered_bytes = ex->sum(r.traffic.gathered_bytes);
@@ -1971,7 +1988,6 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     return r;
   }
   r.dynamic_nodes = static_cast<uint32_t>(nodes.size());
-  r.traffic = sweep_traffic(g.dims, nodes, stochastic ? nullptr : &dense, stochastic ? &st : nullptr);
   r.values.resize(n);
   copy_out_of_extended(g, e, v_old.data(), 0, n, r.values.data());
   r.total_seconds = since(t0);
