@@ -42,8 +42,9 @@ inline float interpolate_skipping(const float* p, const ExtendedLayout& e, const
   }
 }
 
-// interpolate_skipping<D, Z> for the runtime mask zero (Z in 1 .. 2^D - 1): one jump
-// through a table, where a chain of comparisons took up to 14 before the common mask.
+// interpolate_skipping<D, Z> for the runtime mask zero (Z in 1 .. 2^D - 1). GCC compiles
+// the fold to one jump through a table; the recursive form it replaced compiled to a chain
+// of up to 14 comparisons (pendulum-4d's sweeps 8% slower).
 template <int D, unsigned... Z>
 inline float interpolate_zero_axes(unsigned zero, const float* p, const ExtendedLayout& e, const Successor& s,
                                    std::integer_sequence<unsigned, Z...>) {
