@@ -25,33 +25,9 @@ struct FloorMath {
   static double floor(double x) { return std::floor(x); }
 };
 
-// Closed-loop runs stepped together (rk4_lockstep): on the rk8 + slabs acrobot the care
-// region took 1.73 s against 2.30 s one run at a time (docs/SOLVER.md), 1.79 s in fours.
+// Closed-loop runs stepped together (plants::rk4_each): on the rk8 + slabs acrobot the
+// care region took 1.73 s against 2.30 s one run at a time (docs/SOLVER.md), 1.79 s in fours.
 constexpr uint32_t kLockstep = 8;
-
-// plants::rk4 of the states x[live[0 .. count)], stage by stage across them: each state's
-// arithmetic is plants::rk4's, written the same way, so its bits are too (the artifacts
-// are cmp-identical); the states' chains are independent, so the core overlaps one state's
-// libm calls (the acrobot's sincos and two sines a derivative, each waiting on its latency)
-// with another's.
-template <class F>
-void rk4_lockstep(F&& f, uint32_t n, const uint32_t* live, uint32_t count, double (*x)[kMaxAxes], double h) {
-  double k1[kLockstep][4], k2[kLockstep][4], k3[kLockstep][4], k4[kLockstep][4];
-  double y[kLockstep][4] = {};  // y past n: defined, unused
-  for (uint32_t i = 0; i < count; ++i) f(live[i], x[live[i]], k1[i]);
-  for (uint32_t i = 0; i < count; ++i)
-    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + 0.5 * h * k1[i][d];
-  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k2[i]);
-  for (uint32_t i = 0; i < count; ++i)
-    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + 0.5 * h * k2[i][d];
-  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k3[i]);
-  for (uint32_t i = 0; i < count; ++i)
-    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + h * k3[i][d];
-  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k4[i]);
-  for (uint32_t i = 0; i < count; ++i)
-    for (uint32_t d = 0; d < n; ++d)
-      x[live[i]][d] += h / 6.0 * (k1[i][d] + 2.0 * k2[i][d] + 2.0 * k3[i][d] + k4[i][d]);
-}
 
 // One bit per node.
 struct NodeBits {
@@ -163,7 +139,7 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
                         static_cast<uint32_t>(table.size())};
 
   const uint32_t runs = care.trials * static_cast<uint32_t>(care.rates.size());
-  // Runs in groups of kLockstep trials at one rate, stepped together (rk4_lockstep).
+  // Runs in groups of kLockstep trials at one rate, stepped together (plants::rk4_each).
   const uint32_t groups_per_rate = (care.trials + kLockstep - 1) / kLockstep;
   const int64_t groups = static_cast<int64_t>(groups_per_rate) * static_cast<int64_t>(care.rates.size());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
@@ -220,8 +196,8 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
         if (plant->discrete()) {
           for (uint32_t i = 0; i < m; ++i) plant->step(x[live[i]], u[live[i]], h);
         } else {
-          rk4_lockstep([&](uint32_t r, const double* s, double* dx) { plant->deriv(s, u[r], dx); }, dims, live, m, x,
-                       h);
+          plants::rk4_each<kLockstep>([&](uint32_t r, const double* s, double* dx) { plant->deriv(s, u[r], dx); },
+                                      dims, live, m, x, h);
         }
         for (uint32_t i = 0; i < m; ++i) {
           double* const xr = x[live[i]];

@@ -270,4 +270,27 @@ void rk4(F&& f, uint32_t n, T* x, T h) {
   for (uint32_t d = 0; d < n; ++d) x[d] += h / T(6) * (k1[d] + T(2) * k2[d] + T(2) * k3[d] + k4[d]);
 }
 
+// rk4 of the states x[live[0 .. count)] (count <= N), stage by stage across them: each
+// state's operations are rk4's, in its order, so its bits are too; f(i, s, k) is state i's
+// derivative. The states' chains are independent, so a core overlaps one state's
+// derivative (the libm calls that wait on their latency) with another's: the generator's
+// care region steps its closed-loop runs this way (tern/gen/care.hpp).
+template <uint32_t N, class T, class F>
+void rk4_each(F&& f, uint32_t n, const uint32_t* live, uint32_t count, T (*x)[4], T h) {
+  T k1[N][4], k2[N][4], k3[N][4], k4[N][4], y[N][4] = {};  // y past n: defined, unused
+  for (uint32_t i = 0; i < count; ++i) f(live[i], x[live[i]], k1[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + T(0.5) * h * k1[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k2[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + T(0.5) * h * k2[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k3[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d) y[i][d] = x[live[i]][d] + h * k3[i][d];
+  for (uint32_t i = 0; i < count; ++i) f(live[i], y[i], k4[i]);
+  for (uint32_t i = 0; i < count; ++i)
+    for (uint32_t d = 0; d < n; ++d)
+      x[live[i]][d] += h / T(6) * (k1[i][d] + T(2) * k2[i][d] + T(2) * k3[i][d] + k4[i][d]);
+}
+
 }  // namespace tern::plants
