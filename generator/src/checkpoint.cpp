@@ -42,8 +42,8 @@ void write_checkpoint(const SolveState& s, const std::string& path) {
                            "sweeps=" + std::to_string(s.sweeps) + "\n";
   const std::vector<uint8_t> bytes = write_container(
       kFormat, {{kMeta, {meta.begin(), meta.end()}},
-                {kValues, f32_bytes(s.values)},
-                {kPolicy, i8_bytes(s.policy)},
+                f32_section(kValues, s.values),
+                i8_section(kPolicy, s.policy),
                 {kLog, sweep_record_bytes(s.log)}});
   write_file_atomic(path, bytes.data(), bytes.size());
 }

@@ -39,6 +39,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <limits>
+#include <memory>
 
 namespace tern::gen {
 namespace {
@@ -65,37 +67,45 @@ std::vector<uint8_t> write_container(const ContainerFormat& format,
     if (s.kind >= format.section_count)
       throw std::invalid_argument("write_container: no section kind " + std::to_string(s.kind));
   // Each section is its own single-threaded zstd frame, so compressing them side by side
-  // gives the same bytes as one after the other; the largest go first.
+  // gives the same bytes as one after the other; the largest go first, and the checksums
+  // of the raw bytes after them, so that the large ones' (0.13 s for the acrobot's values)
+  // run beside the compression of the largest rather than after it.
   const size_t count = sections.size();
   std::vector<size_t> order(count);
   for (size_t i = 0; i < count; ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return sections[a].raw.size() > sections[b].raw.size(); });
-  std::vector<std::vector<uint8_t>> stored(count);
+                   [&](size_t a, size_t b) { return sections[a].size() > sections[b].size(); });
+  // Compression bounds exceed the frames: left unwritten, their tails are never faulted in.
+  std::vector<std::unique_ptr<uint8_t[]>> stored(count);
+  std::vector<size_t> stored_size(count, 0);
   std::vector<uint64_t> stored_hash(count), raw_hash(count);
   std::vector<std::string> failure(count);
+  const int64_t jobs = static_cast<int64_t>(2 * count);
 #pragma omp parallel for schedule(dynamic, 1)
-  for (size_t k = 0; k < count; ++k) {
-    const size_t i = order[k];
+  for (int64_t job = 0; job < jobs; ++job) {
+    const size_t i = order[static_cast<size_t>(job) % count];
     const SectionData& s = sections[i];
-    std::vector<uint8_t>& z = stored[i];
-    z.resize(ZSTD_compressBound(s.raw.size()));
+    if (static_cast<size_t>(job) >= count) {
+      raw_hash[i] = fnv1a64(s.data(), s.size());
+      continue;
+    }
+    const size_t bound = ZSTD_compressBound(s.size());
+    stored[i].reset(new uint8_t[bound]);
     const int level = format.sections[s.kind].zstd_level ? format.sections[s.kind].zstd_level : format.zstd_level;
-    const size_t n = ZSTD_compress(z.data(), z.size(), s.raw.data(), s.raw.size(), level);
+    const size_t n = ZSTD_compress(stored[i].get(), bound, s.data(), s.size(), level);
     if (ZSTD_isError(n)) {
       failure[i] = std::string("cannot compress ") + format.noun + " section '" + format.sections[s.kind].name +
                    "': " + ZSTD_getErrorName(n);
       continue;
     }
-    z.resize(n);
-    stored_hash[i] = fnv1a64(z.data(), z.size());
-    raw_hash[i] = fnv1a64(s.raw.data(), s.raw.size());
+    stored_size[i] = n;
+    stored_hash[i] = fnv1a64(stored[i].get(), n);
   }
   for (const std::string& f : failure)
     if (!f.empty()) throw std::runtime_error(f);
 
   size_t total = kPreambleSize + kEntrySize * count + 8;
-  for (const auto& z : stored) total += z.size();
+  for (const size_t z : stored_size) total += z;
   std::vector<uint8_t> out;
   out.reserve(total);
   out.assign(format.magic, format.magic + sizeof format.magic);
@@ -108,13 +118,13 @@ std::vector<uint8_t> write_container(const ContainerFormat& format,
       out.push_back(c < len ? static_cast<uint8_t>(kind.name[c]) : 0);
     put_u32(out, static_cast<uint32_t>(kind.dtype));
     put_u32(out, 0);
-    put_u64(out, sections[i].raw.size());
-    put_u64(out, stored[i].size());
+    put_u64(out, sections[i].size());
+    put_u64(out, stored_size[i]);
     put_u64(out, stored_hash[i]);
     put_u64(out, raw_hash[i]);
   }
   put_u64(out, fnv1a64(out.data(), out.size()));
-  for (const auto& s : stored) out.insert(out.end(), s.begin(), s.end());
+  for (size_t i = 0; i < count; ++i) out.insert(out.end(), stored[i].get(), stored[i].get() + stored_size[i]);
   return out;
 }
 
@@ -282,6 +292,18 @@ std::vector<uint8_t> i8_bytes(const std::vector<int8_t>& v) {
   std::vector<uint8_t> raw(v.size());
   for (size_t i = 0; i < v.size(); ++i) raw[i] = static_cast<uint8_t>(v[i]);
   return raw;
+}
+
+SectionData f32_section(size_t kind, const std::vector<float>& v) {
+  // The acrobot's 121 MB of values: copying them took 0.29 s, mostly the copy's page faults.
+  if constexpr (std::numeric_limits<float>::is_iec559 && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__)
+    return SectionData{kind, {}, reinterpret_cast<const uint8_t*>(v.data()), v.size() * sizeof(float)};
+  else
+    return SectionData{kind, f32_bytes(v)};
+}
+
+SectionData i8_section(size_t kind, const std::vector<int8_t>& v) {
+  return SectionData{kind, {}, reinterpret_cast<const uint8_t*>(v.data()), v.size()};
 }
 
 std::vector<uint8_t> sweep_record_bytes(const std::vector<SweepRecord>& log) {

@@ -88,9 +88,16 @@ struct ContainerFormat {
   std::string (*explain)(const std::string& origin, Flaw flaw, const std::string& detail);
 };
 
+// A section's raw bytes: its own (raw), or a view of the caller's (view, view_size), which
+// must stay alive until write_container returns. A view spares copying a large array
+// that is already in the section's byte order (f32_section, i8_section).
 struct SectionData {
   size_t kind;  // index into ContainerFormat::sections
   std::vector<uint8_t> raw;
+  const uint8_t* view = nullptr;
+  size_t view_size = 0;
+  const uint8_t* data() const { return view ? view : raw.data(); }
+  size_t size() const { return view ? view_size : raw.size(); }
 };
 
 // The file's bytes: sections in the order given. Throws std::invalid_argument for a
@@ -143,6 +150,10 @@ constexpr size_t kSweepRecordSize = 12;  // u32 sweep, f32 max_delta, u32 change
 std::vector<uint8_t> f32_bytes(const std::vector<float>& v);
 std::vector<float> f32_values(const std::vector<uint8_t>& raw);  // raw.size() % 4 == 0
 std::vector<uint8_t> i8_bytes(const std::vector<int8_t>& v);
+// The same bytes as sections, as views of v where its memory already holds them (little-
+// endian IEEE floats; int8 always): v must outlive the write_container call.
+SectionData f32_section(size_t kind, const std::vector<float>& v);
+SectionData i8_section(size_t kind, const std::vector<int8_t>& v);
 std::vector<uint8_t> sweep_record_bytes(const std::vector<SweepRecord>& log);
 std::vector<SweepRecord> sweep_records(const std::vector<uint8_t>& raw);  // whole records
 
