@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tern/gen/artifact.hpp"
+#include "tern/gen/container.hpp"
 #include "tern/gen/spec.hpp"
 
 namespace fs = std::filesystem;
@@ -178,6 +179,27 @@ TEST_CASE("serialize -> parse gives the same artifact and byte-identical re-seri
     CHECK(serialize_artifact(b) == bytes);
     CHECK(b.admissible.empty() == !adm);
   }
+}
+
+TEST_CASE("value and policy sections hold their little-endian bytes, whether viewed or copied") {
+  const std::vector<float> v = {0.0f, -0.0f, 1000.0f, -631.25f, std::numeric_limits<float>::infinity(),
+                                std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::denorm_min()};
+  std::vector<uint8_t> le;
+  for (const float x : v) {
+    uint32_t u;
+    std::memcpy(&u, &x, 4);
+    for (int b = 0; b < 4; ++b) le.push_back(static_cast<uint8_t>(u >> (8 * b)));
+  }
+  const tern::gen::SectionData f = tern::gen::f32_section(2, v);
+  CHECK(f.kind == 2);
+  CHECK(std::vector<uint8_t>(f.data(), f.data() + f.size()) == le);
+  CHECK(tern::gen::f32_bytes(v) == le);
+  const std::vector<int8_t> p = {-1, 0, 1};
+  const tern::gen::SectionData s = tern::gen::i8_section(3, p);
+  CHECK(std::vector<uint8_t>(s.data(), s.data() + s.size()) == std::vector<uint8_t>{0xff, 0x00, 0x01});
+  const tern::gen::SectionData owned{4, {7, 8}};
+  CHECK(owned.size() == 2);
+  CHECK(owned.data()[1] == 8);
 }
 
 TEST_CASE("serialize fills in spec_toml and spec_hash, and refuses inconsistent artifacts") {

@@ -288,12 +288,6 @@ std::vector<float> f32_values(const std::vector<uint8_t>& raw) {
   return v;
 }
 
-std::vector<uint8_t> i8_bytes(const std::vector<int8_t>& v) {
-  std::vector<uint8_t> raw(v.size());
-  for (size_t i = 0; i < v.size(); ++i) raw[i] = static_cast<uint8_t>(v[i]);
-  return raw;
-}
-
 SectionData f32_section(size_t kind, const std::vector<float>& v) {
   // The acrobot's 121 MB of values: copying them took 0.29 s, mostly the copy's page faults.
   if constexpr (std::numeric_limits<float>::is_iec559 && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__)

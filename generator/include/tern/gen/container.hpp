@@ -149,9 +149,9 @@ void write_file_atomic(const std::string& path, const void* data, size_t size);
 constexpr size_t kSweepRecordSize = 12;  // u32 sweep, f32 max_delta, u32 changed
 std::vector<uint8_t> f32_bytes(const std::vector<float>& v);
 std::vector<float> f32_values(const std::vector<uint8_t>& raw);  // raw.size() % 4 == 0
-std::vector<uint8_t> i8_bytes(const std::vector<int8_t>& v);
-// The same bytes as sections, as views of v where its memory already holds them (little-
-// endian IEEE floats; int8 always): v must outlive the write_container call.
+// f32_bytes(v), and v's int8s as bytes, as sections: views of v where its memory already
+// holds those bytes (little-endian IEEE floats; int8 always). v must outlive the
+// write_container call.
 SectionData f32_section(size_t kind, const std::vector<float>& v);
 SectionData i8_section(size_t kind, const std::vector<int8_t>& v);
 std::vector<uint8_t> sweep_record_bytes(const std::vector<SweepRecord>& log);
