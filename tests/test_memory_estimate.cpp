@@ -67,6 +67,19 @@ TEST_CASE("the memory estimate is within 10% of a dense solve's measured peak") 
   CHECK(estimate <= 1.1 * static_cast<double>(peak));
 }
 
+TEST_CASE("the memory estimate is within 10% of a slab-ordered solve's measured peak (one value array)") {
+  tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
+  spec.sweep_order = tern::gen::SweepOrder::slabs;
+  spec.evaluation_sweeps = 4;
+  const uint64_t peak = measured_peak(spec);
+  if (peak == 0) return;
+  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
+  MESSAGE("pendulum-4d, slabs: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
+                                          << " MB");
+  CHECK(estimate >= 0.9 * static_cast<double>(peak));
+  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
+
 TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak") {
   // Four parameter sets: four transition tables, the largest part of the estimate.
   tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");

@@ -379,11 +379,13 @@ int set_mode(const DenseTables& t) {
 }
 
 // One Jacobi sweep over the nodes that have at least one non-terminal successor
-// (the others keep the value their terminal rewards give them).
+// (the others keep the value their terminal rewards give them). Each new value goes to
+// v_new at the node's extended index, or (packed: the slab order's own buffer, SlabSweeps)
+// at its position in the span.
 template <int D, bool Steps, int Mode, bool Skip>
 SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& nodes,
                const NodeList& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
-               int8_t* policy, bool hold) {
+               bool packed, int8_t* policy, bool hold) {
   const Backup bk = backup_of(spec);
   const CornerLines<D> lines(e);
   const int64_t ahead = prefetch_distance(e, kPrefetchAhead);
@@ -398,7 +400,7 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList&
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
-    v_new[x] = best;
+    v_new[packed ? static_cast<size_t>(k) - span.first : x] = best;
     const int8_t act = greedy<Steps>(q);
     if (hold) {
       const size_t row = static_cast<size_t>(k) * kActions + best_index(q, best);
@@ -416,11 +418,11 @@ SweepOut sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList&
 // hold: write t.held for the held sweeps that follow.
 SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& nodes,
                    const NodeList& ext_of, const DenseTables& t, Span span, const float* v_old, float* v_new,
-                   int8_t* policy, bool hold) {
+                   bool packed, int8_t* policy, bool hold) {
   const bool steps = spec.value == ValueKind::steps;
   return dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
     return sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value, decltype(z)::value>(
-        spec, e, nodes, ext_of, t, span, v_old, v_new, policy, hold);
+        spec, e, nodes, ext_of, t, span, v_old, v_new, packed, policy, hold);
   });
 }
 
@@ -429,7 +431,7 @@ SweepOut run_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout&
 // full sweep would. Its max |dV| is not a convergence test: only a full sweep's is.
 template <int D, bool Steps, int Mode, bool Skip>
 void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& ext_of,
-                const DenseTables& t, Span span, const float* v_old, float* v_new) {
+                const DenseTables& t, Span span, const float* v_old, float* v_new, bool packed) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
   const CornerLines<D> lines(e);
@@ -446,24 +448,24 @@ void held_sweep(const ProblemSpec& spec, const ExtendedLayout& e, const NodeList
       }
       if constexpr (Mode == kMeanOfSets) q /= static_cast<float>(n);
     }
-    v_new[ext_of[static_cast<size_t>(k)]] = q;
+    v_new[packed ? static_cast<size_t>(k) - span.first : ext_of[static_cast<size_t>(k)]] = q;
   }
 }
 
 void run_held_sweep(uint32_t dims, const ProblemSpec& spec, const ExtendedLayout& e, const NodeList& ext_of,
-                    const DenseTables& t, Span span, const float* v_old, float* v_new) {
+                    const DenseTables& t, Span span, const float* v_old, float* v_new, bool packed) {
   const bool steps = spec.value == ValueKind::steps;
   dispatch(dims, steps, set_mode(t), t.skip_zero_axes, [&](auto d, auto st, auto m, auto z) {
     held_sweep<decltype(d)::value, decltype(st)::value, decltype(m)::value, decltype(z)::value>(spec, e, ext_of, t,
-                                                                                                 span, v_old, v_new);
+                                                                                                 span, v_old, v_new, packed);
   });
 }
 
-// One Jacobi sweep with sparse rows (stochastic backups).
+// One Jacobi sweep with sparse rows (stochastic backups); packed as in sweep().
 template <bool Steps>
 SweepOut sparse_sweep(const ProblemSpec& spec, const NodeList& nodes, const NodeList& ext_of,
-                      const SparseTransitions& t, Span span, const float* v_old, float* v_new, int8_t* policy,
-                      uint8_t* best_action) {
+                      const SparseTransitions& t, Span span, const float* v_old, float* v_new, bool packed,
+                      int8_t* policy, uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   float max_delta = 0.0f;
   uint64_t changed = 0;
@@ -476,7 +478,7 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const NodeList& nodes, const Node
     const float best = std::max(q[0], std::max(q[1], q[2]));
     const uint32_t x = ext_of[static_cast<size_t>(k)];
     max_delta = std::max(max_delta, std::fabs(best - v_old[x]));
-    v_new[x] = best;
+    v_new[packed ? static_cast<size_t>(k) - span.first : x] = best;
     const int8_t act = greedy<Steps>(q);
     if (best_action) best_action[k] = best_index(q, best);
     if (act != policy[node]) {
@@ -489,7 +491,8 @@ SweepOut sparse_sweep(const ProblemSpec& spec, const NodeList& nodes, const Node
 
 template <bool Steps>
 void sparse_held_sweep(const ProblemSpec& spec, const NodeList& nodes, const NodeList& ext_of,
-                       const SparseTransitions& t, Span span, const float* v_old, float* v_new, const uint8_t* best_action) {
+                       const SparseTransitions& t, Span span, const float* v_old, float* v_new, bool packed,
+                       const uint8_t* best_action) {
   const Backup bk = backup_of(spec);
   const int64_t count = static_cast<int64_t>(span.last);
 #pragma omp parallel for schedule(dynamic, 1024) if (span.size() > 20000)
@@ -499,7 +502,7 @@ void sparse_held_sweep(const ProblemSpec& spec, const NodeList& nodes, const Nod
     float q;
     if constexpr (Steps) q = std::max(bk.floor, -1.0f + r.terminal + acc);
     else q = r.terminal + bk.gamma * acc;
-    v_new[ext_of[static_cast<size_t>(k)]] = q;
+    v_new[packed ? static_cast<size_t>(k) - span.first : ext_of[static_cast<size_t>(k)]] = q;
   }
 }
 
@@ -522,10 +525,7 @@ struct SlabSweeps {
   using Ghosts = GhostMap;
   using Ranges = std::vector<std::pair<size_t, size_t>>;
   std::vector<Span> spans;  // each slab's swept positions
-  Ranges blocks;            // its block of the extended array
   Ranges ghost_ranges;      // the ghosts that stand for its nodes, in the ghost map
-  Ghosts foreign;           // the ghosts in its block that stand for other slabs' nodes
-  Ranges foreign_ranges;    // (none where the mirror axis is the first), by slab
   std::vector<uint32_t> index;  // its index along the first axis
   std::vector<uint32_t> order;  // the order the slabs are backed up in
 
@@ -547,26 +547,26 @@ struct SlabSweeps {
     if (2 * moment > static_cast<uint64_t>(g.axis[0].count - 1) * holds) std::reverse(order.begin(), order.end());
   }
 
-  // backup(span) for each slab in order, writing `to`; each slab's results then copied
-  // into `from` with its ghosts.
+  // backup(span) for each slab in order, writing the slab's new values packed (by position
+  // in its span) into `slab`; then copied into v at their extended indices, with the ghosts
+  // that stand for them. Only the swept nodes' values move: the unswept ones never change.
+  // (A second value array, each slab's block copied from it whole, moved the acrobot's
+  // 121 MB twice a sweep where its 11.2 M swept nodes hold 45 MB.)
   template <class Backup>
-  void each(float* from, const float* to, const Ghosts& ghosts, Backup&& backup) const {
+  void each(float* v, float* slab, const NodeList& ext_of, const Ghosts& ghosts, Backup&& backup) const {
     for (const uint32_t i : order) {
-      backup(spans[i]);
-      // The slab's whole block, a plain copy (faster than one through the node map): its
-      // unswept nodes hold the same values in both arrays, and its ghost slots, stale in
-      // `to`, are all rewritten below (those of this slab's nodes, then the foreign ones).
-      constexpr size_t kChunk = size_t{1} << 16;
-      const size_t b0 = blocks[i].first, b1 = blocks[i].second;
-      const int64_t chunks = static_cast<int64_t>((b1 - b0 + kChunk - 1) / kChunk);
-#pragma omp parallel for schedule(static)
-      for (int64_t c = 0; c < chunks; ++c) {
-        const size_t a = b0 + static_cast<size_t>(c) * kChunk;
-        std::copy(to + a, to + std::min(b1, a + kChunk), from + a);
-      }
-      copy_ghosts(from, ghosts, ghost_ranges[i].first, ghost_ranges[i].second);
-      copy_ghosts(from, foreign, foreign_ranges[i].first, foreign_ranges[i].second);
+      const Span sp = spans[i];
+      backup(sp);
+      const int64_t first = static_cast<int64_t>(sp.first), last = static_cast<int64_t>(sp.last);
+#pragma omp parallel for schedule(static) if (sp.size() > 50000)
+      for (int64_t k = first; k < last; ++k) v[ext_of[static_cast<size_t>(k)]] = slab[k - first];
+      copy_ghosts(v, ghosts, ghost_ranges[i].first, ghost_ranges[i].second);
     }
+  }
+  size_t largest() const {
+    size_t m = 0;
+    for (const Span& sp : spans) m = std::max(m, static_cast<size_t>(sp.size()));
+    return m;
   }
 };
 
@@ -617,26 +617,9 @@ SlabSweeps slab_sweeps(const GridSpec& g, const ExtendedLayout& e, const NodeLis
     for (size_t j = a; j < b; ++j) sorted[start[key(ghosts[j]) * static_cast<size_t>(shares) + static_cast<size_t>(t)]++] = ghosts[j];
   }
   ghosts.swap(sorted);
-  // Each slab's block, and the ghosts in it whose node lies in another slab.
-  std::vector<uint32_t> slab_index(slabs);
+  sl.index.resize(slabs);
   for (uint32_t index = 0; index < g.axis[0].count; ++index)
-    if (slab_of_index[index] != kUnswept) slab_index[slab_of_index[index]] = index;
-  std::vector<SlabSweeps::Ghosts> foreign(slabs);
-  for (const auto& gh : ghosts) {
-    const int64_t at = static_cast<int64_t>(gh.slot / e.stride[0]) - static_cast<int64_t>(e.offset[0]);
-    if (at < 0 || at >= static_cast<int64_t>(g.axis[0].count)) continue;  // a ghost layer of the first axis
-    const uint32_t slab = slab_of_index[static_cast<size_t>(at)];
-    if (slab != kUnswept && slab != key(gh)) foreign[slab].push_back(gh);
-  }
-  sl.index = slab_index;
-  sl.blocks.resize(slabs);
-  sl.foreign_ranges.resize(slabs);
-  for (size_t k = 0; k < slabs; ++k) {
-    const size_t b0 = static_cast<size_t>(slab_index[k] + e.offset[0]) * e.stride[0];
-    sl.blocks[k] = {b0, b0 + e.stride[0]};
-    sl.foreign_ranges[k] = {sl.foreign.size(), sl.foreign.size() + foreign[k].size()};
-    sl.foreign.insert(sl.foreign.end(), foreign[k].begin(), foreign[k].end());
-  }
+    if (slab_of_index[index] != kUnswept) sl.index[slab_of_index[index]] = index;
   sl.order.resize(sl.spans.size());
   for (uint32_t i = 0; i < sl.order.size(); ++i) sl.order[i] = i;
   return sl;
@@ -1674,7 +1657,10 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
   const uint64_t kept = uint64_t{n} * 2 + shell_sets  // a policy byte and an admissible byte per node
                         + e.size * sizeof(float)      // the values
                         + (e.size - n) * 8;           // ghost map
-  const uint64_t sweeping = owned_bytes(NodeRange{0, n}) + kept + e.size * sizeof(float);  // and the second value array
+  // and the second value array, or with slabs one slab's values (at most a slab's nodes)
+  const uint64_t second = spec.sweep_order == SweepOrder::slabs ? uint64_t{n} / g.axis[0].count * sizeof(float)
+                                                                 : e.size * sizeof(float);
+  const uint64_t sweeping = owned_bytes(NodeRange{0, n}) + kept + second;
   const uint64_t after = kept + range_estimate(profile, NodeRange{0, n}, n).swept * 2 * sizeof(uint32_t)  // index maps
                          + care_runs + uint64_t{n} * sizeof(float);  // and the result's values
   return std::max(sweeping, after);
@@ -1714,7 +1700,10 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   // nodes k holds away), and nodes that cannot reach the goal never move.
   const bool steps = spec.value == ValueKind::steps;
   const Backup bk = backup_of(spec);
-  HugeBuffer<float> v_old(e.size, HugeBuffer<float>::Access::gathered), v_new(e.size, HugeBuffer<float>::Access::gathered);
+  // Slabs update v_old in place, slab by slab, and need no second value array (SlabSweeps).
+  const bool slab_order = spec.sweep_order == SweepOrder::slabs;
+  HugeBuffer<float> v_old(e.size, HugeBuffer<float>::Access::gathered),
+      v_new(slab_order ? 0 : e.size, HugeBuffer<float>::Access::gathered);
   {
     // The result's policy and admissible sets zero-filled while both cores write the first
     // value array: 0.13 s for the acrobot's 60 MB on one core, mostly page faults.
@@ -1796,7 +1785,7 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
     first_sweep = rs.sweeps + 1;
     r.converged = !r.log.empty() && r.log.back().max_delta < static_cast<float>(spec.epsilon);
   }
-  first_write(v_new.data(), e.size, v_old.data(), 0.0f, threads);
+  if (!slab_order) first_write(v_new.data(), e.size, v_old.data(), 0.0f, threads);
   auto snapshot = [&] {
     if (ex) {  // the whole state on rank 0, written there; a failure stops every rank
       SolveState cs = detail::gather_state(*ex, g, e, ghosts, own, v_old.data(), r.policy);
@@ -1831,61 +1820,74 @@ SolveResult solve(const ProblemSpec& spec, const SolveOptions& opt) {
   uint8_t* const best = held > 0 && stochastic ? best_action.data() : nullptr;
   const Span all{0, nodes.size()};
   // hold: record each node's best action (or its rows) for the held sweeps.
-  auto backup_span = [&](Span sp, const float* from, float* to, bool hold) {
-    if (!stochastic) return run_sweep(g.dims, spec, e, nodes, ext_of, dense, sp, from, to, r.policy.data(), hold);
+  // packed: to is a slab's own buffer, indexed by position in sp (SlabSweeps::each).
+  auto backup_span = [&](Span sp, const float* from, float* to, bool packed, bool hold) {
+    if (!stochastic)
+      return run_sweep(g.dims, spec, e, nodes, ext_of, dense, sp, from, to, packed, r.policy.data(), hold);
     uint8_t* const best_out = hold ? best : nullptr;
-    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out)
-                 : sparse_sweep<false>(spec, nodes, ext_of, st, sp, from, to, r.policy.data(), best_out);
+    return steps ? sparse_sweep<true>(spec, nodes, ext_of, st, sp, from, to, packed, r.policy.data(), best_out)
+                 : sparse_sweep<false>(spec, nodes, ext_of, st, sp, from, to, packed, r.policy.data(), best_out);
   };
-  auto held_span = [&](Span sp, const float* from, float* to) {
-    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, sp, from, to);
-    if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, sp, from, to, best);
-    else sparse_held_sweep<false>(spec, nodes, ext_of, st, sp, from, to, best);
+  auto held_span = [&](Span sp, const float* from, float* to, bool packed) {
+    if (!stochastic) return run_held_sweep(g.dims, spec, e, ext_of, dense, sp, from, to, packed);
+    if (steps) sparse_held_sweep<true>(spec, nodes, ext_of, st, sp, from, to, packed, best);
+    else sparse_held_sweep<false>(spec, nodes, ext_of, st, sp, from, to, packed, best);
   };
   // sweep_order = "slabs": Gauss-Seidel over the first axis's slabs (SlabSweeps).
   SlabSweeps slabs;
-  if (spec.sweep_order == SweepOrder::slabs) {
+  std::vector<float> slab_values;  // one slab's new values (SlabSweeps::each)
+  if (slab_order) {
     slabs = slab_sweeps(g, e, nodes, ghosts);
+    slab_values.resize(slabs.largest());
     std::vector<uint64_t> goal_holds(slabs.spans.size(), 0);  // per slab: its nodes' holds that meet the goal
     for (size_t i = 0; i < goal_holds.size(); ++i) goal_holds[i] = r.transition_stats.goal_by_index[slabs.index[i]];
     slabs.order_from_goal(g, goal_holds);
     for (const uint32_t i : slabs.order) r.slab_order.push_back(slabs.index[i]);
   }
-  auto backup = [&](float* from, float* to, bool hold) {
-    if (slabs.spans.empty()) return backup_span(all, from, to, hold);
+  // A sweep: Jacobi from v_old into v_new, then the ghosts and a swap; or slab by slab
+  // into v_old itself.
+  auto backup = [&](bool hold) {
+    if (!slab_order) {
+      SweepOut out = backup_span(all, v_old.data(), v_new.data(), false, hold);
+      if (ex) {  // the values other ranks read, then the global max and count
+        ex->exchange(v_new.data());
+        out.max_delta = ex->max(out.max_delta);
+        out.changed = static_cast<uint32_t>(ex->sum(out.changed));
+      }
+      copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
+      std::swap(v_old, v_new);
+      return out;
+    }
     SweepOut out{0.0f, 0};
-    slabs.each(from, to, ghosts, [&](Span sp) {
-      const SweepOut o = backup_span(sp, from, to, hold);
+    slabs.each(v_old.data(), slab_values.data(), ext_of, ghosts, [&](Span sp) {
+      const SweepOut o = backup_span(sp, v_old.data(), slab_values.data(), true, hold);
       out.max_delta = std::max(out.max_delta, o.max_delta);
       out.changed += o.changed;
     });
     return out;
   };
-  auto held_backup = [&](float* from, float* to) {
-    if (slabs.spans.empty()) return held_span(all, from, to);
-    slabs.each(from, to, ghosts, [&](Span sp) { held_span(sp, from, to); });
+  auto held_backup = [&] {
+    if (!slab_order) {
+      held_span(all, v_old.data(), v_new.data(), false);
+      if (ex) ex->exchange(v_new.data());
+      copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
+      std::swap(v_old, v_new);
+      return;
+    }
+    slabs.each(v_old.data(), slab_values.data(), ext_of, ghosts,
+               [&](Span sp) { held_span(sp, v_old.data(), slab_values.data(), true); });
   };
 
   const int saved_threads = omp_get_max_threads();
   omp_set_num_threads(threads);
   for (uint32_t k = first_sweep; k <= spec.max_sweeps && !r.converged; ++k) {
     const auto ts = Clock::now();
-    SweepOut out = backup(v_old.data(), v_new.data(), held > 0);
-    if (ex) {  // the values other ranks read, then the global max and count
-      ex->exchange(v_new.data());
-      out.max_delta = ex->max(out.max_delta);
-      out.changed = static_cast<uint32_t>(ex->sum(out.changed));
-    }
-    copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
-    std::swap(v_old, v_new);
+    const SweepOut out = backup(held > 0);
     const double full_seconds = since(ts);
     const auto th = Clock::now();
     if (out.max_delta >= static_cast<float>(spec.epsilon))
       for (uint32_t h = 0; h < held; ++h) {
-        held_backup(v_old.data(), v_new.data());
-        if (ex) ex->exchange(v_new.data());
-        copy_ghosts(v_new.data(), ghosts, 0, ghosts.size());
-        std::swap(v_old, v_new);
+        held_backup();
         ++r.evaluation_sweeps;
       }
     if (held > 0) r.evaluation_seconds += since(th);
