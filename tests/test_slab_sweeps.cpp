@@ -111,11 +111,37 @@ TEST_CASE("slab sweeps in steps mode give the exact holds to the goal") {
 
 TEST_CASE("slab sweeps where the mirror axis is not the first: its ghosts stand for nodes of other slabs") {
   // The cartpole's mirror axis is its second: the ghosts beside theta = 0 and pi in slab
-  // x_i stand for reflected nodes in slab x_(n-1-i), which each slab's copy must refresh.
+  // x_i stand for reflected nodes in slab x_(n-1-i), refreshed when that slab is copied.
   ProblemSpec s = preset("cartpole");
   check_same_fixed_point(s);
   s.sweep_order = SweepOrder::slabs;
   test::check_thread_count_independent(s);
+}
+
+TEST_CASE("slab sweeps, held sweeps included, resume bit-identically from a checkpoint") {
+  // The value array a checkpoint holds is the one the slabs update in place, ghosts included.
+  ProblemSpec s = preset("cartpole");  // a mirror axis that is not the first: ghosts across slabs
+  s.sweep_order = SweepOrder::slabs;
+  s.evaluation_sweeps = 2;
+  const SolveResult whole = solve(s);
+  REQUIRE(whole.converged);
+  SolveState saved;
+  SolveOptions first;
+  int sweeps = 0;
+  first.checkpoint_seconds = 1e-9;  // a checkpoint after every full sweep
+  first.on_checkpoint = [&](const SolveState& st) { saved = st; };
+  first.stop_requested = [&] { return ++sweeps >= 5; };
+  const SolveResult part = solve(s, first);
+  REQUIRE(part.interrupted);
+  SolveOptions rest;
+  rest.resume = &saved;
+  const SolveResult resumed = solve(s, rest);
+  CHECK(resumed.sweeps == whole.sweeps);
+  CHECK(resumed.evaluation_sweeps == whole.evaluation_sweeps);
+  REQUIRE(resumed.values.size() == whole.values.size());
+  CHECK(std::memcmp(resumed.values.data(), whole.values.data(), whole.values.size() * sizeof(float)) == 0);
+  CHECK(resumed.policy == whole.policy);
+  CHECK(resumed.admissible == whole.admissible);
 }
 
 TEST_CASE("slab sweeps are bit-identical whatever the thread count") {

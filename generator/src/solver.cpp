@@ -518,9 +518,10 @@ void copy_ghosts(float* v, const GhostMap& gs, size_t first, size_t last) {
 
 // sweep_order = "slabs" (docs/SOLVER.md): Gauss-Seidel over the slabs of the first axis
 // (one slab per index along it). The slabs are backed up one after another, each in
-// parallel from `from`, into which a finished slab's new values, and the ghosts that
-// stand for its nodes, are copied at once. So a slab reads this sweep's values of the
-// slabs before it and the last sweep's of itself and the rest, whatever the thread count.
+// parallel from the one value array, into which a finished slab's new values, and the
+// ghosts that stand for its nodes, are copied at once. So a slab reads this sweep's values
+// of the slabs before it and the last sweep's of itself and the rest, whatever the thread
+// count.
 struct SlabSweeps {
   using Ghosts = GhostMap;
   using Ranges = std::vector<std::pair<size_t, size_t>>;
@@ -553,7 +554,7 @@ struct SlabSweeps {
   // (A second value array, each slab's block copied from it whole, moved the acrobot's
   // 121 MB twice a sweep where its 11.2 M swept nodes hold 45 MB.)
   template <class Backup>
-  void each(float* v, float* slab, const NodeList& ext_of, const Ghosts& ghosts, Backup&& backup) const {
+  void each(float* v, const float* slab, const NodeList& ext_of, const Ghosts& ghosts, Backup&& backup) const {
     for (const uint32_t i : order) {
       const Span sp = spans[i];
       backup(sp);
@@ -1653,7 +1654,7 @@ uint64_t solve_memory_bytes(const ProblemSpec& spec, int ranks) {
            uint64_t{n} * 4 + care;
   }
   // One process: the sweeps' arrays, or, after them, what the care region and the result
-  // need (the tables, held rows and second value array freed), whichever is more.
+  // need (the tables, held rows and a second value array freed), whichever is more.
   const uint64_t kept = uint64_t{n} * 2 + shell_sets  // a policy byte and an admissible byte per node
                         + e.size * sizeof(float)      // the values
                         + (e.size - n) * 8;           // ghost map
