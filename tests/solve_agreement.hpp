@@ -1,7 +1,7 @@
 // How far two solves of the same grid are apart, shared by the tests of sweep schemes
 // that must reach value iteration's fixed point (held sweeps, slab sweeps): the largest
 // value difference, and the nodes whose actions differ, split into ties and the rest;
-// and the check that two solves are identical to the bit.
+// and the checks that two solves are identical to the bit (thread counts, a resume).
 #pragma once
 
 #include <algorithm>
@@ -55,6 +55,23 @@ inline void check_bit_identical(const gen::SolveResult& a, const gen::SolveResul
   CHECK(a.admissible == b.admissible);
   CHECK(a.sweeps == b.sweeps);
   CHECK(a.evaluation_sweeps == b.evaluation_sweeps);
+}
+
+// The spec solved whole, and solved again stopped after stop_after full sweeps (with a
+// checkpoint after each) and resumed from the last checkpoint: identical to the bit.
+inline void check_resumes_bit_identically(const gen::ProblemSpec& s, int stop_after) {
+  const gen::SolveResult whole = gen::solve(s);
+  REQUIRE(whole.converged);
+  gen::SolveState saved;
+  gen::SolveOptions first;
+  int sweeps = 0;
+  first.checkpoint_seconds = 1e-9;  // a checkpoint after every full sweep
+  first.on_checkpoint = [&](const gen::SolveState& st) { saved = st; };
+  first.stop_requested = [&] { return ++sweeps >= stop_after; };
+  REQUIRE(gen::solve(s, first).interrupted);
+  gen::SolveOptions rest;
+  rest.resume = &saved;
+  check_bit_identical(gen::solve(s, rest), whole);
 }
 
 // The spec solved with 1 and with 2 threads: identical to the bit.

@@ -72,22 +72,7 @@ TEST_CASE("held sweeps resume bit-identically from a checkpoint") {
   ProblemSpec s = preset("pendulum");
   s.samples_per_cell = 1;
   s.evaluation_sweeps = 2;
-  const SolveResult whole = solve(s);
-  SolveState saved;
-  SolveOptions first;
-  int sweeps = 0;
-  first.checkpoint_seconds = 1e-9;  // a checkpoint after every full sweep
-  first.on_checkpoint = [&](const SolveState& st) { saved = st; };
-  first.stop_requested = [&] { return ++sweeps >= 5; };
-  const SolveResult part = solve(s, first);
-  REQUIRE(part.interrupted);
-  SolveOptions rest;
-  rest.resume = &saved;
-  const SolveResult resumed = solve(s, rest);
-  CHECK(resumed.sweeps == whole.sweeps);
-  CHECK(resumed.evaluation_sweeps == whole.evaluation_sweeps);
-  CHECK(std::memcmp(resumed.values.data(), whole.values.data(), whole.values.size() * sizeof(float)) == 0);
-  CHECK(resumed.policy == whole.policy);
+  test::check_resumes_bit_identically(s, 5);
 }
 
 TEST_CASE("evaluation_sweeps: written only when set, round-trips, refused out of range with its key") {

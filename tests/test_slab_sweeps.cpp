@@ -123,25 +123,7 @@ TEST_CASE("slab sweeps, held sweeps included, resume bit-identically from a chec
   ProblemSpec s = preset("cartpole");  // a mirror axis that is not the first: ghosts across slabs
   s.sweep_order = SweepOrder::slabs;
   s.evaluation_sweeps = 2;
-  const SolveResult whole = solve(s);
-  REQUIRE(whole.converged);
-  SolveState saved;
-  SolveOptions first;
-  int sweeps = 0;
-  first.checkpoint_seconds = 1e-9;  // a checkpoint after every full sweep
-  first.on_checkpoint = [&](const SolveState& st) { saved = st; };
-  first.stop_requested = [&] { return ++sweeps >= 5; };
-  const SolveResult part = solve(s, first);
-  REQUIRE(part.interrupted);
-  SolveOptions rest;
-  rest.resume = &saved;
-  const SolveResult resumed = solve(s, rest);
-  CHECK(resumed.sweeps == whole.sweeps);
-  CHECK(resumed.evaluation_sweeps == whole.evaluation_sweeps);
-  REQUIRE(resumed.values.size() == whole.values.size());
-  CHECK(std::memcmp(resumed.values.data(), whole.values.data(), whole.values.size() * sizeof(float)) == 0);
-  CHECK(resumed.policy == whole.policy);
-  CHECK(resumed.admissible == whole.admissible);
+  test::check_resumes_bit_identically(s, 5);
 }
 
 TEST_CASE("slab sweeps are bit-identical whatever the thread count") {
