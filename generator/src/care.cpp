@@ -143,9 +143,12 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
   const uint32_t groups_per_rate = (care.trials + kLockstep - 1) / kLockstep;
   const int64_t groups = static_cast<int64_t>(groups_per_rate) * static_cast<int64_t>(care.rates.size());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
-  std::vector<NodeBits> bits(static_cast<size_t>(nt), NodeBits(n)), core(static_cast<size_t>(nt), NodeBits(n));
+  std::vector<NodeBits> bits(static_cast<size_t>(nt), NodeBits(0)), core(static_cast<size_t>(nt), NodeBits(0));
   uint32_t reached = 0;
   uint64_t lookups = 0;
+  // The threads' bit sets zeroed by both cores: on one, their page faults were serial.
+#pragma omp parallel for schedule(static, 1) num_threads(nt)
+  for (int t = 0; t < 2 * nt; ++t) (t < nt ? bits[static_cast<size_t>(t)] : core[static_cast<size_t>(t - nt)]) = NodeBits(n);
 #pragma omp parallel for schedule(dynamic, 2) num_threads(nt) reduction(+ : reached, lookups)
   for (int64_t group = 0; group < groups; ++group) {
     NodeBits& mine = bits[static_cast<size_t>(omp_get_thread_num())];
@@ -214,15 +217,26 @@ std::vector<uint8_t> care_mask(const ProblemSpec& spec, const std::vector<int8_t
       }
     }
   }
-  NodeBits all(n), all_core(n);
-  for (int t = 0; t < nt; ++t)
-    for (size_t w = 0; w < all.word.size(); ++w) {
-      all.word[w] |= bits[static_cast<size_t>(t)].word[w];
-      all_core.word[w] |= core[static_cast<size_t>(t)].word[w];
+  // The threads' sets merged into the first's, then the mask and its counts, 64 nodes a word.
+  const int64_t words = static_cast<int64_t>(bits[0].word.size());
+  uint32_t core_nodes = 0, outside = 0;
+#pragma omp parallel for schedule(static) num_threads(nt) reduction(+ : core_nodes, outside)
+  for (int64_t w = 0; w < words; ++w) {
+    uint64_t any = 0, looked = 0;
+    for (int t = 0; t < nt; ++t) {
+      any |= bits[static_cast<size_t>(t)].word[static_cast<size_t>(w)];
+      looked |= core[static_cast<size_t>(t)].word[static_cast<size_t>(w)];
     }
-  for (uint32_t i = 0; i < n; ++i) mask[i] = all_core.test(i) ? kCareCore : all.test(i) ? kCareShell : kCareOutside;
-  st.core_nodes = static_cast<uint32_t>(std::count(mask.begin(), mask.end(), kCareCore));
-  st.nodes = n - static_cast<uint32_t>(std::count(mask.begin(), mask.end(), kCareOutside));
+    const uint32_t last = std::min<uint32_t>(64, n - static_cast<uint32_t>(w) * 64);
+    for (uint32_t b = 0; b < last; ++b) {
+      const uint8_t level = (looked >> b) & 1u ? kCareCore : (any >> b) & 1u ? kCareShell : kCareOutside;
+      mask[static_cast<size_t>(w) * 64 + b] = level;
+      core_nodes += level == kCareCore ? 1u : 0u;
+      outside += level == kCareOutside ? 1u : 0u;
+    }
+  }
+  st.core_nodes = core_nodes;
+  st.nodes = n - outside;
   st.runs = runs;
   st.reached = reached;
   st.lookups = lookups;
@@ -243,9 +257,11 @@ CareStats apply_care_region(const ProblemSpec& spec, const std::vector<int8_t>& 
   if (admissible.size() != mask.size() || (shell_admissible && shell_admissible->size() != mask.size()))
     throw std::invalid_argument("apply_care_region: " + std::to_string(admissible.size()) +
                                 " admissible sets for " + std::to_string(mask.size()) + " nodes");
-  for (size_t i = 0; i < mask.size(); ++i) {
-    if (mask[i] == kCareOutside) admissible[i] = kAdmitNeg | kAdmitZero | kAdmitPos;
-    else if (mask[i] == kCareShell && shell_admissible) admissible[i] = (*shell_admissible)[i];
+#pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : omp_get_max_threads())
+  for (int64_t i = 0; i < static_cast<int64_t>(mask.size()); ++i) {
+    const size_t j = static_cast<size_t>(i);
+    if (mask[j] == kCareOutside) admissible[j] = kAdmitNeg | kAdmitZero | kAdmitPos;
+    else if (mask[j] == kCareShell && shell_admissible) admissible[j] = (*shell_admissible)[j];
   }
   return st;
 }
