@@ -55,29 +55,27 @@ uint64_t measured_peak(const tern::gen::ProblemSpec& spec) {
 #endif
 }
 
-}  // namespace
-
-TEST_CASE("the memory estimate is within 10% of a dense solve's measured peak") {
-  const tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
+// The estimate against the measured peak, within 10% either way; what names the case.
+void check_estimate(const tern::gen::ProblemSpec& spec, const std::string& what) {
   const uint64_t peak = measured_peak(spec);
   if (peak == 0) return;  // no /proc (not Linux), or a sanitized build: nothing to compare
   const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-  MESSAGE("pendulum-4d: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6 << " MB");
+  MESSAGE(what << ": estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6 << " MB");
   CHECK(estimate >= 0.9 * static_cast<double>(peak));
   CHECK(estimate <= 1.1 * static_cast<double>(peak));
+}
+
+}  // namespace
+
+TEST_CASE("the memory estimate is within 10% of a dense solve's measured peak") {
+  check_estimate(tern::gen::preset("pendulum-4d"), "pendulum-4d");
 }
 
 TEST_CASE("the memory estimate is within 10% of a slab-ordered solve's measured peak (one value array)") {
   tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
   spec.sweep_order = tern::gen::SweepOrder::slabs;
   spec.evaluation_sweeps = 4;
-  const uint64_t peak = measured_peak(spec);
-  if (peak == 0) return;
-  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-  MESSAGE("pendulum-4d, slabs: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
-                                          << " MB");
-  CHECK(estimate >= 0.9 * static_cast<double>(peak));
-  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+  check_estimate(spec, "pendulum-4d, slabs");
 }
 
 TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak") {
@@ -85,13 +83,7 @@ TEST_CASE("the memory estimate is within 10% of a robust solve's measured peak")
   tern::gen::ProblemSpec spec = tern::gen::preset("pendulum-4d");
   spec.robust.sets = 4;
   spec.robust.params.push_back({"m", 0.9, 1.1});
-  const uint64_t peak = measured_peak(spec);
-  if (peak == 0) return;
-  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-  MESSAGE("pendulum-4d, 4 sets: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
-                                           << " MB");
-  CHECK(estimate >= 0.9 * static_cast<double>(peak));
-  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+  check_estimate(spec, "pendulum-4d, 4 sets");
 }
 
 TEST_CASE("the memory estimate is within 10% of the measured peak when only a third of the nodes are swept") {
@@ -99,13 +91,7 @@ TEST_CASE("the memory estimate is within 10% of the measured peak when only a th
   // swept ones' transitions are kept, so the estimate must predict how many there are.
   tern::gen::ProblemSpec spec = tern::gen::preset("acrobot-small");
   spec.samples_per_cell = 1;
-  const uint64_t peak = measured_peak(spec);
-  if (peak == 0) return;
-  const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-  MESSAGE("acrobot-small, K = 1: estimate " << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
-                                             << " MB");
-  CHECK(estimate >= 0.9 * static_cast<double>(peak));
-  CHECK(estimate <= 1.1 * static_cast<double>(peak));
+  check_estimate(spec, "acrobot-small, K = 1");
 }
 
 TEST_CASE("the memory estimate is within 10% of a stochastic solve's measured peak, in both row layouts") {
@@ -115,14 +101,7 @@ TEST_CASE("the memory estimate is within 10% of a stochastic solve's measured pe
     tern::gen::ProblemSpec spec = tern::gen::coarsen(tern::gen::preset("pendulum-4d"), 2);
     spec.samples_per_cell = 8;
     spec.stochastic_rows = rows;
-    const uint64_t peak = measured_peak(spec);
-    if (peak == 0) return;
-    const double estimate = static_cast<double>(tern::gen::solve_memory_bytes(spec));
-    MESSAGE("pendulum-4d coarsened 2x, K = " << spec.samples_per_cell << ", "
-                                              << std::string(tern::gen::stochastic_rows_name(rows)) << " rows: estimate "
-                                                << estimate / 1e6 << " MB, measured " << static_cast<double>(peak) / 1e6
-                                                << " MB");
-    CHECK(estimate >= 0.9 * static_cast<double>(peak));
-    CHECK(estimate <= 1.1 * static_cast<double>(peak));
+    check_estimate(spec, "pendulum-4d coarsened 2x, K = " + std::to_string(spec.samples_per_cell) + ", " +
+                             std::string(tern::gen::stochastic_rows_name(rows)) + " rows");
   }
 }
