@@ -195,7 +195,7 @@ TEST_CASE("value and policy sections hold their little-endian bytes, whether vie
   CHECK(std::vector<uint8_t>(f.data(), f.data() + f.size()) == le);
   CHECK(tern::gen::f32_bytes(v) == le);
   const std::vector<int8_t> p = {-1, 0, 1};
-  const tern::gen::SectionData s = tern::gen::i8_section(3, p);
+  const tern::gen::SectionData s = tern::gen::byte_section(3, p);
   CHECK(std::vector<uint8_t>(s.data(), s.data() + s.size()) == std::vector<uint8_t>{0xff, 0x00, 0x01});
   const tern::gen::SectionData owned{4, {7, 8}};
   CHECK(owned.size() == 2);

@@ -135,8 +135,8 @@ std::vector<uint8_t> serialize_artifact(const Artifact& a) {
   secs.push_back({kMeta, {meta.begin(), meta.end()}});
   secs.push_back({kSpec, {toml.begin(), toml.end()}});
   secs.push_back(f32_section(kValues, a.values));
-  secs.push_back(i8_section(kPolicy, a.policy));
-  if (!a.admissible.empty()) secs.push_back({kAdmissible, {}, a.admissible.data(), a.admissible.size()});
+  secs.push_back(byte_section(kPolicy, a.policy));
+  if (!a.admissible.empty()) secs.push_back(byte_section(kAdmissible, a.admissible));
   secs.push_back({kLog, sweep_record_bytes(a.log)});
   return write_container(kFormat, secs);
 }

@@ -43,7 +43,7 @@ void write_checkpoint(const SolveState& s, const std::string& path) {
   const std::vector<uint8_t> bytes = write_container(
       kFormat, {{kMeta, {meta.begin(), meta.end()}},
                 f32_section(kValues, s.values),
-                i8_section(kPolicy, s.policy),
+                byte_section(kPolicy, s.policy),
                 {kLog, sweep_record_bytes(s.log)}});
   write_file_atomic(path, bytes.data(), bytes.size());
 }

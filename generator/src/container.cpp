@@ -296,9 +296,11 @@ SectionData f32_section(size_t kind, const std::vector<float>& v) {
     return SectionData{kind, f32_bytes(v)};
 }
 
-SectionData i8_section(size_t kind, const std::vector<int8_t>& v) {
+SectionData byte_section(size_t kind, const std::vector<int8_t>& v) {
   return SectionData{kind, {}, reinterpret_cast<const uint8_t*>(v.data()), v.size()};
 }
+
+SectionData byte_section(size_t kind, const std::vector<uint8_t>& v) { return SectionData{kind, {}, v.data(), v.size()}; }
 
 std::vector<uint8_t> sweep_record_bytes(const std::vector<SweepRecord>& log) {
   std::vector<uint8_t> raw;

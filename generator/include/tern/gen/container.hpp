@@ -90,7 +90,7 @@ struct ContainerFormat {
 
 // A section's raw bytes: its own (raw), or a view of the caller's (view, view_size), which
 // must stay alive until write_container returns. A view spares copying a large array
-// that is already in the section's byte order (f32_section, i8_section).
+// that is already in the section's byte order (f32_section, byte_section).
 struct SectionData {
   size_t kind;  // index into ContainerFormat::sections
   std::vector<uint8_t> raw;
@@ -149,11 +149,11 @@ void write_file_atomic(const std::string& path, const void* data, size_t size);
 constexpr size_t kSweepRecordSize = 12;  // u32 sweep, f32 max_delta, u32 changed
 std::vector<uint8_t> f32_bytes(const std::vector<float>& v);
 std::vector<float> f32_values(const std::vector<uint8_t>& raw);  // raw.size() % 4 == 0
-// f32_bytes(v), and v's int8s as bytes, as sections: views of v where its memory already
-// holds those bytes (little-endian IEEE floats; int8 always). v must outlive the
-// write_container call.
+// f32_bytes(v), and v's bytes, as sections: views of v where its memory already holds those
+// bytes (little-endian IEEE floats; bytes always). v must outlive the write_container call.
 SectionData f32_section(size_t kind, const std::vector<float>& v);
-SectionData i8_section(size_t kind, const std::vector<int8_t>& v);
+SectionData byte_section(size_t kind, const std::vector<int8_t>& v);
+SectionData byte_section(size_t kind, const std::vector<uint8_t>& v);
 std::vector<uint8_t> sweep_record_bytes(const std::vector<SweepRecord>& log);
 std::vector<SweepRecord> sweep_records(const std::vector<uint8_t>& raw);  // whole records
 
